@@ -1,0 +1,1 @@
+"""Physics core of tether_gym (no Gymnasium import here)."""

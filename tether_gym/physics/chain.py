@@ -1,0 +1,351 @@
+"""N-link Lagrangian dynamics of the balloon-tether chain (paper Eqs. 1-13), batched.
+
+Coordinates and kinematics
+--------------------------
+Plane motion, flat non-rotating earth, winch at the origin, x downwind, z up. The cable is N
+rigid links of equal length l = L/N hinged without friction; link i (i = 1 at the winch) makes
+the angle phi_i with the horizontal, counter-clockwise positive. With the optional pitch degree
+of freedom the harness (length l_h, from the top of the cable to the balloon's centre) is one
+more segment whose angle is theta + pi/2; without it the balloon's centre sits a fixed l_h above
+the top of the cable (the paper holds the pitch constant). All segments are handled alike: with
+angles psi_j, lengths lambda_j and unit vectors u_j = (cos psi_j, sin psi_j),
+u'_j = (-sin psi_j, cos psi_j), every mass point is r = sum_j alpha_j lambda_j u_j with
+alpha in {0, 1/2, 1}, so its velocity is linear in the angle rates (paper Eqs. 3, 4, 6, 7):
+
+    v = J(psi) psi_dot + b(psi) L_dot.
+
+External forces on a link act at its centre (the paper's Fig. 3); the distributed drag's moment
+about the centre is neglected, as in the paper.
+
+Equations of motion
+-------------------
+T = sum_p m_p |v_p|^2 / 2 + sum_j I_j psi_dot_j^2 / 2 with time-varying link masses m_i(L(t))
+and lengths l(t). Lagrange's equations d/dt(dT/dpsi_dot) - dT/dpsi = Q (paper Eqs. 1, 2, 12,
+13), with L(t) a prescribed (rheonomic) function, reduce exactly to
+
+    sum_p J_p^T (m_p a_p + m_dot_p v_p) + I_dot psi_dot + I psi_ddot = sum_p J_p^T F_p,
+
+where a_p is the true acceleration of point p. The m_dot v terms are the paper's length-rate
+terms: cable paid out of the drum enters the chain at rest and must be accelerated (equivalent
+to mass accreting with zero velocity); the re-meshing of equal links moves mass between links
+with the same rule. Writing a_p = J_p psi_ddot + a_bias,p gives the linear system
+
+    M(psi) psi_ddot = G,   M_jk = lambda_j lambda_k cos(psi_j - psi_k) W_jk + delta_jk I_j,
+
+with W_jk = S_k + m_k/2 (j < k), W_kk = S_k + m_k/4 and S_k the mass above segment k (cable
+links above plus the balloon's effective mass); G = sum_p J_p^T (F_p - m_p a_bias,p -
+m_dot_p v_p) - I_dot psi_dot. Link inertia about its centre is m l^2/12 (paper Eq. 5).
+
+Forces
+------
+* Gravity on every link and on the balloon's structure, payload and helium.
+* Cable drag on each link by the cross-flow principle (see :mod:`tether_gym.physics.tether`),
+  with the diameter at the link's middle and the air and wind at the link's centre.
+* Balloon: buoyancy, drag and added mass per :mod:`tether_gym.physics.balloon`.
+
+Tension (paper Eq. 16)
+----------------------
+The force on the hinge at the bottom of segment k is the sum, over everything above it, of
+m a + m_dot v - F (Newton's law for that subsystem); the tension is its magnitude. At the top
+of the cable the same sum covers only the balloon (and harness): the balloon's force balance.
+
+Everything here is pure numpy over a leading batch dimension and has no Gymnasium import; each
+system's arithmetic is element-wise, so its result does not depend on the rest of the batch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tether_gym.physics.atmosphere import temperature_pressure_density
+from tether_gym.physics.balloon import (
+    _LOG_SPHERE_RE,
+    _SPHERE_CD,
+    R_HELIUM,
+    helium_capacity_kg,
+)
+
+
+@dataclass(frozen=True)
+class ChainParams:
+    """Numbers the kernel needs, gathered once from a SystemConfig (SI units)."""
+
+    n_links: int
+    pitch: bool
+    gravity: float
+    # cable
+    cable_nodes: np.ndarray  # s nodes (with a far node appended), m
+    cable_area: np.ndarray  # area at the nodes, m^2
+    cable_cum_mass: np.ndarray  # cumulative mass at the nodes, kg
+    cable_density: float
+    cable_strength_per_area: float
+    cd_normal: float
+    cf_tangential: float
+    # balloon
+    design_volume: float
+    structural_mass: float
+    harness_length: float
+    harness_mass: float
+    drag_coefficient: float
+    smooth_sphere_drag: bool
+    added_mass_coefficient: float
+    # wind: tables on a uniform altitude grid, one row per registered profile
+    wind_dz: float
+    wind_tables: np.ndarray  # (P, G) m/s
+
+    @property
+    def n_segments(self) -> int:
+        """Number of generalized coordinates (links, plus the harness with pitch on)."""
+        return self.n_links + (1 if self.pitch else 0)
+
+
+def _interp_cable(p: ChainParams, s: np.ndarray):
+    """Area [m^2] and cumulative mass [kg] at arc lengths s (any shape)."""
+    nodes = p.cable_nodes
+    s = np.clip(s, 0.0, nodes[-1])
+    i = np.clip(np.searchsorted(nodes, s, side="right") - 1, 0, nodes.size - 2)
+    s0 = nodes[i]
+    h = nodes[i + 1] - s0
+    d = s - s0
+    a0 = p.cable_area[i]
+    slope = (p.cable_area[i + 1] - a0) / h
+    area = a0 + slope * d
+    cum = p.cable_cum_mass[i] + p.cable_density * (a0 * d + 0.5 * slope * d * d)
+    return area, cum
+
+
+def wind_at(p: ChainParams, wind_index: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Mean wind speed [m/s] at altitudes z (B, n) for each system's profile row (B,)."""
+    g = p.wind_tables.shape[1]
+    fz = np.clip(z / p.wind_dz, 0.0, g - 1.000001)
+    i = fz.astype(np.intp)
+    f = fz - i
+    rows = p.wind_tables[wind_index]
+    lo = np.take_along_axis(rows, i, axis=1)
+    hi = np.take_along_axis(rows, i + 1, axis=1)
+    return lo + f * (hi - lo)
+
+
+@dataclass
+class ChainEval:
+    """Everything one evaluation of the equations of motion produced (arrays over the batch)."""
+
+    psi_ddot: np.ndarray  # (B, K) rad/s^2
+    hinge: np.ndarray  # (B, N+1, 2) positions of the cable's hinges, winch first, m
+    balloon_pos: np.ndarray  # (B, 2) m
+    balloon_vel: np.ndarray  # (B, 2) m/s
+    link_mass: np.ndarray  # (B, N) kg
+    helium_held: np.ndarray  # (B,) kg
+    volume: np.ndarray  # (B,) m^3
+    rho_balloon: np.ndarray  # (B,) kg/m^3
+    wind_balloon: np.ndarray  # (B,) m/s
+    balloon_mass: np.ndarray  # (B,) effective (with added mass) kg
+    buoyancy: np.ndarray  # (B,) N
+    q_balloon: np.ndarray  # (B,) Pa
+    drag_rate: np.ndarray  # (B,) 1/s, largest linearised drag damping rate (for sub-stepping)
+    force_above: np.ndarray  # (B, K, 2) force transmitted through each segment's centre, N
+    generalized_force: np.ndarray  # (B, K) right-hand side G, N m
+    hinge_area: np.ndarray  # (B, N+1) cable cross-section at the hinges, m^2
+    tension_vec: np.ndarray | None = None  # (B, N+1, 2) force on each hinge from below, N
+    kinetic_energy: np.ndarray | None = None  # (B,) J
+    potential_energy_grav: np.ndarray | None = None  # (B,) J (without buoyancy)
+    point_z: np.ndarray | None = None
+
+
+def evaluate(
+    p: ChainParams,
+    psi: np.ndarray,
+    psi_dot: np.ndarray,
+    length: np.ndarray,
+    length_rate: np.ndarray,
+    length_accel: np.ndarray,
+    helium: np.ndarray,
+    wind_index: np.ndarray,
+    gust_factor: np.ndarray,
+    *,
+    full: bool = False,
+) -> ChainEval:
+    """Evaluate the equations of motion for a batch of systems.
+
+    Args:
+        psi, psi_dot: segment angles (B, K) [rad] and rates [rad/s].
+        length, length_rate, length_accel: deployed length L [m], L_dot [m/s], L_ddot [m/s^2].
+        helium: helium mass in the balloon [kg] (capped at full volume here).
+        wind_index: row of ``p.wind_tables`` for each system (B,).
+        gust_factor: multiplies the mean wind (1 + intensity xi), (B,).
+        full: also compute hinge forces and energies (diagnostics).
+    """
+    n = p.n_links
+    bsz = psi.shape[0]
+    g = p.gravity
+    cos = np.cos(psi)
+    sin = np.sin(psi)
+    u = np.stack((cos, sin), axis=-1)  # (B, K, 2)
+    up = np.stack((-sin, cos), axis=-1)
+
+    # Segment lengths and their rates.
+    link = length / n
+    link_rate = length_rate / n
+    link_acc = length_accel / n
+    k_seg = p.n_segments
+    lam = np.empty((bsz, k_seg))
+    lam[:, :n] = link[:, None]
+    lam_d = np.zeros((bsz, k_seg))
+    lam_d[:, :n] = link_rate[:, None]
+    lam_dd = np.zeros((bsz, k_seg))
+    lam_dd[:, :n] = link_acc[:, None]
+    if p.pitch:
+        lam[:, n] = p.harness_length
+
+    # Cable link masses from the cable's mass profile: link i spans s in [L(N-i)/N, L(N-i+1)/N].
+    frac = np.arange(n, -1, -1, dtype=float) / n  # hinge k (k = 0 winch .. N top) at s = L frac_k
+    s_hinge = length[:, None] * frac[None, :]  # (B, N+1)
+    area_h, cum_h = _interp_cable(p, s_hinge)
+    m_link = cum_h[:, :-1] - cum_h[:, 1:]  # (B, N)
+    mprime_h = p.cable_density * area_h
+    m_link_dot = length_rate[:, None] * (mprime_h[:, :-1] * frac[:-1] - mprime_h[:, 1:] * frac[1:])
+    s_mid = 0.5 * (s_hinge[:, :-1] + s_hinge[:, 1:])
+    area_mid, _ = _interp_cable(p, s_mid)
+    diam = np.sqrt(4.0 * area_mid / np.pi)
+
+    # Segment masses at centres (links; harness rod) and rates.
+    m_seg = np.zeros((bsz, k_seg))
+    m_seg[:, :n] = m_link
+    m_seg_dot = np.zeros((bsz, k_seg))
+    m_seg_dot[:, :n] = m_link_dot
+    if p.pitch:
+        m_seg[:, n] = p.harness_mass
+
+    # Kinematics: increments per segment, cumulative along the chain.
+    lp = lam[..., None]
+    dpos = lp * u
+    dvel = lp * psi_dot[..., None] * up + lam_d[..., None] * u
+    dacc = (
+        -lp * (psi_dot**2)[..., None] * u
+        + 2.0 * (lam_d * psi_dot)[..., None] * up
+        + lam_dd[..., None] * u
+    )
+    pos_end = np.cumsum(dpos, axis=1)
+    vel_end = np.cumsum(dvel, axis=1)
+    acc_end = np.cumsum(dacc, axis=1)
+    pos_c = pos_end - 0.5 * dpos
+    vel_c = vel_end - 0.5 * dvel
+    acc_c = acc_end - 0.5 * dacc
+
+    if p.pitch:
+        pos_q = pos_end[:, -1]
+    else:
+        pos_q = pos_end[:, -1] + np.array([0.0, p.harness_length])
+    vel_q = vel_end[:, -1]
+    acc_q_bias = acc_end[:, -1]
+
+    # Air at link centres and at the balloon.
+    z_all = np.concatenate((pos_c[:, :n, 1], pos_q[:, 1:2]), axis=1)  # (B, N+1)
+    temp, pres, rho = temperature_pressure_density(z_all)
+    wind = wind_at(p, wind_index, z_all) * gust_factor[:, None]
+
+    # Cable drag on links (cross-flow principle).
+    rel = np.stack((wind[:, :n] - vel_c[:, :n, 0], -vel_c[:, :n, 1]), axis=-1)
+    ut = np.einsum("bki,bki->bk", rel, u[:, :n])
+    rel_n = rel - ut[..., None] * u[:, :n]
+    un_mag = np.sqrt(np.einsum("bki,bki->bk", rel_n, rel_n))
+    qfac = 0.5 * rho[:, :n] * diam * link[:, None]
+    f_c = np.zeros((bsz, k_seg, 2))
+    f_c[:, :n] = (qfac * p.cd_normal * un_mag)[..., None] * rel_n + (
+        qfac * (p.cf_tangential * np.pi) * np.abs(ut) * ut
+    )[..., None] * u[:, :n]
+    f_c[:, :, 1] -= m_seg * g
+
+    # Balloon.
+    t_q, p_q, rho_q = temp[:, n], pres[:, n], rho[:, n]
+    cap = helium_capacity_kg(p.design_volume, p_q, t_q)
+    he = np.minimum(helium, cap)
+    vol = he * R_HELIUM * t_q / p_q
+    radius = np.cbrt(3.0 * vol / (4.0 * np.pi))
+    rel_q = np.stack((wind[:, n] - vel_q[:, 0], -vel_q[:, 1]), axis=-1)
+    speed_q = np.sqrt(np.einsum("bi,bi->b", rel_q, rel_q))
+    if p.smooth_sphere_drag:
+        _t, _p, _r = t_q, p_q, rho_q
+        mu = 1.458e-6 * t_q**1.5 / (t_q + 110.4)
+        re = rho_q * speed_q * 2.0 * radius / mu
+        cd = np.interp(np.log(np.maximum(re, 1.0)), _LOG_SPHERE_RE, _SPHERE_CD)
+    else:
+        cd = p.drag_coefficient
+    dq = 0.5 * rho_q * cd * np.pi * radius**2 * speed_q  # drag = dq * rel_q
+    buoy = rho_q * g * vol
+    f_q = dq[:, None] * rel_q
+    f_q[:, 1] += buoy - (p.structural_mass + he) * g
+    m_q = p.structural_mass + he + p.added_mass_coefficient * rho_q * vol
+
+    # Generalized forces G_j = lambda_j u'_j . (f_cj / 2 + sum_{i>j} f_ci + f_q) - I_dot psi_dot.
+    eff_c = f_c - m_seg[..., None] * acc_c - m_seg_dot[..., None] * vel_c
+    eff_q = f_q - m_q[:, None] * acc_q_bias
+    suffix = np.cumsum(eff_c[:, ::-1], axis=1)[:, ::-1] - eff_c  # sum over i > j
+    r = 0.5 * eff_c + suffix + eff_q[:, None, :]
+    rhs = lam * np.einsum("bki,bki->bk", up, r)
+    inertia = m_seg * lam**2 / 12.0
+    inertia_dot = (m_seg_dot * lam**2 + 2.0 * m_seg * lam * lam_d) / 12.0
+    if p.pitch:
+        # Thin spherical envelope about its centre (quasi-static in the radius).
+        inertia[:, n] += (2.0 / 3.0) * p.structural_mass * radius**2
+    rhs -= inertia_dot * psi_dot
+
+    # Mass matrix.
+    above = np.cumsum(m_seg[:, ::-1], axis=1)[:, ::-1] - m_seg + m_q[:, None]  # S_k
+    kk = np.maximum.outer(np.arange(k_seg), np.arange(k_seg))
+    w = above[:, kk] + 0.5 * m_seg[:, kk]
+    diag = np.arange(k_seg)
+    w[:, diag, diag] = above + 0.25 * m_seg
+    cosd = cos[:, :, None] * cos[:, None, :] + sin[:, :, None] * sin[:, None, :]
+    mass = lam[:, :, None] * lam[:, None, :] * cosd * w
+    mass[:, diag, diag] += inertia
+    psi_ddot = np.linalg.solve(mass, rhs[..., None])[..., 0]
+
+    # Linearised drag damping rates (for the integrator's step choice).
+    mu_link = p.cable_density * area_mid
+    rate_cable = rho[:, :n] * p.cd_normal * diam * (un_mag + np.abs(ut)) / mu_link
+    rate_balloon = 2.0 * dq / m_q
+    drag_rate = np.maximum(rate_cable.max(axis=1), rate_balloon)
+
+    hinge = np.concatenate((np.zeros((bsz, 1, 2)), pos_end[:, :n]), axis=1)
+    ev = ChainEval(
+        psi_ddot=psi_ddot,
+        hinge=hinge,
+        balloon_pos=pos_q,
+        balloon_vel=vel_q,
+        link_mass=m_link,
+        helium_held=he,
+        volume=vol,
+        rho_balloon=rho_q,
+        wind_balloon=wind[:, n],
+        balloon_mass=m_q,
+        buoyancy=buoy,
+        q_balloon=0.5 * rho_q * speed_q**2,
+        drag_rate=drag_rate,
+        force_above=r,
+        generalized_force=rhs,
+        hinge_area=area_h,
+    )
+    if full:
+        dacc2 = lp * psi_ddot[..., None] * up
+        acc_end2 = acc_end + np.cumsum(dacc2, axis=1)
+        acc_c2 = acc_end2 - 0.5 * (dacc + dacc2)
+        acc_q = acc_end2[:, -1]
+        g_c = m_seg[..., None] * acc_c2 + m_seg_dot[..., None] * vel_c - f_c
+        g_q = m_q[:, None] * acc_q - f_q
+        above_force = np.cumsum(g_c[:, ::-1], axis=1)[:, ::-1] + g_q[:, None, :]  # (B, K, 2)
+        # Hinges 0..N-1 are the bottoms of links 1..N; hinge N is the top of the cable.
+        top = g_q + (g_c[:, n] if p.pitch else 0.0)
+        ev.tension_vec = np.concatenate((above_force[:, :n], top[:, None, :]), axis=1)
+        ke = 0.5 * (
+            np.einsum("bk,bki,bki->b", m_seg, vel_c, vel_c)
+            + np.einsum("bk,bk->b", inertia, psi_dot**2)
+            + m_q * np.einsum("bi,bi->b", vel_q, vel_q)
+        )
+        ev.kinetic_energy = ke
+        ev.potential_energy_grav = g * (
+            np.einsum("bk,bk->b", m_seg, pos_c[..., 1]) + (p.structural_mass + he) * pos_q[:, 1]
+        )
+    return ev

@@ -1,0 +1,797 @@
+"""System configuration and the batched simulator (equilibrium, step, diagnostics).
+
+``SystemConfig`` is a frozen dataclass that holds every parameter (SI units); change any of them
+with ``dataclasses.replace``. ``SystemConfig.paper(...)`` builds the paper's baseline: the
+30,000,000 ft^3 balloon, a tether designed by the paper's criterion (strength = 2 x the static
+tension in equilibrium at 100,000 ft in the 75-percentile Summer I wind) and N = 3 links.
+
+``Simulator`` steps B independent systems at once. It is stateless between calls: ``step`` takes
+a :class:`SimState` and returns a new one with its :class:`Diagnostics`, so the same state and
+commands always give the same result, whatever else is in the batch.
+
+Integration: classic fourth-order Runge-Kutta (the paper's method) with a fixed sub-step inside
+each call to ``step``, chosen per system from the state at the start of the call:
+
+    h = min(max_substep_s, courant * l / c_max, drag_step_factor / r_drag)
+
+where l = L/N is the link length, c_max = sqrt(sigma_ult / rho_c) bounds the transverse wave
+speed sqrt(T/m') of any cable that is not broken (so the fastest chain mode, about 2 c/l, stays
+inside RK4's stability region), and r_drag is the largest linearised drag damping rate of a
+link or of the balloon. Short cables at launch therefore take short sub-steps and the full
+cable at float long ones; the number of sub-steps of a whole launch grows only with log(L).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tether_gym.physics import chain, integrate
+from tether_gym.physics._validate import check_int_range, check_range
+from tether_gym.physics.atmosphere import R_AIR, temperature_pressure_density
+from tether_gym.physics.balloon import (
+    R_HELIUM,
+    BalloonConfig,
+    nominal_helium_mass_kg,
+)
+from tether_gym.physics.tether import G0, TetherProfile, design_tapered_tether
+from tether_gym.physics.wind import GustModel, WindProfile
+from tether_gym.units import FT
+
+PAPER_FLOAT_ALTITUDE_M = 100_000 * FT
+"""The paper's float altitude: 100,000 ft (30,480 m)."""
+
+_WIND_GRID_DZ = 25.0
+_WIND_GRID_TOP = 60_000.0
+
+
+@dataclass(frozen=True)
+class WinchConfig:
+    """The winch: rate and acceleration limits and drum capacity (SI units).
+
+    Attributes:
+        max_payout_rate_mps: fastest pay-out (positive winch rate), m/s.
+        max_reel_in_rate_mps: fastest reel-in (magnitude of a negative rate), m/s.
+        max_acceleration_mps2: largest change of winch rate per second, m/s^2.
+        drum_capacity_m: longest cable that can be deployed, m (None: the tether's length).
+        min_length_m: shortest cable the winch leaves out (the balloon's tie-down), m.
+    """
+
+    max_payout_rate_mps: float = 15.0
+    max_reel_in_rate_mps: float = 5.0
+    max_acceleration_mps2: float = 0.5
+    drum_capacity_m: float | None = None
+    min_length_m: float = 10.0
+
+    def __post_init__(self) -> None:
+        check_range("max_payout_rate_mps", self.max_payout_rate_mps, 0.0, 100.0, unit="m/s")
+        check_range("max_reel_in_rate_mps", self.max_reel_in_rate_mps, 0.0, 100.0, unit="m/s")
+        check_range("max_acceleration_mps2", self.max_acceleration_mps2, 0.0, 100.0, low_open=True)
+        if self.drum_capacity_m is not None:
+            check_range("drum_capacity_m", self.drum_capacity_m, 0.0, low_open=True, unit="m")
+        check_range("min_length_m", self.min_length_m, 0.0, low_open=True, unit="m")
+
+
+@dataclass(frozen=True)
+class SystemConfig:
+    """Every parameter of one balloon-tether system (SI units).
+
+    Attributes:
+        balloon: the balloon, payload and valve.
+        tether: the cable's profile along its length.
+        wind: the mean wind profile.
+        winch: winch limits.
+        gusts: optional gust model on top of the mean wind (None: steady wind).
+        n_links: number of rigid links N >= 1.
+        pitch_dof: include the balloon's pitch degree of freedom (the paper holds it fixed).
+        float_altitude_m: the design float altitude (balloon centre), m.
+        gravity: gravitational acceleration, m/s^2 (constant; flat earth).
+        max_substep_s: longest RK4 sub-step, s.
+        courant: sub-step as a fraction of the link's wave-crossing time l / c_max.
+        drag_step_factor: sub-step times the largest drag damping rate, at most.
+    """
+
+    balloon: BalloonConfig
+    tether: TetherProfile
+    wind: WindProfile
+    winch: WinchConfig = field(default_factory=WinchConfig)
+    gusts: GustModel | None = None
+    n_links: int = 3
+    pitch_dof: bool = False
+    float_altitude_m: float = PAPER_FLOAT_ALTITUDE_M
+    gravity: float = G0
+    max_substep_s: float = 1.0
+    courant: float = 0.5
+    drag_step_factor: float = 1.0
+
+    def __post_init__(self) -> None:
+        check_int_range("n_links", self.n_links, 1, 200)
+        check_range("float_altitude_m", self.float_altitude_m, 0.0, 50_000.0, low_open=True)
+        check_range("gravity", self.gravity, 0.0, 100.0, low_open=True, unit="m/s^2")
+        check_range("max_substep_s", self.max_substep_s, 0.0, 100.0, low_open=True, unit="s")
+        check_range("courant", self.courant, 0.0, 1.4, low_open=True)
+        check_range("drag_step_factor", self.drag_step_factor, 0.0, 2.5, low_open=True)
+        if self.winch.drum_capacity_m is not None and (
+            self.winch.drum_capacity_m <= self.winch.min_length_m
+        ):
+            raise ValueError("winch.drum_capacity_m must exceed winch.min_length_m")
+
+    @property
+    def drum_capacity_m(self) -> float:
+        """Longest deployable cable, m."""
+        cap = self.winch.drum_capacity_m
+        return self.tether.length_m if cap is None else cap
+
+    @classmethod
+    def paper(
+        cls,
+        wind_percentile: float = 75.0,
+        n_links: int = 3,
+        *,
+        helium_ratio: float = 1.0,
+        design_wind_percentile: float = 75.0,
+        factor_of_safety: float = 2.0,
+        balloon: BalloonConfig | None = None,
+        **overrides,
+    ) -> SystemConfig:
+        """The paper's baseline system.
+
+        Args:
+            wind_percentile: Summer I wind percentile for operation, in [50, 99].
+            n_links: number of links (the paper: 3, with 5 as a check).
+            helium_ratio: helium at launch / the nominal fill (which just fills the design
+                volume at the float altitude); the paper's excess-buoyancy case is 1.5.
+            design_wind_percentile: wind percentile of the tether's design condition.
+            factor_of_safety: strength / static tension at the design condition.
+            balloon: balloon parameters (helium is set from ``helium_ratio``).
+            **overrides: any other SystemConfig field.
+        """
+        check_range("wind_percentile", wind_percentile, 50.0, 99.0)
+        check_range("helium_ratio", helium_ratio, 0.0, 3.0, low_open=True)
+        base = balloon or BalloonConfig()
+        float_alt = overrides.pop("float_altitude_m", PAPER_FLOAT_ALTITUDE_M)
+        nominal = nominal_helium_mass_kg(base.design_volume_m3, float_alt)
+        design_balloon = dataclasses.replace(base, helium_mass_kg=nominal)
+        tether = designed_tether(
+            design_balloon,
+            WindProfile.summer_i(design_wind_percentile),
+            float_alt,
+            factor_of_safety,
+            overrides.get("gravity", G0),
+        )
+        return cls(
+            balloon=dataclasses.replace(base, helium_mass_kg=nominal * helium_ratio),
+            tether=tether,
+            wind=WindProfile.summer_i(wind_percentile),
+            n_links=n_links,
+            float_altitude_m=float_alt,
+            **overrides,
+        )
+
+
+def balloon_static_force(
+    balloon: BalloonConfig, wind: WindProfile, altitude_m: float, gravity: float = G0
+) -> tuple[float, float]:
+    """(drag, net lift) in N of a balloon at rest at ``altitude_m`` (its centre) in ``wind``."""
+    t, p, rho = (float(v) for v in temperature_pressure_density(np.asarray(altitude_m)))
+    cap = p * balloon.design_volume_m3 / (R_HELIUM * t)
+    he = min(balloon.helium_mass_kg, cap)
+    vol = he * R_HELIUM * t / p
+    radius = (3.0 * vol / (4.0 * math.pi)) ** (1.0 / 3.0)
+    v = float(wind.speed(altitude_m))
+    if balloon.drag_model == "constant":
+        cd = balloon.drag_coefficient
+    else:
+        from tether_gym.physics.balloon import drag_coefficient
+
+        mu = 1.458e-6 * t**1.5 / (t + 110.4)
+        cd = float(drag_coefficient(balloon, rho * v * 2 * radius / mu))
+    drag = 0.5 * rho * cd * math.pi * radius**2 * v * v
+    lift = rho * gravity * vol - (balloon.structural_mass_kg + he) * gravity
+    return drag, lift
+
+
+@functools.lru_cache(maxsize=32)
+def designed_tether(
+    balloon: BalloonConfig,
+    wind: WindProfile,
+    float_altitude_m: float,
+    factor_of_safety: float = 2.0,
+    gravity: float = G0,
+    density_kg_m3: float = 2000.0,
+    ultimate_stress_pa: float = 1.0e9,
+    normal_drag_coefficient: float = 1.1,
+    tangential_drag_coefficient: float = 0.01,
+) -> TetherProfile:
+    """The tether designed by the paper's criterion for this balloon at its float altitude.
+
+    The balloon's centre is at ``float_altitude_m``, at rest in ``wind``; the cable's top is a
+    harness length below it. Cached: configurations share the designed profile.
+    """
+    top_force = balloon_static_force(balloon, wind, float_altitude_m, gravity)
+    profile, _sol = design_tapered_tether(
+        top_force,
+        float_altitude_m - balloon.harness_length_m,
+        wind.speed,
+        factor_of_safety=factor_of_safety,
+        density_kg_m3=density_kg_m3,
+        ultimate_stress_pa=ultimate_stress_pa,
+        normal_drag_coefficient=normal_drag_coefficient,
+        tangential_drag_coefficient=tangential_drag_coefficient,
+        gravity=gravity,
+    )
+    return profile
+
+
+@dataclass(frozen=True)
+class SimState:
+    """State of B systems (arrays with a leading batch dimension; SI units).
+
+    Attributes:
+        psi: segment angles from the horizontal, rad (B, K): the N links (winch first), then
+            the harness (theta + pi/2) when the pitch degree of freedom is on.
+        psi_dot: their rates, rad/s.
+        cable_length: deployed length L, m.
+        winch_rate: applied winch rate dL/dt, m/s (positive pays out).
+        helium_mass: helium in the balloon, kg.
+        time: simulated time, s.
+        gust: gust process state xi (unit variance; 0 without gusts).
+        wind_index: each system's row in the simulator's wind bank.
+        helium_vented_valve: helium let out through the valve so far, kg.
+        helium_vented_ducts: helium lost through the ducts at full volume so far, kg.
+        diverged: the integration failed for this system; its state is frozen.
+    """
+
+    psi: np.ndarray
+    psi_dot: np.ndarray
+    cable_length: np.ndarray
+    winch_rate: np.ndarray
+    helium_mass: np.ndarray
+    time: np.ndarray
+    gust: np.ndarray
+    wind_index: np.ndarray
+    helium_vented_valve: np.ndarray
+    helium_vented_ducts: np.ndarray
+    diverged: np.ndarray
+
+    @property
+    def batch_size(self) -> int:
+        """Number of systems B."""
+        return self.psi.shape[0]
+
+    def select(self, index) -> SimState:
+        """The sub-batch at ``index`` (an integer array or a boolean mask)."""
+        return SimState(**{f.name: getattr(self, f.name)[index] for f in dataclasses.fields(self)})
+
+    def merge(self, index, other: SimState) -> SimState:
+        """A copy of this state with the systems at ``index`` replaced by ``other``."""
+        out = {}
+        for f in dataclasses.fields(self):
+            arr = getattr(self, f.name).copy()
+            arr[index] = getattr(other, f.name)
+            out[f.name] = arr
+        return SimState(**out)
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """What an operator or an analyst would read after each step (arrays over the batch, SI).
+
+    Hinge arrays have N+1 entries: index 0 is the winch, index N the top of the cable (the
+    balloon end). Tensions come from Eq. (16) of the paper; the top one from the balloon's force
+    balance.
+    """
+
+    time: np.ndarray  # s
+    balloon_position: np.ndarray  # (B, 2) x downrange, z altitude of the balloon's centre, m
+    balloon_velocity: np.ndarray  # (B, 2) m/s
+    cable_length: np.ndarray  # m
+    winch_rate: np.ndarray  # applied, m/s
+    vent_rate: np.ndarray  # applied, kg/s
+    link_angles: np.ndarray  # (B, N) rad from horizontal
+    link_rates: np.ndarray  # (B, N) rad/s
+    pitch: np.ndarray  # balloon pitch theta, rad (0 when held)
+    hinge_positions: np.ndarray  # (B, N+1, 2) m
+    hinge_forces: np.ndarray  # (B, N+1, 2) force on each hinge from the cable below it, N
+    tensions: np.ndarray  # (B, N+1) N
+    strengths: np.ndarray  # (B, N+1) N
+    tension_ratio_max: np.ndarray  # largest tension/strength at the hinges now
+    tension_ratio_peak: np.ndarray  # largest tension/strength over the step's sub-steps
+    balloon_force_on_cable: np.ndarray  # (B, 2) N (horizontal, vertical)
+    dynamic_pressure: np.ndarray  # Pa (Eq. 15)
+    helium_mass: np.ndarray  # kg
+    gas_volume: np.ndarray  # m^3
+    gross_lift: np.ndarray  # buoyancy rho g V, N
+    net_lift: np.ndarray  # buoyancy - weight of balloon, payload and helium, N
+    cable_mass_deployed: np.ndarray  # kg
+    wind_speed: np.ndarray  # at the balloon, m/s
+    kinetic_energy: np.ndarray  # J
+    potential_energy: np.ndarray  # gravity + buoyancy potential, J
+    helium_vented_valve: np.ndarray  # kg so far
+    helium_vented_ducts: np.ndarray  # kg so far
+    substeps: np.ndarray  # RK4 sub-steps used in the last step
+    broken: np.ndarray  # tension >= strength at some hinge during the step
+    diverged: np.ndarray  # the integration failed; the state is frozen
+
+    @property
+    def altitude(self) -> np.ndarray:
+        """Altitude of the balloon's centre, m."""
+        return self.balloon_position[:, 1]
+
+    @property
+    def downrange(self) -> np.ndarray:
+        """Downrange distance of the balloon's centre from the winch, m."""
+        return self.balloon_position[:, 0]
+
+    @property
+    def tension_winch(self) -> np.ndarray:
+        """Cable tension at the winch, N."""
+        return self.tensions[:, 0]
+
+    @property
+    def tension_balloon(self) -> np.ndarray:
+        """Cable tension at the balloon end, N."""
+        return self.tensions[:, -1]
+
+    @property
+    def mechanical_energy(self) -> np.ndarray:
+        """Kinetic + gravitational + buoyancy potential energy, J."""
+        return self.kinetic_energy + self.potential_energy
+
+
+# Inverse of the density profile, for the buoyancy potential above full volume.
+_Z_TABLE = np.linspace(-1000.0, 60_000.0, 12_201)
+_NEG_LOG_RHO = -np.log(temperature_pressure_density(_Z_TABLE)[2])
+
+
+def _altitude_of_density(rho: np.ndarray) -> np.ndarray:
+    return np.interp(-np.log(rho), _NEG_LOG_RHO, _Z_TABLE)
+
+
+class Simulator:
+    """Steps B independent balloon-tether systems with RK4 (see the module docstring).
+
+    Args:
+        cfg: the system's configuration (shared by all B systems).
+        batch_size: number of systems B >= 1.
+    """
+
+    def __init__(self, cfg: SystemConfig, batch_size: int = 1) -> None:
+        check_int_range("batch_size", batch_size, 1)
+        self.cfg = cfg
+        self.batch_size = batch_size
+        self._wind_profiles: list[WindProfile] = []
+        self._grid = np.arange(0.0, _WIND_GRID_TOP + 0.5 * _WIND_GRID_DZ, _WIND_GRID_DZ)
+        nodes, area, cum = cfg.tether._table
+        b = cfg.balloon
+        self.params = chain.ChainParams(
+            n_links=cfg.n_links,
+            pitch=cfg.pitch_dof,
+            gravity=cfg.gravity,
+            cable_nodes=nodes,
+            cable_area=area,
+            cable_cum_mass=cum,
+            cable_density=cfg.tether.density_kg_m3,
+            cable_strength_per_area=cfg.tether.ultimate_stress_pa,
+            cd_normal=cfg.tether.normal_drag_coefficient,
+            cf_tangential=cfg.tether.tangential_drag_coefficient,
+            design_volume=b.design_volume_m3,
+            structural_mass=b.structural_mass_kg,
+            harness_length=b.harness_length_m,
+            harness_mass=0.0,
+            drag_coefficient=b.drag_coefficient,
+            smooth_sphere_drag=b.drag_model == "smooth_sphere",
+            added_mass_coefficient=b.added_mass_coefficient,
+            wind_dz=_WIND_GRID_DZ,
+            wind_tables=np.zeros((0, self._grid.size)),
+        )
+        self.register_wind(cfg.wind)
+
+    # ------------------------------------------------------------------ wind bank
+    def register_wind(self, profile: WindProfile) -> int:
+        """Add a wind profile to the bank (if new) and return its index for ``wind_index``."""
+        for i, known in enumerate(self._wind_profiles):
+            if known == profile:
+                return i
+        self._wind_profiles.append(profile)
+        row = profile.speed(self._grid)[None, :]
+        tables = np.concatenate((self.params.wind_tables, row), axis=0)
+        self.params = dataclasses.replace(self.params, wind_tables=tables)
+        return len(self._wind_profiles) - 1
+
+    def wind_profile(self, index: int) -> WindProfile:
+        """The profile registered at ``index``."""
+        return self._wind_profiles[index]
+
+    # ------------------------------------------------------------------ helpers
+    def _batch(self, name: str, value, dtype=float) -> np.ndarray:
+        arr = np.asarray(value, dtype=dtype)
+        if arr.ndim == 0:
+            arr = np.full(self.batch_size, arr, dtype=dtype)
+        if arr.shape != (self.batch_size,):
+            raise ValueError(
+                f"{name} must be a scalar or have shape ({self.batch_size},), got {arr.shape}"
+            )
+        return arr
+
+    def _evaluate(self, psi, psi_dot, length, rate, accel, helium, wind_index, gust, full=False):
+        gust_factor = self._gust_factor(gust)
+        return chain.evaluate(
+            self.params,
+            psi,
+            psi_dot,
+            length,
+            rate,
+            accel,
+            helium,
+            wind_index,
+            gust_factor,
+            full=full,
+        )
+
+    def _gust_factor(self, gust: np.ndarray) -> np.ndarray:
+        if self.cfg.gusts is None:
+            return np.ones_like(gust)
+        return np.maximum(1.0 + self.cfg.gusts.intensity * gust, 0.0)
+
+    # ------------------------------------------------------------------ equilibrium
+    def equilibrium(
+        self,
+        cable_length,
+        *,
+        wind_index=0,
+        helium_mass=None,
+        time=0.0,
+        tol: float = 1e-12,
+        max_iter: int = 500,
+    ) -> SimState:
+        """Static equilibrium of every system at the given deployed length(s) and wind.
+
+        Solves G(psi) = 0 (all rates zero) by the fixed-point iteration psi_j <- direction of
+        the force transmitted through segment j, then Newton steps. Helium above the capacity
+        at the balloon's altitude is vented through the ducts, as in the dynamics.
+
+        Args:
+            cable_length: deployed length(s) L, m, within [winch.min_length_m, drum capacity].
+            wind_index: wind-bank row(s) (see :meth:`register_wind`).
+            helium_mass: helium, kg (default: the configuration's).
+            time: the state's time stamp, s.
+
+        Raises:
+            ValueError: bad arguments, or the balloon cannot hold the cable up.
+        """
+        cfg = self.cfg
+        length = self._batch("cable_length", cable_length)
+        check_range("cable_length", length, cfg.winch.min_length_m, cfg.drum_capacity_m, unit="m")
+        he = self._batch(
+            "helium_mass", cfg.balloon.helium_mass_kg if helium_mass is None else helium_mass
+        )
+        check_range("helium_mass", he, 0.0, low_open=True, unit="kg")
+        widx = self._batch("wind_index", wind_index, dtype=np.intp)
+        if np.any((widx < 0) | (widx >= len(self._wind_profiles))):
+            raise ValueError(f"wind_index must be in [0, {len(self._wind_profiles) - 1}]")
+        bsz, k = self.batch_size, self.params.n_segments
+        psi = np.full((bsz, k), 0.5 * np.pi)
+        zero_b = np.zeros(bsz)
+        zero_k = np.zeros((bsz, k))
+        gust = zero_b
+
+        def transmitted(angles):
+            ev = self._evaluate(angles, zero_k, length, zero_b, zero_b, he, widx, gust)
+            return ev, ev.force_above
+
+        for _ in range(max_iter):
+            _ev, r = transmitted(psi)
+            # Keep iterates physical (upward force) while far from the solution; a converged
+            # solution with a non-positive vertical force is rejected below.
+            new = np.arctan2(np.maximum(r[..., 1], 1e-9 * np.abs(r[..., 0]) + 1e-30), r[..., 0])
+            delta = np.max(np.abs(new - psi))
+            psi = new
+            if delta < tol:
+                break
+        _ev, r = transmitted(psi)
+        if np.any(r[..., 1] <= 0.0):
+            bad = np.flatnonzero(np.any(r[..., 1] <= 0.0, axis=1))
+            raise ValueError(
+                "equilibrium: the balloon cannot hold the cable up at cable_length "
+                f"{length[bad]} m (net upward force through a link <= 0)"
+            )
+        # Newton polish on the generalized forces.
+        for _ in range(3):
+            ev = self._evaluate(psi, zero_k, length, zero_b, zero_b, he, widx, gust)
+            resid = ev.generalized_force
+            if np.max(np.abs(resid)) == 0.0:
+                break
+            jac = np.empty((bsz, k, k))
+            eps = 1e-7
+            for j in range(k):
+                dp = psi.copy()
+                dp[:, j] += eps
+                ev_j = self._evaluate(dp, zero_k, length, zero_b, zero_b, he, widx, gust)
+                jac[:, :, j] = (ev_j.generalized_force - resid) / eps
+            step = np.linalg.solve(jac, resid[..., None])[..., 0]
+            psi = psi - step
+            if np.max(np.abs(step)) < 1e-13:
+                break
+        ev = self._evaluate(psi, zero_k, length, zero_b, zero_b, he, widx, gust)
+        vented = he - ev.helium_held
+        return SimState(
+            psi=psi,
+            psi_dot=zero_k.copy(),
+            cable_length=length.copy(),
+            winch_rate=zero_b.copy(),
+            helium_mass=ev.helium_held.copy(),
+            time=self._batch("time", time).copy(),
+            gust=zero_b.copy(),
+            wind_index=widx.copy(),
+            helium_vented_valve=zero_b.copy(),
+            helium_vented_ducts=vented,
+            diverged=np.zeros(bsz, dtype=bool),
+        )
+
+    # ------------------------------------------------------------------ stepping
+    def substep_size(self, state: SimState, ev: chain.ChainEval | None = None) -> np.ndarray:
+        """The RK4 sub-step each system would take from ``state``, s (see the module doc)."""
+        cfg = self.cfg
+        if ev is None:
+            zero = np.zeros(state.batch_size)
+            ev = self._evaluate(
+                state.psi,
+                state.psi_dot,
+                state.cable_length,
+                state.winch_rate,
+                zero,
+                state.helium_mass,
+                state.wind_index,
+                state.gust,
+            )
+        link = state.cable_length / cfg.n_links
+        h_wave = cfg.courant * link / cfg.tether.wave_speed_bound_mps
+        h_drag = cfg.drag_step_factor / np.maximum(ev.drag_rate, 1e-12)
+        return np.minimum(np.minimum(h_wave, h_drag), cfg.max_substep_s)
+
+    def step(
+        self,
+        state: SimState,
+        winch_rate,
+        vent_rate=0.0,
+        dt: float = 10.0,
+        *,
+        rng: np.random.Generator | Sequence[np.random.Generator] | None = None,
+        substep: float | None = None,
+    ) -> tuple[SimState, Diagnostics]:
+        """Advance every system by ``dt`` seconds under the given commands.
+
+        Args:
+            state: the systems' state (batch size B).
+            winch_rate: commanded winch rate(s), m/s, positive pays out; limited to the winch's
+                rate, acceleration and drum limits (the applied rate is reported).
+            vent_rate: commanded helium vent rate(s), kg/s; limited to [0, max_vent_rate_kg_s]
+                and to the helium left.
+            dt: the control interval, s (> 0).
+            rng: generator(s) for the gust model, one per system (required with gusts).
+            substep: force this RK4 sub-step (s) instead of the automatic choice (for tests).
+
+        Returns:
+            (new state, diagnostics at the new state). A system whose integration fails (a
+            non-finite value or a runaway rate) keeps its previous state and is flagged
+            ``diverged``; nothing NaN is ever returned.
+        """
+        cfg = self.cfg
+        if state.batch_size != self.batch_size:
+            raise ValueError(
+                f"state has batch size {state.batch_size}, simulator {self.batch_size}"
+            )
+        cmd = self._batch("winch_rate", winch_rate)
+        vent = self._batch("vent_rate", vent_rate)
+        if not np.all(np.isfinite(cmd)):
+            raise ValueError(f"winch_rate must be finite (m/s), got {winch_rate!r}")
+        if not np.all(np.isfinite(vent)):
+            raise ValueError(f"vent_rate must be finite (kg/s), got {vent_rate!r}")
+        check_range("dt", dt, 0.0, 3600.0, low_open=True, unit="s")
+        if substep is not None:
+            check_range("substep", substep, 0.0, dt, low_open=True, unit="s")
+
+        w = cfg.winch
+        cmd = np.clip(cmd, -w.max_reel_in_rate_mps, w.max_payout_rate_mps)
+        vent = np.clip(vent, 0.0, cfg.balloon.max_vent_rate_kg_s)
+
+        gust = state.gust
+        if cfg.gusts is not None:
+            if rng is None:
+                raise ValueError("step: rng is required when gusts are enabled")
+            gens = [rng] if isinstance(rng, np.random.Generator) else list(rng)
+            if len(gens) != self.batch_size:
+                raise ValueError(f"rng must hold {self.batch_size} generators, got {len(gens)}")
+            gust = np.array([cfg.gusts.step(gust[i : i + 1], dt, g)[0] for i, g in enumerate(gens)])
+
+        alive = ~state.diverged
+        psi = state.psi.copy()
+        psi_dot = state.psi_dot.copy()
+        length = state.cable_length.copy()
+        rate = state.winch_rate.copy()
+        helium = state.helium_mass.copy()
+        vented_valve = state.helium_vented_valve.copy()
+        vented_ducts = state.helium_vented_ducts.copy()
+        zero = np.zeros(self.batch_size)
+
+        ev0 = self._evaluate(psi, psi_dot, length, rate, zero, helium, state.wind_index, gust)
+        if substep is None:
+            h_auto = self.substep_size(state, ev0)
+            h_auto = np.where(np.isfinite(h_auto) & (h_auto > 0), h_auto, cfg.max_substep_s)
+            n_sub = np.maximum(np.ceil(dt / h_auto - 1e-9), 1).astype(np.int64)
+        else:
+            n_sub = np.full(self.batch_size, max(1, round(dt / substep)), dtype=np.int64)
+        n_sub = np.where(alive, n_sub, 0)
+        h = dt / np.maximum(n_sub, 1)
+        peak = np.zeros(self.batch_size)
+        vent_applied = np.zeros(self.batch_size)
+        accel = np.zeros(self.batch_size)
+        failed = np.zeros(self.batch_size, dtype=bool)
+        k = self.params.n_segments
+        strength_per_area = self.params.cable_strength_per_area
+
+        for j in range(int(n_sub.max(initial=0))):
+            act = np.flatnonzero((n_sub > j) & ~failed)
+            if act.size == 0:
+                break
+            ha = h[act]
+            la, ra = length[act], rate[act]
+            # Winch: braking curves keep L inside [min, capacity]; then the acceleration limit.
+            a_max = w.max_acceleration_mps2
+            lo = -np.sqrt(2.0 * a_max * np.maximum(la - w.min_length_m, 0.0))
+            hi = np.sqrt(2.0 * a_max * np.maximum(cfg.drum_capacity_m - la, 0.0))
+            target = np.clip(cmd[act], lo, hi)
+            acc = np.clip((target - ra) / ha, -a_max, a_max)
+            # Valve: no more than the helium left.
+            va = np.minimum(vent[act], helium[act] / ha)
+            widx, ga = state.wind_index[act], gust[act]
+            y0 = np.concatenate((psi[act], psi_dot[act], np.stack((la, ra, helium[act]), 1)), 1)
+
+            def deriv(y, acc=acc, va=va, widx=widx, ga=ga):
+                ev = self._evaluate(
+                    y[:, :k], y[:, k : 2 * k], y[:, -3], y[:, -2], acc, y[:, -1], widx, ga
+                )
+                return np.concatenate(
+                    (y[:, k : 2 * k], ev.psi_ddot, np.stack((y[:, -2], acc, -va), 1)), 1
+                )
+
+            # The first stage doubles as the tension check at the start of the sub-step.
+            ev1 = self._evaluate(
+                psi[act], psi_dot[act], la, ra, acc, helium[act], widx, ga, full=True
+            )
+            ratio = np.linalg.norm(ev1.tension_vec, axis=-1) / (strength_per_area * ev1.hinge_area)
+            peak[act] = np.maximum(peak[act], ratio.max(axis=1))
+            k1 = np.concatenate((psi_dot[act], ev1.psi_ddot, np.stack((ra, acc, -va), 1)), 1)
+            y1 = integrate.rk4_step(deriv, y0, ha, k1)
+            ok = np.all(np.isfinite(y1), axis=1) & np.all(np.abs(y1[:, k : 2 * k]) < 100.0, axis=1)
+            failed[act[~ok]] = True
+            act_ok, y1, ha, va = act[ok], y1[ok], ha[ok], va[ok]
+            psi[act_ok] = y1[:, :k]
+            psi_dot[act_ok] = y1[:, k : 2 * k]
+            length[act_ok] = np.clip(y1[:, -3], w.min_length_m, cfg.drum_capacity_m)
+            rate[act_ok] = y1[:, -2]
+            helium[act_ok] = np.maximum(y1[:, -1], 0.0)
+            vented_valve[act_ok] += va * ha
+            vent_applied[act_ok] += va * ha
+            accel[act_ok] = acc[ok]
+
+        time = state.time + np.where(alive & ~failed, dt, 0.0)
+        # Duct venting at full volume (irreversible).
+        ev_end = self._evaluate(psi, psi_dot, length, rate, accel, helium, state.wind_index, gust)
+        excess = np.maximum(helium - ev_end.helium_held, 0.0)
+        helium = helium - excess
+        vented_ducts = vented_ducts + excess
+
+        new_state = SimState(
+            psi=psi,
+            psi_dot=psi_dot,
+            cable_length=length,
+            winch_rate=rate,
+            helium_mass=helium,
+            time=time,
+            gust=gust,
+            wind_index=state.wind_index.copy(),
+            helium_vented_valve=vented_valve,
+            helium_vented_ducts=vented_ducts,
+            diverged=state.diverged | failed,
+        )
+        if np.any(failed):
+            # Restore the last good state of the failed systems (their fields were not written
+            # after the failing sub-step, but earlier sub-steps were): revert them whole.
+            new_state = new_state.merge(failed, state.select(failed))
+            new_state = dataclasses.replace(new_state, diverged=state.diverged | failed)
+        diag = self.diagnostics(
+            new_state,
+            accel=np.where(failed, 0.0, accel),
+            vent_rate=vent_applied / dt,
+            substeps=n_sub,
+            peak_ratio=peak,
+        )
+        return new_state, diag
+
+    # ------------------------------------------------------------------ diagnostics
+    def diagnostics(
+        self,
+        state: SimState,
+        *,
+        accel=None,
+        vent_rate=None,
+        substeps=None,
+        peak_ratio=None,
+    ) -> Diagnostics:
+        """Diagnostics of a state (winch acceleration ``accel`` m/s^2, default 0)."""
+        cfg = self.cfg
+        bsz = state.batch_size
+        zero = np.zeros(bsz)
+        accel = zero if accel is None else accel
+        ev = self._evaluate(
+            state.psi,
+            state.psi_dot,
+            state.cable_length,
+            state.winch_rate,
+            accel,
+            state.helium_mass,
+            state.wind_index,
+            state.gust,
+            full=True,
+        )
+        n = cfg.n_links
+        tensions = np.linalg.norm(ev.tension_vec, axis=-1)
+        strengths = self.params.cable_strength_per_area * ev.hinge_area
+        ratio = tensions / strengths
+        ratio_max = ratio.max(axis=1)
+        peak = ratio_max if peak_ratio is None else np.maximum(peak_ratio, ratio_max)
+        g = cfg.gravity
+        he = ev.helium_held
+        weight = (cfg.balloon.structural_mass_kg + he) * g
+        # Buoyancy potential -g * integral of rho V dz (rho V constant below full volume).
+        m_disp = he * R_HELIUM / R_AIR
+        z_q = ev.balloon_pos[:, 1]
+        z_full = _altitude_of_density(m_disp / cfg.balloon.design_volume_m3)
+        below = z_q <= z_full
+        _t, p_q, _r = temperature_pressure_density(z_q)
+        _t, p_f, _r = temperature_pressure_density(z_full)
+        u_buoy = np.where(
+            below,
+            -g * m_disp * z_q,
+            -g * m_disp * z_full - cfg.balloon.design_volume_m3 * (p_f - p_q) * (g / G0),
+        )
+        pitch = state.psi[:, n] - 0.5 * np.pi if cfg.pitch_dof else zero
+        return Diagnostics(
+            time=state.time.copy(),
+            balloon_position=ev.balloon_pos,
+            balloon_velocity=ev.balloon_vel,
+            cable_length=state.cable_length.copy(),
+            winch_rate=state.winch_rate.copy(),
+            vent_rate=zero if vent_rate is None else vent_rate,
+            link_angles=state.psi[:, :n].copy(),
+            link_rates=state.psi_dot[:, :n].copy(),
+            pitch=pitch,
+            hinge_positions=ev.hinge,
+            hinge_forces=ev.tension_vec,
+            tensions=tensions,
+            strengths=strengths,
+            tension_ratio_max=ratio_max,
+            tension_ratio_peak=peak,
+            balloon_force_on_cable=-ev.tension_vec[:, -1],
+            dynamic_pressure=ev.q_balloon,
+            helium_mass=state.helium_mass.copy(),
+            gas_volume=ev.volume,
+            gross_lift=ev.buoyancy,
+            net_lift=ev.buoyancy - weight,
+            cable_mass_deployed=ev.link_mass.sum(axis=1),
+            wind_speed=ev.wind_balloon,
+            kinetic_energy=ev.kinetic_energy,
+            potential_energy=ev.potential_energy_grav + u_buoy,
+            helium_vented_valve=state.helium_vented_valve.copy(),
+            helium_vented_ducts=state.helium_vented_ducts.copy(),
+            substeps=np.zeros(bsz, dtype=np.int64) if substeps is None else substeps,
+            broken=peak >= 1.0,
+            diverged=state.diverged.copy(),
+        )
