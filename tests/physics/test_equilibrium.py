@@ -1,0 +1,483 @@
+"""Static equilibrium of the N-link balloon-tether chain against independent references.
+
+Every reference here is computed in the test from the model's stated physics, not from the
+package's kernel: the external forces are rebuilt from the geometry the simulator returns, and
+the continuous cable is integrated by a small RK4 solver written below (tension T, angle phi
+above the horizontal, x downwind, z up; the cable at rest in a horizontal wind V(z)):
+
+    dT/ds = w sin(phi) - D_t,   T dphi/ds = D_n + w cos(phi),   dx/ds = cos(phi),
+    dz/ds = sin(phi)            (s from the winch upward)
+
+with w = m'(s) g, D_n = 0.5 rho Cd_n d V^2 sin^2(phi) and D_t = 0.5 rho C_f pi d |V cos phi|
+V cos phi. It is integrated from the balloon end down, starting from the balloon's force
+(T cos phi = drag, T sin phi = net lift), and the top altitude is root-found so that the cable
+ends at the ground. The solver itself is validated against the closed-form weightless cable.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from tether_gym.physics import Simulator, SystemConfig, WindProfile, atmosphere
+from tether_gym.physics.atmosphere import R_AIR
+from tether_gym.physics.balloon import R_HELIUM
+
+# ---------------------------------------------------------------------------------------------
+# Configurations
+# ---------------------------------------------------------------------------------------------
+
+
+def _config(n_links: int, wind: WindProfile | None = None, cf: float | None = 0.0) -> SystemConfig:
+    """The paper's system (designed tether, Summer I 75 wind) with N links, another wind, and
+    the cable's tangential drag coefficient set to ``cf`` (None: keep the default)."""
+    cfg = SystemConfig.paper(wind_percentile=75, n_links=n_links)
+    if wind is not None:
+        cfg = dataclasses.replace(cfg, wind=wind)
+    if cf is not None:
+        cfg = dataclasses.replace(
+            cfg, tether=dataclasses.replace(cfg.tether, tangential_drag_coefficient=cf)
+        )
+    return cfg
+
+
+def _solve(cfg: SystemConfig, length: float):
+    sim = Simulator(cfg, batch_size=1)
+    state = sim.equilibrium(cable_length=length)
+    return state, sim.diagnostics(state)
+
+
+def _balloon_forces(cfg: SystemConfig, z: float, helium: float) -> tuple[float, float, float]:
+    """(drag, buoyancy, weight) in N of the balloon at rest with its centre at altitude z."""
+    air = atmosphere(z)
+    t, p, rho = float(air.temperature), float(air.pressure), float(air.density)
+    b = cfg.balloon
+    held = min(helium, p * b.design_volume_m3 / (R_HELIUM * t))
+    vol = min(helium * R_HELIUM * t / p, b.design_volume_m3)
+    radius = (3.0 * vol / (4.0 * math.pi)) ** (1.0 / 3.0)
+    v = float(cfg.wind.speed(z))
+    drag = 0.5 * rho * b.drag_coefficient * math.pi * radius**2 * v * v
+    buoyancy = rho * cfg.gravity * vol
+    weight = (b.structural_mass_kg + held) * cfg.gravity
+    return drag, buoyancy, weight
+
+
+# ---------------------------------------------------------------------------------------------
+# 1. Force and moment balance of the whole system
+# ---------------------------------------------------------------------------------------------
+
+
+def _external_forces(cfg: SystemConfig, length: float, diag) -> tuple[np.ndarray, np.ndarray]:
+    """External forces (K, 2) and their points of application (K, 2): N link weights, N link
+    normal drags (at the link centres), and the balloon's buoyancy, weight and drag."""
+    n = cfg.n_links
+    tether = cfg.tether
+    hinges = diag.hinge_positions[0]  # (N+1, 2), winch first
+    forces, points = [], []
+    for i in range(n):  # link i+1 from the winch spans s in [L(N-i-1)/N, L(N-i)/N]
+        s_lo, s_hi = length * (n - i - 1) / n, length * (n - i) / n
+        a, b = hinges[i], hinges[i + 1]
+        seg = b - a
+        link = float(np.hypot(*seg))
+        assert link == pytest.approx(length / n, rel=1e-9), (
+            f"link {i + 1}: hinge distance {link} m != L/N = {length / n} m"
+        )
+        u = seg / link
+        centre = 0.5 * (a + b)
+        mass = float(tether.cumulative_mass(s_hi) - tether.cumulative_mass(s_lo))
+        forces.append(np.array([0.0, -mass * cfg.gravity]))
+        points.append(centre)
+        zc = float(centre[1])
+        rho = float(atmosphere(zc).density)
+        wind = np.array([float(cfg.wind.speed(zc)), 0.0])  # relative air velocity (cable at rest)
+        u_n = wind - (wind @ u) * u
+        d = float(tether.diameter(0.5 * (s_lo + s_hi)))
+        cd_n = tether.normal_drag_coefficient
+        forces.append(0.5 * rho * cd_n * d * link * float(np.hypot(*u_n)) * u_n)
+        points.append(centre)
+    zb = float(diag.balloon_position[0, 1])
+    drag, buoyancy, weight = _balloon_forces(cfg, zb, cfg.balloon.helium_mass_kg)
+    for f in ((drag, 0.0), (0.0, buoyancy), (0.0, -weight)):
+        forces.append(np.array(f))
+        points.append(diag.balloon_position[0])
+    return np.array(forces), np.array(points)
+
+
+@pytest.mark.parametrize("n_links", [3, 10])
+@pytest.mark.parametrize(
+    ("wind_name", "length"), [("summer_i_75", 20_000.0), ("uniform_20", 5_000.0)]
+)
+def test_force_and_moment_balance(wind_name: str, length: float, n_links: int) -> None:
+    wind = WindProfile.summer_i(75) if wind_name == "summer_i_75" else WindProfile.uniform(20.0)
+    cfg = _config(n_links, wind)
+    _state, d = _solve(cfg, length)
+    forces, points = _external_forces(cfg, length, d)
+    winch = d.hinge_forces[0, 0]  # force of the winch on the bottom of the cable
+    t_winch = float(d.tensions[0, 0])
+    assert t_winch == pytest.approx(float(np.hypot(*winch)), rel=1e-12)
+
+    resid = forces.sum(axis=0) + winch
+    rel = float(np.hypot(*resid)) / t_winch
+    assert rel < 1e-3, (
+        f"{wind_name}, L={length:.0f} m, N={n_links}: external forces {forces.sum(axis=0)} N "
+        f"+ winch reaction {winch} N = {resid} N, |.|/T_winch = {rel:.3e} (T_winch "
+        f"{t_winch:.1f} N)"
+    )
+    # The winch's reaction is the opposite of the total external load.
+    assert winch[1] < 0.0 and winch[0] < 0.0, f"winch pulls down and upwind, got {winch} N"
+
+    # Moments about the winch (the reaction acts there and has none).
+    moment = float(np.sum(points[:, 0] * forces[:, 1] - points[:, 1] * forces[:, 0]))
+    scale = t_winch * length
+    assert abs(moment) / scale < 1e-3, (
+        f"{wind_name}, L={length:.0f} m, N={n_links}: moment of the external forces about the "
+        f"winch {moment:.4e} N m, relative to T_winch*L = {abs(moment) / scale:.3e}"
+    )
+
+    # The top hinge force is the balloon's force balance (the balloon is at rest).
+    f_balloon = forces[-3:].sum(axis=0)
+    top = d.hinge_forces[0, -1]
+    err = float(np.hypot(*(top + f_balloon))) / float(np.hypot(*f_balloon))
+    assert err < 1e-3, (
+        f"{wind_name}, L={length:.0f} m, N={n_links}: top hinge force {top} N != -(balloon "
+        f"forces) {-f_balloon} N (relative error {err:.3e})"
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Independent continuous-cable reference
+# ---------------------------------------------------------------------------------------------
+
+_Z_LO, _Z_HI, _DZ = -2000.0, 45_000.0, 1.0
+
+
+@dataclass
+class _Medium:
+    """Air density and wind speed on a uniform altitude grid (linear interpolation, clipped)."""
+
+    rho: list[float]
+    wind: list[float]
+
+    @classmethod
+    def of(cls, wind: WindProfile) -> _Medium:
+        z = np.arange(_Z_LO, _Z_HI + 0.5 * _DZ, _DZ)
+        return cls(atmosphere(z).density.tolist(), wind.speed(z).tolist())
+
+    @classmethod
+    def constant(cls, rho: float, wind: float) -> _Medium:
+        n = round((_Z_HI - _Z_LO) / _DZ) + 1
+        return cls([rho] * n, [wind] * n)
+
+    def at(self, z: float) -> tuple[float, float]:
+        f = (z - _Z_LO) / _DZ
+        f = min(max(f, 0.0), len(self.rho) - 1.000001)
+        i = int(f)
+        f -= i
+        r0, w0 = self.rho[i], self.wind[i]
+        return r0 + f * (self.rho[i + 1] - r0), w0 + f * (self.wind[i + 1] - w0)
+
+
+@dataclass
+class _Profile:
+    """A continuous static cable from the balloon end (index 0) to the bottom."""
+
+    s: np.ndarray  # arc length from the balloon end, m
+    tension: np.ndarray
+    phi: np.ndarray
+    x: np.ndarray  # relative to the top of the cable
+    z: np.ndarray
+
+
+class _CableRef:
+    """RK4 (fixed step) on the static cable equations, from the balloon end downward.
+
+    The cable's weight per length w and diameter d are sampled at every RK4 stage point
+    (s = j h / 2) up front, so the integration itself is plain float arithmetic.
+    """
+
+    def __init__(self, length, weight_per_length, diameter, cd_n, cf, medium, step=2.0):
+        self.length = float(length)
+        self.n = max(1, math.ceil(self.length / step - 1e-9))
+        self.h = self.length / self.n
+        s_half = np.linspace(0.0, self.length, 2 * self.n + 1)
+        self.w = np.broadcast_to(weight_per_length(s_half), s_half.shape).astype(float).tolist()
+        self.d = np.broadcast_to(diameter(s_half), s_half.shape).astype(float).tolist()
+        self.cd_n, self.cf, self.medium = float(cd_n), float(cf), medium
+
+    @classmethod
+    def of(cls, cfg: SystemConfig, length: float, step: float = 2.0) -> _CableRef:
+        tether = cfg.tether
+        return cls(
+            length,
+            lambda s: tether.mass_per_length(s) * cfg.gravity,
+            tether.diameter,
+            tether.normal_drag_coefficient,
+            tether.tangential_drag_coefficient,
+            _Medium.of(cfg.wind),
+            step,
+        )
+
+    def _rhs(self, j: int, tension: float, phi: float, z: float):
+        """d/ds (T, phi, x, z) with s increasing downward, at stage point j (s = j h / 2)."""
+        w, d = self.w[j], self.d[j]
+        rho, v = self.medium.at(z)
+        sn, cs = math.sin(phi), math.cos(phi)
+        un, ut = v * sn, v * cs
+        dn = 0.5 * rho * self.cd_n * d * abs(un) * un
+        dt = 0.5 * rho * self.cf * math.pi * d * abs(ut) * ut
+        return -(w * sn - dt), -(dn + w * cs) / tension, -cs, -sn
+
+    def integrate(self, tension: float, phi: float, z_top: float, record: bool = False):
+        """Integrate from the top (x = 0, z = z_top). Returns the bottom (T, phi, x, z), or None
+        if the cable loses its tension or turns horizontal; with ``record`` a _Profile."""
+        h, rhs = self.h, self._rhs
+        y = (tension, phi, 0.0, z_top)
+        rows = [y] if record else None
+        for k in range(self.n):
+            j = 2 * k
+            t0, p0, x0, z0 = y
+            a = rhs(j, t0, p0, z0)
+            b = rhs(j + 1, t0 + 0.5 * h * a[0], p0 + 0.5 * h * a[1], z0 + 0.5 * h * a[3])
+            c = rhs(j + 1, t0 + 0.5 * h * b[0], p0 + 0.5 * h * b[1], z0 + 0.5 * h * b[3])
+            e = rhs(j + 2, t0 + h * c[0], p0 + h * c[1], z0 + h * c[3])
+            y = tuple(
+                y[m] + h / 6.0 * (a[m] + 2.0 * b[m] + 2.0 * c[m] + e[m]) for m in range(4)
+            )
+            if not (y[0] > 0.0 and 0.0 < y[1] < math.pi):
+                return None
+            if record:
+                rows.append(y)
+        if not record:
+            return y
+        arr = np.array(rows)
+        s = np.linspace(0.0, self.length, self.n + 1)
+        return _Profile(s, arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3])
+
+
+def _root(f, a: float, b: float, xtol: float = 1e-7, maxiter: int = 200) -> float:
+    """Bracketed root of f on [a, b] by the Illinois (modified regula falsi) method."""
+    fa, fb = f(a), f(b)
+    assert fa < 0.0 < fb, f"root not bracketed: f({a}) = {fa}, f({b}) = {fb}"
+    side, c_old = 0, None
+    for _ in range(maxiter):
+        c = (a * fb - b * fa) / (fb - fa)
+        fc = f(c)
+        if fc == 0.0 or (c_old is not None and abs(c - c_old) < xtol):
+            return c
+        c_old = c
+        if fc < 0.0:
+            a, fa = c, fc
+            if side == -1:
+                fb *= 0.5
+            side = -1
+        else:
+            b, fb = c, fc
+            if side == 1:
+                fa *= 0.5
+            side = 1
+    raise AssertionError(f"root finding did not converge in [{a}, {b}]")
+
+
+@dataclass
+class _Continuous:
+    z_top: float  # altitude of the top of the cable, m
+    balloon: np.ndarray  # (x, z) of the balloon's centre relative to the winch, m
+    profile: _Profile
+
+
+def _continuous_equilibrium(
+    cfg: SystemConfig, length: float, z_guess: float, step: float = 2.0
+) -> _Continuous:
+    """Continuous cable of the given length whose bottom is at z = 0 (the winch)."""
+    ref = _CableRef.of(cfg, length, step)
+    harness = cfg.balloon.harness_length_m
+
+    def top_state(z_top: float):
+        drag, buoyancy, weight = _balloon_forces(cfg, z_top + harness, cfg.balloon.helium_mass_kg)
+        lift = buoyancy - weight
+        return math.hypot(drag, lift), math.atan2(lift, drag)
+
+    def miss(z_top: float) -> float:
+        tension, phi = top_state(z_top)
+        if tension <= 0.0 or not 0.0 < phi < math.pi:
+            return -length
+        end = ref.integrate(tension, phi, z_top)
+        return -length if end is None else end[3]  # a collapsed cable counts as too low
+
+    lo = max(z_guess - 0.15 * length, 0.0)
+    hi = min(z_guess + 0.15 * length, length - 1e-6)
+    z_top = _root(miss, lo, hi)
+    prof = ref.integrate(*top_state(z_top), z_top, record=True)
+    assert prof is not None
+    balloon = np.array([prof.x[0] - prof.x[-1], z_top + harness])
+    return _Continuous(z_top, balloon, prof)
+
+
+# ---------------------------------------------------------------------------------------------
+# 2. The reference solver against the weightless closed form; the N-link chain converging
+# ---------------------------------------------------------------------------------------------
+
+
+def test_reference_solver_matches_weightless_closed_form() -> None:
+    rho, v, d, cd_n = 0.2, 25.0, 0.02, 1.1
+    length, tension, phi_top = 20_000.0, 6.0e4, math.radians(70.0)
+    k = 0.5 * rho * cd_n * d * v * v
+    ref = _CableRef(
+        length,
+        lambda s: np.zeros_like(s),
+        lambda s: np.full_like(s, d),
+        cd_n,
+        0.0,
+        _Medium.constant(rho, v),
+    )
+    z_top = 15_000.0
+    prof = ref.integrate(tension, phi_top, z_top, record=True)
+    assert prof is not None
+    # s_up = L - s is measured upward from the bottom, where cot(phi) = u0.
+    u_top = 1.0 / math.tan(phi_top)
+    u0 = u_top + (k / tension) * length
+    s_up = length - prof.s
+    u = u0 - (k / tension) * s_up
+    z_an = (tension / k) * (math.asinh(u0) - np.arcsinh(u))
+    x_an = (tension / k) * (math.sqrt(1.0 + u0 * u0) - np.sqrt(1.0 + u * u))
+    # The solver's origin is the top; the closed form's is the bottom.
+    z_num = prof.z - prof.z[-1]
+    x_num = prof.x - prof.x[-1]
+    span = float(np.hypot(x_an[0], z_an[0]))
+    errs = {
+        "T": float(np.max(np.abs(prof.tension / tension - 1.0))),
+        "cot(phi)": float(np.max(np.abs(1.0 / np.tan(prof.phi) - u)) / max(abs(u0), 1.0)),
+        "z": float(np.max(np.abs(z_num - z_an))) / span,
+        "x": float(np.max(np.abs(x_num - x_an))) / span,
+    }
+    assert all(e < 1e-6 for e in errs.values()), f"relative errors vs closed form: {errs}"
+    # The closed form's top height must match the integration's own drop.
+    assert (prof.z[0] - prof.z[-1]) == pytest.approx(z_an[0], rel=1e-6)
+
+
+_N_VALUES = (3, 5, 10, 20)
+_CONVERGENCE_CASES = {
+    "summer_i_75_L20km": (None, 20_000.0),
+    "uniform_25_L10km": (WindProfile.uniform(25.0), 10_000.0),
+}
+
+
+@pytest.mark.parametrize("case", list(_CONVERGENCE_CASES))
+def test_chain_converges_to_continuous_cable(case: str) -> None:
+    wind, length = _CONVERGENCE_CASES[case]
+    nlink = {}
+    for n in _N_VALUES:
+        _state, d = _solve(_config(n, wind), length)
+        nlink[n] = d.balloon_position[0].copy()
+    cfg = _config(20, wind)
+    cont = _continuous_equilibrium(cfg, length, nlink[20][1] - cfg.balloon.harness_length_m)
+    ref = cont.balloon
+    errors = {n: float(np.hypot(*(nlink[n] - ref)) / np.hypot(*ref)) for n in _N_VALUES}
+    lines = [
+        f"{case}: continuous balloon (x, z) = ({ref[0]:.2f}, {ref[1]:.2f}) m",
+        "   N      x [m]      z [m]   |dr|/|r|",
+        *(
+            f"{n:4d} {nlink[n][0]:10.2f} {nlink[n][1]:10.2f}   {errors[n]:.3e}"
+            for n in _N_VALUES
+        ),
+    ]
+    table = "\n".join(lines)
+    print("\n" + table)
+    assert errors[20] < 1e-2, f"N = 20 error {errors[20]:.3e} >= 1 %\n{table}"
+    for n0, n1 in zip(_N_VALUES[:-1], _N_VALUES[1:], strict=True):
+        # Non-increasing, with slack only where both errors are already tiny.
+        assert errors[n1] <= errors[n0] * 1.02 + 2e-5, (
+            f"error grows from N = {n0} ({errors[n0]:.3e}) to N = {n1} ({errors[n1]:.3e})\n"
+            f"{table}"
+        )
+
+
+# ---------------------------------------------------------------------------------------------
+# 3. The designed tether at its design condition
+# ---------------------------------------------------------------------------------------------
+
+
+def test_designed_tether_at_design_condition() -> None:
+    cfg = SystemConfig.paper()  # the designed tether, C_f = 0.01 included in the reference
+    tether = cfg.tether
+    length = tether.length_m
+    target = cfg.float_altitude_m - cfg.balloon.harness_length_m
+    cont = _continuous_equilibrium(cfg, length, target)
+    assert cont.z_top == pytest.approx(target, rel=5e-3), (
+        f"continuous top altitude {cont.z_top:.2f} m vs design {target:.2f} m"
+    )
+    s = np.linspace(0.0, length, 50)
+    t_ref = np.interp(s, cont.profile.s, cont.profile.tension)
+    fs = tether.strength(s) / t_ref
+    worst = int(np.argmax(np.abs(fs - 2.0)))
+    assert np.all(np.abs(fs / 2.0 - 1.0) < 5e-3), (
+        f"strength / static tension: min {fs.min():.5f}, max {fs.max():.5f}; worst "
+        f"{fs[worst]:.5f} at s = {s[worst]:.0f} m from the balloon (top at {cont.z_top:.2f} m)"
+    )
+
+    _state, d = _solve(dataclasses.replace(cfg, n_links=20), length)
+    ratio = d.tensions[0] / d.strengths[0]
+    assert np.all(np.abs(ratio - 0.5) < 0.01), (
+        f"N = 20 tension/strength at the hinges (winch first): {np.round(ratio, 5).tolist()}"
+    )
+    print(
+        f"\ndesigned tether: continuous top {cont.z_top:.2f} m (design {target:.2f} m); "
+        f"strength/T in [{fs.min():.5f}, {fs.max():.5f}]; N=20 T/S in "
+        f"[{ratio.min():.5f}, {ratio.max():.5f}], balloon at {d.balloon_position[0]} m"
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# 4. Gas volume: inverse density ratio below full volume, capped above
+# ---------------------------------------------------------------------------------------------
+
+
+def test_volume_ratio_is_inverse_density_ratio_below_full() -> None:
+    cfg = _config(10, cf=None)
+    lengths = np.array([1_000.0, 5_000.0, 10_000.0, 20_000.0])
+    sim = Simulator(cfg, batch_size=lengths.size)
+    state = sim.equilibrium(cable_length=lengths)
+    d = sim.diagnostics(state)
+    z = d.balloon_position[:, 1]
+    rho = atmosphere(z).density
+    assert np.all(d.gas_volume < cfg.balloon.design_volume_m3), (
+        f"balloon not below full volume: {d.gas_volume} m^3 at z = {z} m"
+    )
+    np.testing.assert_array_equal(state.helium_vented_ducts, 0.0)
+    assert np.all(np.diff(z) > 0), f"altitudes should rise with the length: {z}"
+    displaced = d.gas_volume * rho
+    expected = cfg.balloon.helium_mass_kg * R_HELIUM / R_AIR
+    rel = np.abs(displaced / expected - 1.0)
+    assert np.all(rel < 1e-9), (
+        f"rho V = {displaced} kg at z = {z} m, expected {expected} kg (rel err {rel})"
+    )
+    # V(z)/V(z0) = rho(z0)/rho(z).
+    ratio = (d.gas_volume / d.gas_volume[0]) / (rho[0] / rho)
+    assert np.all(np.abs(ratio - 1.0) < 1e-9), f"V ratio / inverse density ratio: {ratio}"
+
+
+def test_volume_capped_and_ducts_vent_above_full() -> None:
+    cfg = SystemConfig.paper(helium_ratio=1.5, n_links=10)
+    length = cfg.tether.length_m
+    sim = Simulator(cfg, batch_size=1)
+    state = sim.equilibrium(cable_length=length)
+    d = sim.diagnostics(state)
+    z = float(d.balloon_position[0, 1])
+    assert z > 27_000.0, f"balloon at {z:.0f} m, expected above full-volume altitude ~27 km"
+    vd = cfg.balloon.design_volume_m3
+    assert float(d.gas_volume[0]) == pytest.approx(vd, rel=1e-12), (
+        f"gas volume {float(d.gas_volume[0]):.1f} m^3 vs design {vd:.1f} m^3 at {z:.0f} m"
+    )
+    vented = float(state.helium_vented_ducts[0])
+    assert vented > 0.0, f"helium_vented_ducts = {vented} kg at {z:.0f} m"
+    air = atmosphere(z)
+    cap = float(air.pressure) * vd / (R_HELIUM * float(air.temperature))
+    held = float(state.helium_mass[0])
+    assert held == pytest.approx(cap, rel=1e-12), f"helium held {held} kg vs capacity {cap} kg"
+    assert held + vented == pytest.approx(cfg.balloon.helium_mass_kg, rel=1e-12), (
+        f"held {held} + vented {vented} != initial {cfg.balloon.helium_mass_kg} kg"
+    )
