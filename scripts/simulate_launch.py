@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     t0 = time.perf_counter()
-    cfg, rows = run_launch(args.percentile, args.rate, args.links, args.start_length, args.dt)
+    _cfg, rows = run_launch(args.percentile, args.rate, args.links, args.start_length, args.dt)
     wall = time.perf_counter() - t0
 
     t = np.array([d.time[0] for d in rows])

@@ -409,14 +409,13 @@ class Simulator:
         return self._wind_profiles[index]
 
     # ------------------------------------------------------------------ helpers
-    def _batch(self, name: str, value, dtype=float) -> np.ndarray:
+    def _batch(self, name: str, value, dtype=float, size: int | None = None) -> np.ndarray:
+        size = self.batch_size if size is None else size
         arr = np.asarray(value, dtype=dtype)
         if arr.ndim == 0:
-            arr = np.full(self.batch_size, arr, dtype=dtype)
-        if arr.shape != (self.batch_size,):
-            raise ValueError(
-                f"{name} must be a scalar or have shape ({self.batch_size},), got {arr.shape}"
-            )
+            arr = np.full(size, arr, dtype=dtype)
+        if arr.shape != (size,):
+            raise ValueError(f"{name} must be a scalar or have shape ({size},), got {arr.shape}")
         return arr
 
     def _evaluate(self, psi, psi_dot, length, rate, accel, helium, wind_index, gust, full=False):
@@ -458,6 +457,8 @@ class Simulator:
 
         Args:
             cable_length: deployed length(s) L, m, within [winch.min_length_m, drum capacity].
+                The result has the batch size of the array arguments (any size), or the
+                simulator's batch size when all are scalars.
             wind_index: wind-bank row(s) (see :meth:`register_wind`).
             helium_mass: helium, kg (default: the configuration's).
             time: the state's time stamp, s.
@@ -466,59 +467,69 @@ class Simulator:
             ValueError: bad arguments, or the balloon cannot hold the cable up.
         """
         cfg = self.cfg
-        length = self._batch("cable_length", cable_length)
+        sizes = [np.size(v) for v in (cable_length, wind_index, helium_mass) if np.ndim(v) > 0]
+        bsz = max(sizes) if sizes else self.batch_size
+        length = self._batch("cable_length", cable_length, size=bsz)
         check_range("cable_length", length, cfg.winch.min_length_m, cfg.drum_capacity_m, unit="m")
         he = self._batch(
-            "helium_mass", cfg.balloon.helium_mass_kg if helium_mass is None else helium_mass
+            "helium_mass",
+            cfg.balloon.helium_mass_kg if helium_mass is None else helium_mass,
+            size=bsz,
         )
         check_range("helium_mass", he, 0.0, low_open=True, unit="kg")
-        widx = self._batch("wind_index", wind_index, dtype=np.intp)
+        widx = self._batch("wind_index", wind_index, dtype=np.intp, size=bsz)
         if np.any((widx < 0) | (widx >= len(self._wind_profiles))):
             raise ValueError(f"wind_index must be in [0, {len(self._wind_profiles) - 1}]")
-        bsz, k = self.batch_size, self.params.n_segments
+        k = self.params.n_segments
         psi = np.full((bsz, k), 0.5 * np.pi)
         zero_b = np.zeros(bsz)
         zero_k = np.zeros((bsz, k))
-        gust = zero_b
 
-        def transmitted(angles):
-            ev = self._evaluate(angles, zero_k, length, zero_b, zero_b, he, widx, gust)
-            return ev, ev.force_above
+        def evaluate(angles, rows):
+            return self._evaluate(
+                angles,
+                zero_k[rows],
+                length[rows],
+                zero_b[rows],
+                zero_b[rows],
+                he[rows],
+                widx[rows],
+                zero_b[rows],
+            )
 
+        # Each system iterates until its own update is below tol, so its result never depends
+        # on the rest of the batch.
+        active = np.arange(bsz)
         for _ in range(max_iter):
-            _ev, r = transmitted(psi)
+            r = evaluate(psi[active], active).force_above
             # Keep iterates physical (upward force) while far from the solution; a converged
             # solution with a non-positive vertical force is rejected below.
             new = np.arctan2(np.maximum(r[..., 1], 1e-9 * np.abs(r[..., 0]) + 1e-30), r[..., 0])
-            delta = np.max(np.abs(new - psi))
-            psi = new
-            if delta < tol:
+            delta = np.max(np.abs(new - psi[active]), axis=1)
+            psi[active] = new
+            active = active[delta >= tol]
+            if active.size == 0:
                 break
-        _ev, r = transmitted(psi)
+        everyone = np.arange(bsz)
+        r = evaluate(psi, everyone).force_above
         if np.any(r[..., 1] <= 0.0):
             bad = np.flatnonzero(np.any(r[..., 1] <= 0.0, axis=1))
             raise ValueError(
                 "equilibrium: the balloon cannot hold the cable up at cable_length "
                 f"{length[bad]} m (net upward force through a link <= 0)"
             )
-        # Newton polish on the generalized forces.
-        for _ in range(3):
-            ev = self._evaluate(psi, zero_k, length, zero_b, zero_b, he, widx, gust)
-            resid = ev.generalized_force
-            if np.max(np.abs(resid)) == 0.0:
-                break
+        # Two Newton steps on the generalized forces (finite-difference Jacobian) polish the
+        # fixed point where it converges slowly.
+        eps = 1e-7
+        for _ in range(2):
+            resid = evaluate(psi, everyone).generalized_force
             jac = np.empty((bsz, k, k))
-            eps = 1e-7
             for j in range(k):
                 dp = psi.copy()
                 dp[:, j] += eps
-                ev_j = self._evaluate(dp, zero_k, length, zero_b, zero_b, he, widx, gust)
-                jac[:, :, j] = (ev_j.generalized_force - resid) / eps
-            step = np.linalg.solve(jac, resid[..., None])[..., 0]
-            psi = psi - step
-            if np.max(np.abs(step)) < 1e-13:
-                break
-        ev = self._evaluate(psi, zero_k, length, zero_b, zero_b, he, widx, gust)
+                jac[:, :, j] = (evaluate(dp, everyone).generalized_force - resid) / eps
+            psi = psi - np.linalg.solve(jac, resid[..., None])[..., 0]
+        ev = evaluate(psi, everyone)
         vented = he - ev.helium_held
         return SimState(
             psi=psi,
@@ -526,7 +537,7 @@ class Simulator:
             cable_length=length.copy(),
             winch_rate=zero_b.copy(),
             helium_mass=ev.helium_held.copy(),
-            time=self._batch("time", time).copy(),
+            time=self._batch("time", time, size=bsz).copy(),
             gust=zero_b.copy(),
             wind_index=widx.copy(),
             helium_vented_valve=zero_b.copy(),

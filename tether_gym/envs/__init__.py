@@ -1,0 +1,30 @@
+"""Gymnasium environments of tether_gym: ``tether_gym/Deploy-v0`` and ``tether_gym/Retrieve-v0``.
+
+``import tether_gym`` registers them; ``gymnasium.make("tether_gym:tether_gym/Deploy-v0")`` works
+from any codebase without the import.
+"""
+
+from tether_gym.envs.core import INFO_KEYS, RewardWeights, TaskConfig, TetherTask
+from tether_gym.envs.tether_env import DeployEnv, RetrieveEnv, TetherEnv
+from tether_gym.envs.vector import (
+    DeployVectorEnv,
+    RetrieveVectorEnv,
+    TetherVectorEnv,
+    make_sb3_vec_env,
+)
+from tether_gym.envs.wrappers import SafetyGymnasiumWrapper
+
+__all__ = [
+    "INFO_KEYS",
+    "DeployEnv",
+    "DeployVectorEnv",
+    "RetrieveEnv",
+    "RetrieveVectorEnv",
+    "RewardWeights",
+    "SafetyGymnasiumWrapper",
+    "TaskConfig",
+    "TetherEnv",
+    "TetherTask",
+    "TetherVectorEnv",
+    "make_sb3_vec_env",
+]

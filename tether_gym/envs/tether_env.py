@@ -1,0 +1,269 @@
+"""Gymnasium environments: deploy (launch) and retrieve a 100,000 ft tethered balloon.
+
+The environments are thin layers over :class:`tether_gym.envs.core.TetherTask`, which drives the
+batched physics simulator; they only turn its diagnostics into observations, rewards and flags.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from tether_gym.envs.core import TetherTask, check_actions
+
+_DOC_COMMON = """
+    ## Action Space
+    ``Box(-1, 1, (2,), float32)``; values outside [-1, 1] are clipped, a NaN or a wrong shape
+    raises ``ValueError``.
+
+    | Num | Action | Min | Max | Unit (after scaling) |
+    |-----|--------|-----|-----|------|
+    | 0 | winch rate: -1 reels in at the winch's largest reel-in rate (5 m/s), +1 pays out at its largest pay-out rate (15 m/s); the winch's acceleration limit (0.5 m/s^2) and drum capacity apply | -1 | 1 | m/s |
+    | 1 | helium vent rate: <= 0 valve closed, 1 the valve's largest flow (1 kg/s) | -1 | 1 | kg/s |
+
+    ## Observation Space
+    ``Box(-inf, inf, (obs_dim,), float32)`` with obs_dim = 14 + 3 N (+1 when
+    ``observe_wind_percentile``). N is the number of links (default 3, obs_dim 23).
+
+    | Num | Observation | Unit | Scale (value = quantity / scale) |
+    |-----|-------------|------|-------|
+    | 0 | balloon altitude | m | 30,480 (the target float altitude) |
+    | 1 | balloon downrange distance | m | 30,480 |
+    | 2 | balloon horizontal velocity | m/s | 20 |
+    | 3 | balloon vertical velocity | m/s | 20 |
+    | 4 .. 3+N | sin of each link angle (winch first) | - | 1 |
+    | 4+N .. 3+2N | cos of each link angle | - | 1 |
+    | 4+2N .. 3+3N | link angular rates | rad/s | 0.01 |
+    | 4+3N | deployed cable length | m | drum capacity (32.7 km) |
+    | 5+3N | applied winch rate | m/s | 15 |
+    | 6+3N | tension / local strength at the winch | - | 1 |
+    | 7+3N | tension / local strength at the worst hinge | - | 1 |
+    | 8+3N | dynamic pressure on the balloon | Pa | ``dynamic_pressure_limit_pa`` |
+    | 9+3N | helium left / helium at the start | - | 1 |
+    | 10+3N | lift margin: (net lift - deployed cable weight) / net lift | - | 1 |
+    | 11+3N | wind speed at the balloon | m/s | 50 |
+    | 12+3N | time left / time limit | - | 1 |
+    | 13+3N | number of links | - | 10 |
+    | 14+3N | wind percentile (only with ``observe_wind_percentile``) | - | (p - 50) / 49 |
+
+    ## Rewards
+    The reward is the sum of these terms, each also in ``info`` under its name:
+
+    - ``reward_progress``: ``progress`` x the change of the task's potential (deploy:
+      1 - |altitude - 30,480 m| / 30,480 m; retrieve: 1 - L / L_start), so a whole task is worth
+      ``progress`` (default 100).
+    - ``reward_tension``: -``tension`` x ((r - t) / (1 - t))^2 when the peak tension/strength
+      ratio r over the step exceeds the threshold t (``tension_threshold``, default 0.7).
+    - ``reward_dynamic_pressure``: -``dynamic_pressure`` x (q / q_limit - 1) above the balloon's
+      design limit q_limit (``dynamic_pressure_limit_pa``, default 100 Pa, about 2.1 lb/ft^2).
+    - ``reward_helium``: -``helium`` x the fraction of the starting helium vented this step.
+    - ``reward_break``: -``cable_break`` (default 100) when the cable breaks.
+    - ``reward_success``: +``success`` (default 50) on success.
+
+    ``info["cost"]`` is 1.0 in a step whose peak tension/strength ratio reaches
+    ``cost_threshold`` (default 0.8, i.e. a safety factor below 1.25) and 0.0 otherwise: the
+    overload signal for constrained RL. ``info`` also holds ``is_success``, ``diverged`` and the
+    diagnostics ``altitude_m, downrange_m, cable_length_m, tension_winch_n, tension_balloon_n,
+    tensions_n, strengths_n, tension_ratio_max, dynamic_pressure_pa, helium_mass_kg,
+    wind_speed_mps, broken`` (SI units; hinge arrays run from the winch to the balloon), plus
+    ``wind_percentile``, ``tension_ratio_peak`` (over the step), ``episode_peak_tension_ratio``,
+    ``winch_rate_mps``, ``vent_rate_kgps``, ``helium_vented_kg`` and ``time_s``.
+
+    ## Episode End
+    ### Termination
+    - success (see Starting State / Description),
+    - the cable breaks (tension >= local strength at any hinge during the step),
+    - the integration fails (``info["diverged"]`` is True; the observation stays finite).
+    ### Truncation
+    The time limit ``max_episode_s`` (default 7,200 s for deployment, 50,000 s for retrieval)
+    of simulated time; ``time left`` in the observation makes it observable.
+
+    ## Arguments
+    | Parameter | Type | Default | Description |
+    |-----------|------|---------|-------------|
+    | ``wind_percentile`` | float or tuple of floats | 75 | Summer I wind percentile in [50, 99]; a tuple draws one per episode |
+    | ``wind_percentile_range`` | (float, float) or None | None | draw the percentile uniformly from this range (0.1 steps) |
+    | ``wind_profile`` | str, WindProfile or None | None | a named profile (``tether_gym.physics.available_sites()``) or a user profile instead of Summer I |
+    | ``gusts`` | bool or GustModel | False | Ornstein-Uhlenbeck gusts on top of the mean wind |
+    | ``n_links`` | int | 3 | number of cable links N |
+    | ``control_interval_s`` | float | 10 | simulated seconds per step |
+    | ``initial_helium`` | float | 1.0 | helium at the start / the nominal fill (1.5: the paper's excess-helium case) |
+    | ``max_episode_s`` | float or None | None | time limit, s (None: the task's default) |
+    | ``reward_weights`` | RewardWeights or dict | defaults | weights of the reward terms |
+    | ``tension_threshold`` | float | 0.7 | tension/strength ratio where the overload penalty starts |
+    | ``cost_threshold`` | float | 0.8 | tension/strength ratio that sets ``cost`` = 1 |
+    | ``dynamic_pressure_limit_pa`` | float | 100 | the balloon's design dynamic pressure, Pa |
+    | ``observe_wind_percentile`` | bool | False | append the percentile to the observation |
+    | ``initial_cable_length_m`` | float or None | None | starting cable length (deploy 200 m; retrieve full length) |
+    | ``target_band_m`` | float | 600 | deploy: success band around 30,480 m |
+    | ``settle_speed_mps`` | float | 1.0 | deploy: balloon speed below which it counts as settled |
+    | ``success_cable_length_m`` | float | 250 | retrieve: success when the cable is this short |
+    | ``render_mode`` | str or None | None | ``"rgb_array"`` or ``"human"`` |
+
+    ``reset(options=...)`` accepts ``wind_percentile``, ``initial_helium`` and
+    ``initial_cable_length_m`` for that episode.
+
+    ## Version History
+    - v0: initial release (tether_gym 0.1).
+"""
+
+
+class TetherEnv(gym.Env):
+    """Common base of the deployment and retrieval environments (one system)."""
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+    task_name = "deploy"
+
+    def __init__(self, render_mode: str | None = None, **options: Any) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        self._options = dict(options)
+        self.task = TetherTask(1, task=self.task_name, **options)
+        self.observation_space = spaces.Box(
+            -np.inf, np.inf, shape=(self.task.obs_dim,), dtype=np.float32
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self._renderer = None
+        self._started = False
+        self._window = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self.task.reset([0], [self.np_random], options)
+        self._started = True
+        info = _row(self.task.info_arrays(self.task.last_diag), 0)
+        if self.render_mode == "human":
+            self.render()
+        return self.task.observe()[0], info
+
+    def step(self, action):
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        a = check_actions(np.reshape(_as_action(action), (1, -1)), 1)
+        reward, terminated, truncated, info = self.task.step(a, [self.np_random])
+        obs = self.task.observe()[0]
+        if self.render_mode == "human":
+            self.render()
+        return obs, float(reward[0]), bool(terminated[0]), bool(truncated[0]), _row(info, 0)
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
+            return None
+        if self._renderer is None:
+            from tether_gym.envs.render import Renderer
+
+            self._renderer = Renderer()
+        t = self.task
+        frame = self._renderer.frame(
+            t.last_diag,
+            0,
+            t.sim.wind_profile(int(t.state.wind_index[0])),
+            t.config.dynamic_pressure_limit_pa,
+            float(t.helium0[0]),
+        )
+        if self.render_mode == "rgb_array":
+            return frame
+        self._show(frame)
+        return None
+
+    def _show(self, frame) -> None:  # pragma: no cover - needs a display
+        import matplotlib.pyplot as plt
+
+        if self._window is None:
+            plt.ion()
+            fig, ax = plt.subplots(figsize=(frame.shape[1] / 100, frame.shape[0] / 100))
+            ax.axis("off")
+            self._window = (fig, ax.imshow(frame))
+        else:
+            self._window[1].set_data(frame)
+        self._window[0].canvas.draw_idle()
+        plt.pause(1.0 / self.metadata["render_fps"])
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._window is not None:  # pragma: no cover - needs a display
+            import matplotlib.pyplot as plt
+
+            plt.close(self._window[0])
+            self._window = None
+
+
+class DeployEnv(TetherEnv):
+    __doc__ = (
+        """Launch a 30,000,000 ft^3 tethered balloon from a short cable to station at 100,000 ft.
+
+    ## Description
+    The balloon-tether system of Doyle and Vorachek's feasibility study: a spherical
+    zero-pressure balloon that expands as it rises, on a tapered glass-fibre tether of N rigid
+    links paid out from a winch at the origin, in a Summer I wind profile of a chosen
+    percentile. The agent sets the winch rate and the helium vent rate every
+    ``control_interval_s`` seconds. Paying out slowly holds the balloon in the high winds near
+    40,000 ft and can break the cable at the winch; paying out fast lets it rise. The task
+    succeeds when the balloon is settled (speed <= ``settle_speed_mps``) within
+    ``target_band_m`` of 100,000 ft (30,480 m) without breaking the cable.
+
+    ## Starting State
+    Static equilibrium with ``initial_cable_length_m`` (default 200 m) deployed, the winch at
+    rest, helium ``initial_helium`` x the nominal fill (which just fills the balloon at
+    100,000 ft), in the episode's wind (drawn from the seed when several are allowed).
+"""
+        + _DOC_COMMON
+    )
+    task_name = "deploy"
+
+
+class RetrieveEnv(TetherEnv):
+    __doc__ = (
+        """Bring a tethered balloon on station at 100,000 ft back down to the winch.
+
+    ## Description
+    The same system as ``Deploy-v0``, starting on station; the agent reels the cable in and
+    may vent helium to lower the lift. Reeling in fast drags the balloon down through the
+    wind and raises the tension (the paper had to winch an order of magnitude slower than at
+    launch and valve 20 % of the helium). The task succeeds when the deployed cable is
+    shorter than ``success_cable_length_m`` (default 250 m) without breaking it.
+
+    ## Starting State
+    Static equilibrium with the whole cable deployed (32.7 km, the balloon near 100,000 ft),
+    the winch at rest, the nominal helium fill, in the episode's wind.
+"""
+        + _DOC_COMMON
+    )
+    task_name = "retrieve"
+
+
+def _as_action(action) -> np.ndarray:
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise ValueError(
+            f"action must be an array of shape (2,) with [winch, vent] in [-1, 1], got {action!r}"
+        ) from err
+    if a.shape != (2,):
+        raise ValueError(
+            f"action must have shape (2,) ([winch, vent] in [-1, 1]), got shape {a.shape}"
+        )
+    return a
+
+
+def _row(info: dict[str, np.ndarray], i: int) -> dict[str, Any]:
+    """One system's entries of a batched info dict (scalars as Python numbers)."""
+    out: dict[str, Any] = {}
+    for key, val in info.items():
+        v = val[i]
+        if np.ndim(v) == 0:
+            v = v.item()
+        else:
+            v = np.array(v)
+        out[key] = v
+    return out
