@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tether_gym.physics import chain, integrate
+from tether_gym.physics import _compiled, chain, integrate
 from tether_gym.physics._validate import check_int_range, check_range
 from tether_gym.physics.atmosphere import R_AIR, temperature_pressure_density
 from tether_gym.physics.balloon import (
@@ -361,8 +361,15 @@ class Simulator:
         batch_size: number of systems B >= 1.
     """
 
-    def __init__(self, cfg: SystemConfig, batch_size: int = 1) -> None:
+    def __init__(self, cfg: SystemConfig, batch_size: int = 1, backend: str = "auto") -> None:
         check_int_range("batch_size", batch_size, 1)
+        if backend not in ("auto", "numba", "numpy"):
+            raise ValueError(f"backend must be 'auto', 'numba' or 'numpy', got {backend!r}")
+        if backend == "numba" and not _compiled.AVAILABLE:
+            raise ValueError("backend 'numba' requested but numba is not installed")
+        self.backend = "numba" if backend == "auto" and _compiled.AVAILABLE else backend
+        if self.backend == "auto":
+            self.backend = "numpy"
         self.cfg = cfg
         self.batch_size = batch_size
         self._wind_profiles: list[WindProfile] = []
@@ -390,6 +397,7 @@ class Simulator:
             wind_dz=_WIND_GRID_DZ,
             wind_tables=np.zeros((0, self._grid.size)),
         )
+        self._packed = _compiled.pack_params(self.params, cfg)
         self.register_wind(cfg.wind)
 
     # ------------------------------------------------------------------ wind bank
@@ -548,7 +556,6 @@ class Simulator:
     # ------------------------------------------------------------------ stepping
     def substep_size(self, state: SimState, ev: chain.ChainEval | None = None) -> np.ndarray:
         """The RK4 sub-step each system would take from ``state``, s (see the module doc)."""
-        cfg = self.cfg
         if ev is None:
             zero = np.zeros(state.batch_size)
             ev = self._evaluate(
@@ -561,7 +568,11 @@ class Simulator:
                 state.wind_index,
                 state.gust,
             )
-        link = state.cable_length / cfg.n_links
+        return self._substep_from(state.cable_length, ev)
+
+    def _substep_from(self, length: np.ndarray, ev: chain.ChainEval) -> np.ndarray:
+        cfg = self.cfg
+        link = length / cfg.n_links
         h_wave = cfg.courant * link / cfg.tether.wave_speed_bound_mps
         h_drag = cfg.drag_step_factor / np.maximum(ev.drag_rate, 1e-12)
         return np.minimum(np.minimum(h_wave, h_drag), cfg.max_substep_s)
@@ -622,82 +633,25 @@ class Simulator:
             gust = np.array([cfg.gusts.step(gust[i : i + 1], dt, g)[0] for i, g in enumerate(gens)])
 
         alive = ~state.diverged
-        psi = state.psi.copy()
-        psi_dot = state.psi_dot.copy()
-        length = state.cable_length.copy()
-        rate = state.winch_rate.copy()
-        helium = state.helium_mass.copy()
-        vented_valve = state.helium_vented_valve.copy()
-        vented_ducts = state.helium_vented_ducts.copy()
-        zero = np.zeros(self.batch_size)
-
-        ev0 = self._evaluate(psi, psi_dot, length, rate, zero, helium, state.wind_index, gust)
-        if substep is None:
-            h_auto = self.substep_size(state, ev0)
-            h_auto = np.where(np.isfinite(h_auto) & (h_auto > 0), h_auto, cfg.max_substep_s)
-            n_sub = np.maximum(np.ceil(dt / h_auto - 1e-9), 1).astype(np.int64)
-        else:
-            n_sub = np.full(self.batch_size, max(1, round(dt / substep)), dtype=np.int64)
-        n_sub = np.where(alive, n_sub, 0)
-        h = dt / np.maximum(n_sub, 1)
-        peak = np.zeros(self.batch_size)
-        vent_applied = np.zeros(self.batch_size)
-        accel = np.zeros(self.batch_size)
-        failed = np.zeros(self.batch_size, dtype=bool)
+        advance = self._advance_compiled if self.backend == "numba" else self._advance_numpy
+        y = np.concatenate(
+            (
+                state.psi,
+                state.psi_dot,
+                np.stack((state.cable_length, state.winch_rate, state.helium_mass), axis=1),
+            ),
+            axis=1,
+        )
+        y, n_sub, peak, accel, vent_applied, failed, excess = advance(
+            y, cmd, vent, dt, substep, state.wind_index, gust, alive
+        )
         k = self.params.n_segments
-        strength_per_area = self.params.cable_strength_per_area
-
-        for j in range(int(n_sub.max(initial=0))):
-            act = np.flatnonzero((n_sub > j) & ~failed)
-            if act.size == 0:
-                break
-            ha = h[act]
-            la, ra = length[act], rate[act]
-            # Winch: braking curves keep L inside [min, capacity]; then the acceleration limit.
-            a_max = w.max_acceleration_mps2
-            lo = -np.sqrt(2.0 * a_max * np.maximum(la - w.min_length_m, 0.0))
-            hi = np.sqrt(2.0 * a_max * np.maximum(cfg.drum_capacity_m - la, 0.0))
-            target = np.clip(cmd[act], lo, hi)
-            acc = np.clip((target - ra) / ha, -a_max, a_max)
-            # Valve: no more than the helium left.
-            va = np.minimum(vent[act], helium[act] / ha)
-            widx, ga = state.wind_index[act], gust[act]
-            y0 = np.concatenate((psi[act], psi_dot[act], np.stack((la, ra, helium[act]), 1)), 1)
-
-            def deriv(y, acc=acc, va=va, widx=widx, ga=ga):
-                ev = self._evaluate(
-                    y[:, :k], y[:, k : 2 * k], y[:, -3], y[:, -2], acc, y[:, -1], widx, ga
-                )
-                return np.concatenate(
-                    (y[:, k : 2 * k], ev.psi_ddot, np.stack((y[:, -2], acc, -va), 1)), 1
-                )
-
-            # The first stage doubles as the tension check at the start of the sub-step.
-            ev1 = self._evaluate(
-                psi[act], psi_dot[act], la, ra, acc, helium[act], widx, ga, full=True
-            )
-            ratio = np.linalg.norm(ev1.tension_vec, axis=-1) / (strength_per_area * ev1.hinge_area)
-            peak[act] = np.maximum(peak[act], ratio.max(axis=1))
-            k1 = np.concatenate((psi_dot[act], ev1.psi_ddot, np.stack((ra, acc, -va), 1)), 1)
-            y1 = integrate.rk4_step(deriv, y0, ha, k1)
-            ok = np.all(np.isfinite(y1), axis=1) & np.all(np.abs(y1[:, k : 2 * k]) < 100.0, axis=1)
-            failed[act[~ok]] = True
-            act_ok, y1, ha, va = act[ok], y1[ok], ha[ok], va[ok]
-            psi[act_ok] = y1[:, :k]
-            psi_dot[act_ok] = y1[:, k : 2 * k]
-            length[act_ok] = np.clip(y1[:, -3], w.min_length_m, cfg.drum_capacity_m)
-            rate[act_ok] = y1[:, -2]
-            helium[act_ok] = np.maximum(y1[:, -1], 0.0)
-            vented_valve[act_ok] += va * ha
-            vent_applied[act_ok] += va * ha
-            accel[act_ok] = acc[ok]
-
+        psi = y[:, :k]
+        psi_dot = y[:, k : 2 * k]
+        length, rate, helium = y[:, 2 * k], y[:, 2 * k + 1], y[:, 2 * k + 2]
+        vented_valve = state.helium_vented_valve + vent_applied
+        vented_ducts = state.helium_vented_ducts + excess
         time = state.time + np.where(alive & ~failed, dt, 0.0)
-        # Duct venting at full volume (irreversible).
-        ev_end = self._evaluate(psi, psi_dot, length, rate, accel, helium, state.wind_index, gust)
-        excess = np.maximum(helium - ev_end.helium_held, 0.0)
-        helium = helium - excess
-        vented_ducts = vented_ducts + excess
 
         new_state = SimState(
             psi=psi,
@@ -725,6 +679,109 @@ class Simulator:
             peak_ratio=peak,
         )
         return new_state, diag
+
+    def _advance_numpy(self, y, cmd, vent, dt, substep, wind_index, gust, alive):
+        """The readable reference: RK4 sub-steps over the batch with numpy (see ``step``)."""
+        cfg = self.cfg
+        w = cfg.winch
+        k = self.params.n_segments
+        psi = y[:, :k].copy()
+        psi_dot = y[:, k : 2 * k].copy()
+        length = y[:, 2 * k].copy()
+        rate = y[:, 2 * k + 1].copy()
+        helium = y[:, 2 * k + 2].copy()
+        zero = np.zeros(self.batch_size)
+
+        ev0 = self._evaluate(psi, psi_dot, length, rate, zero, helium, wind_index, gust)
+        if substep is None:
+            h_auto = self._substep_from(length, ev0)
+            h_auto = np.where(np.isfinite(h_auto) & (h_auto > 0), h_auto, cfg.max_substep_s)
+            n_sub = np.maximum(np.ceil(dt / h_auto - 1e-9), 1).astype(np.int64)
+        else:
+            n_sub = np.full(self.batch_size, max(1, round(dt / substep)), dtype=np.int64)
+        n_sub = np.where(alive, n_sub, 0)
+        h = dt / np.maximum(n_sub, 1)
+        peak = np.zeros(self.batch_size)
+        vent_applied = np.zeros(self.batch_size)
+        accel = np.zeros(self.batch_size)
+        failed = np.zeros(self.batch_size, dtype=bool)
+        strength_per_area = self.params.cable_strength_per_area
+
+        for j in range(int(n_sub.max(initial=0))):
+            act = np.flatnonzero((n_sub > j) & ~failed)
+            if act.size == 0:
+                break
+            ha = h[act]
+            la, ra = length[act], rate[act]
+            # Winch: braking curves keep L inside [min, capacity]; then the acceleration limit.
+            a_max = w.max_acceleration_mps2
+            lo = -np.sqrt(2.0 * a_max * np.maximum(la - w.min_length_m, 0.0))
+            hi = np.sqrt(2.0 * a_max * np.maximum(cfg.drum_capacity_m - la, 0.0))
+            target = np.clip(cmd[act], lo, hi)
+            acc = np.clip((target - ra) / ha, -a_max, a_max)
+            # Valve: no more than the helium left.
+            va = np.minimum(vent[act], helium[act] / ha)
+            widx, ga = wind_index[act], gust[act]
+            y0 = np.concatenate((psi[act], psi_dot[act], np.stack((la, ra, helium[act]), 1)), 1)
+
+            def deriv(y, acc=acc, va=va, widx=widx, ga=ga):
+                ev = self._evaluate(
+                    y[:, :k], y[:, k : 2 * k], y[:, -3], y[:, -2], acc, y[:, -1], widx, ga
+                )
+                return np.concatenate(
+                    (y[:, k : 2 * k], ev.psi_ddot, np.stack((y[:, -2], acc, -va), 1)), 1
+                )
+
+            # The first stage doubles as the tension check at the start of the sub-step.
+            ev1 = self._evaluate(
+                psi[act], psi_dot[act], la, ra, acc, helium[act], widx, ga, full=True
+            )
+            ratio = np.linalg.norm(ev1.tension_vec, axis=-1) / (strength_per_area * ev1.hinge_area)
+            peak[act] = np.maximum(peak[act], ratio.max(axis=1))
+            k1 = np.concatenate((psi_dot[act], ev1.psi_ddot, np.stack((ra, acc, -va), 1)), 1)
+            y1 = integrate.rk4_step(deriv, y0, ha, k1)
+            ok = np.all(np.isfinite(y1), axis=1) & np.all(np.abs(y1[:, k : 2 * k]) < 100.0, axis=1)
+            failed[act[~ok]] = True
+            act_ok, y1, ha, va = act[ok], y1[ok], ha[ok], va[ok]
+            psi[act_ok] = y1[:, :k]
+            psi_dot[act_ok] = y1[:, k : 2 * k]
+            length[act_ok] = np.clip(y1[:, -3], w.min_length_m, cfg.drum_capacity_m)
+            rate[act_ok] = y1[:, -2]
+            helium[act_ok] = np.maximum(y1[:, -1], 0.0)
+            vent_applied[act_ok] += va * ha
+            accel[act_ok] = acc[ok]
+
+        # Duct venting at full volume (irreversible).
+        ev_end = self._evaluate(psi, psi_dot, length, rate, accel, helium, wind_index, gust)
+        excess = np.maximum(helium - ev_end.helium_held, 0.0)
+        helium = helium - excess
+        y = np.concatenate((psi, psi_dot, np.stack((length, rate, helium), axis=1)), axis=1)
+        return y, n_sub, peak, accel, vent_applied, failed, excess
+
+    def _advance_compiled(self, y, cmd, vent, dt, substep, wind_index, gust, alive):
+        """The same sub-stepping as ``_advance_numpy`` in the compiled kernel."""
+        p = self.params
+        ys = np.ascontiguousarray(y, dtype=np.float64).copy()
+        res = np.zeros((self.batch_size, 6))
+        _compiled.step_batch(
+            self._packed,
+            p.cable_nodes,
+            p.cable_area,
+            p.cable_cum_mass,
+            np.ascontiguousarray(p.wind_tables),
+            np.ascontiguousarray(wind_index, dtype=np.int64),
+            np.ascontiguousarray(self._gust_factor(gust), dtype=np.float64),
+            ys,
+            np.ascontiguousarray(cmd, dtype=np.float64),
+            np.ascontiguousarray(vent, dtype=np.float64),
+            float(dt),
+            0.0 if substep is None else float(substep),
+            np.ascontiguousarray(alive),
+            res,
+        )
+        n_sub = np.where(alive, res[:, 0], 0).astype(np.int64)
+        failed = res[:, 4] > 0.5
+        return ys, n_sub, res[:, 1], res[:, 2], res[:, 3], failed, res[:, 5]
 
     # ------------------------------------------------------------------ diagnostics
     def diagnostics(

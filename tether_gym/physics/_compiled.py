@@ -1,0 +1,612 @@
+"""Compiled (numba) version of the hot loop: the chain's equations and the RK4 sub-steps.
+
+The same equations as :func:`tether_gym.physics.chain.evaluate` and the same sub-stepping as
+:meth:`tether_gym.physics.system.Simulator.step`, written as scalar loops over one system and
+run over the batch with ``numba.prange``. The plain numpy path stays the readable reference and
+the fallback when numba is unavailable; a test checks that both agree to 1e-10 over a launch.
+Each system's arithmetic depends only on its own inputs, so results never depend on the batch.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from tether_gym.physics.atmosphere import (
+    _GMR,
+    _LAYER_BASE_H,
+    _LAYER_BASE_P,
+    _LAYER_BASE_T,
+    _LAYER_EXPONENT,
+    _LAYER_LAPSE,
+    R0_EARTH,
+    R_AIR,
+)
+from tether_gym.physics.balloon import _LOG_SPHERE_RE, _SPHERE_CD, R_HELIUM
+
+try:  # pragma: no cover - exercised by whichever environment runs the tests
+    import numba
+    from numba import njit, prange
+
+    AVAILABLE = True
+except ImportError:  # pragma: no cover
+    AVAILABLE = False
+
+    def njit(*args, **kwargs):
+        def wrap(f):
+            return f
+
+        return wrap if not args or not callable(args[0]) else args[0]
+
+    prange = range
+
+_BASE_H = np.array(_LAYER_BASE_H)
+_LAPSE = np.array(_LAYER_LAPSE)
+_BASE_T = np.array(_LAYER_BASE_T)
+_BASE_P = np.array(_LAYER_BASE_P)
+_EXPONENT = np.array(_LAYER_EXPONENT)
+_R0 = R0_EARTH
+_R_AIR = R_AIR
+_SRE = np.ascontiguousarray(_LOG_SPHERE_RE)
+_SCD = np.ascontiguousarray(_SPHERE_CD)
+
+WK_ROWS = 30
+
+
+@njit(cache=True)
+def workspace(k):
+    """Scratch space for evaluate_one with K segments: WK_ROWS vectors plus a K x K matrix."""
+    return np.empty((WK_ROWS + k, k + 1))
+
+
+# Parameter vector layout (floats), built by pack_params.
+P_N, P_PITCH, P_G, P_RHOC, P_SIGMA, P_CDN, P_CFT = 0, 1, 2, 3, 4, 5, 6
+P_VD, P_MS, P_LH, P_MH, P_CD, P_SMOOTH, P_CA, P_WDZ = 7, 8, 9, 10, 11, 12, 13, 14
+P_COURANT, P_CMAX, P_DRAGF, P_HMAX = 15, 16, 17, 18
+P_AMAX, P_LMIN, P_LMAX, P_RIN, P_ROUT, P_VMAX = 19, 20, 21, 22, 23, 24
+N_PARAMS = 25
+
+
+@njit(cache=True, inline="always")
+def _atmos(z):
+    h = _R0 * z / (_R0 + z)
+    i = 0
+    for k in range(1, _BASE_H.size):
+        if h >= _BASE_H[k]:
+            i = k
+    dh = h - _BASE_H[i]
+    tb = _BASE_T[i]
+    pb = _BASE_P[i]
+    t = tb + _LAPSE[i] * dh
+    if _LAPSE[i] == 0.0:
+        p = pb * math.exp(-_GMR * dh / tb)
+    else:
+        p = pb * (tb / t) ** _EXPONENT[i]
+    return t, p, p / (_R_AIR * t)
+
+
+@njit(cache=True, inline="always")
+def _cable(nodes, area, cum, rho_c, s):
+    """Area and cumulative mass at arc length s (piecewise-linear area)."""
+    if s < 0.0:
+        s = 0.0
+    if s > nodes[-1]:
+        s = nodes[-1]
+    lo, hi = 0, nodes.size - 1
+    while hi - lo > 1:  # last node <= s
+        mid = (lo + hi) >> 1
+        if nodes[mid] <= s:
+            lo = mid
+        else:
+            hi = mid
+    i = lo
+    if i > nodes.size - 2:
+        i = nodes.size - 2
+    d = s - nodes[i]
+    slope = (area[i + 1] - area[i]) / (nodes[i + 1] - nodes[i])
+    return area[i] + slope * d, cum[i] + rho_c * (area[i] * d + 0.5 * slope * d * d)
+
+
+@njit(cache=True, inline="always")
+def _wind(row, dz, z):
+    g = row.size
+    fz = z / dz
+    if fz < 0.0:
+        fz = 0.0
+    top = g - 1.000001
+    if fz > top:
+        fz = top
+    i = int(fz)
+    f = fz - i
+    return row[i] + f * (row[i + 1] - row[i])
+
+
+@njit(cache=True)
+def evaluate_one(
+    prm, nodes, area, cum, wrow, gustf, psi, psid, length, rate, accel, helium, full, out, wk
+):
+    """Equations of motion of one system; writes psi_ddot into out[0:K].
+
+    With ``full`` also writes, after psi_ddot: the N+1 hinge force vectors (2 each), the
+    kinetic energy and the gravitational potential energy. Returns (helium held, drag rate,
+    balloon x, balloon z). ``wk`` is scratch space from :func:`workspace` (no allocation here).
+    """
+    n = int(prm[P_N])
+    pitch = prm[P_PITCH] > 0.5
+    k = n + (1 if pitch else 0)
+    g = prm[P_G]
+    rho_c = prm[P_RHOC]
+    link = length / n
+    link_d = rate / n
+    link_dd = accel / n
+
+    lam = wk[0, :k]
+    lamd = wk[21, :k]
+    lamd[:] = 0.0
+    lamdd = wk[22, :k]
+    lamdd[:] = 0.0
+    for j in range(n):
+        lam[j] = link
+        lamd[j] = link_d
+        lamdd[j] = link_dd
+    if pitch:
+        lam[n] = prm[P_LH]
+
+    m = wk[23, :k]
+
+    m[:] = 0.0
+    md = wk[24, :k]
+    md[:] = 0.0
+    diam = wk[27, :n]
+    amid = wk[28, :n]
+    a_prev, c_prev = _cable(nodes, area, cum, rho_c, length)  # hinge 0 at s = L
+    frac_prev = 1.0
+    area_h = wk[29, : n + 1]
+    area_h[0] = a_prev
+    for i in range(n):
+        frac = (n - i - 1) / n
+        a_top, c_top = _cable(nodes, area, cum, rho_c, length * frac)
+        area_h[i + 1] = a_top
+        m[i] = c_prev - c_top
+        md[i] = rate * (rho_c * a_prev * frac_prev - rho_c * a_top * frac)
+        a_mid, _c = _cable(nodes, area, cum, rho_c, length * 0.5 * (frac + frac_prev))
+        amid[i] = a_mid
+        diam[i] = math.sqrt(4.0 * a_mid / math.pi)
+        a_prev, c_prev, frac_prev = a_top, c_top, frac
+    if pitch:
+        m[n] = prm[P_MH]
+
+    # Kinematics (positions, velocities, bias accelerations of segment ends and centres).
+    cs = wk[1, :k]
+    sn = wk[2, :k]
+    px = wk[3, :k]
+    pz = wk[4, :k]
+    vx = wk[5, :k]
+    vz = wk[6, :k]
+    ax = wk[7, :k]
+    az = wk[8, :k]
+    cx = wk[9, :k]
+    cz = wk[10, :k]
+    cvx = wk[11, :k]
+    cvz = wk[12, :k]
+    cax = wk[13, :k]
+    caz = wk[14, :k]
+    ex = ez = evx = evz = eax = eaz = 0.0
+    for j in range(k):
+        c = math.cos(psi[j])
+        s = math.sin(psi[j])
+        cs[j] = c
+        sn[j] = s
+        dpx = lam[j] * c
+        dpz = lam[j] * s
+        w = psid[j]
+        dvx = -lam[j] * w * s + lamd[j] * c
+        dvz = lam[j] * w * c + lamd[j] * s
+        dax = -lam[j] * w * w * c - 2.0 * lamd[j] * w * s + lamdd[j] * c
+        daz = -lam[j] * w * w * s + 2.0 * lamd[j] * w * c + lamdd[j] * s
+        cx[j] = ex + 0.5 * dpx
+        cz[j] = ez + 0.5 * dpz
+        cvx[j] = evx + 0.5 * dvx
+        cvz[j] = evz + 0.5 * dvz
+        cax[j] = eax + 0.5 * dax
+        caz[j] = eaz + 0.5 * daz
+        ex += dpx
+        ez += dpz
+        evx += dvx
+        evz += dvz
+        eax += dax
+        eaz += daz
+        px[j] = ex
+        pz[j] = ez
+        vx[j] = evx
+        vz[j] = evz
+        ax[j] = eax
+        az[j] = eaz
+    qx = px[k - 1]
+    qz = pz[k - 1] + (0.0 if pitch else prm[P_LH])
+    qvx, qvz = vx[k - 1], vz[k - 1]
+    qax, qaz = ax[k - 1], az[k - 1]
+
+    # External forces at link centres.
+    fx = wk[25, :k]
+    fx[:] = 0.0
+    fz = wk[26, :k]
+    fz[:] = 0.0
+    drag_rate = 0.0
+    wdz = prm[P_WDZ]
+    cdn = prm[P_CDN]
+    cft = prm[P_CFT]
+    for j in range(n):
+        _t, _p, rho = _atmos(cz[j])
+        wnd = _wind(wrow, wdz, cz[j]) * gustf
+        rx = wnd - cvx[j]
+        rz = -cvz[j]
+        ut = rx * cs[j] + rz * sn[j]
+        rnx = rx - ut * cs[j]
+        rnz = rz - ut * sn[j]
+        un = math.sqrt(rnx * rnx + rnz * rnz)
+        qf = 0.5 * rho * diam[j] * link
+        fx[j] = qf * cdn * un * rnx + qf * cft * math.pi * abs(ut) * ut * cs[j]
+        fz[j] = qf * cdn * un * rnz + qf * cft * math.pi * abs(ut) * ut * sn[j]
+        rate_j = rho * cdn * diam[j] * (un + abs(ut)) / (rho_c * amid[j])
+        if rate_j > drag_rate:
+            drag_rate = rate_j
+    for j in range(k):
+        fz[j] -= m[j] * g
+
+    # Balloon.
+    tq, pq, rhoq = _atmos(qz)
+    cap = pq * prm[P_VD] / (R_HELIUM * tq)
+    he = helium if helium < cap else cap
+    vol = he * R_HELIUM * tq / pq
+    radius = (3.0 * vol / (4.0 * math.pi)) ** (1.0 / 3.0)
+    wq = _wind(wrow, wdz, qz) * gustf
+    rqx = wq - qvx
+    rqz = -qvz
+    spd = math.sqrt(rqx * rqx + rqz * rqz)
+    if prm[P_SMOOTH] > 0.5:
+        mu = 1.458e-6 * tq**1.5 / (tq + 110.4)
+        re = rhoq * spd * 2.0 * radius / mu
+        lre = math.log(re if re > 1.0 else 1.0)
+        cd = np.interp(lre, _SRE, _SCD)
+    else:
+        cd = prm[P_CD]
+    dq = 0.5 * rhoq * cd * math.pi * radius * radius * spd
+    ms = prm[P_MS]
+    fqx = dq * rqx
+    fqz = dq * rqz + rhoq * g * vol - (ms + he) * g
+    mq = ms + he + prm[P_CA] * rhoq * vol
+    rb = 2.0 * dq / mq
+    if rb > drag_rate:
+        drag_rate = rb
+
+    # Generalized forces.
+    eqx = fqx - mq * qax
+    eqz = fqz - mq * qaz
+    rhs = wk[15, :k]
+    sfx = eqx
+    sfz = eqz
+    inertia = wk[16, :k]
+    for j in range(k - 1, -1, -1):
+        efx = fx[j] - m[j] * cax[j] - md[j] * cvx[j]
+        efz = fz[j] - m[j] * caz[j] - md[j] * cvz[j]
+        rx = 0.5 * efx + sfx
+        rz = 0.5 * efz + sfz
+        rhs[j] = lam[j] * (-sn[j] * rx + cs[j] * rz)
+        sfx += efx
+        sfz += efz
+        inertia[j] = m[j] * lam[j] * lam[j] / 12.0
+        idot = (md[j] * lam[j] * lam[j] + 2.0 * m[j] * lam[j] * lamd[j]) / 12.0
+        rhs[j] -= idot * psid[j]
+    if pitch:
+        inertia[n] += (2.0 / 3.0) * ms * radius * radius
+
+    # Mass matrix and its Cholesky solve (M is symmetric positive definite).
+    above = wk[17, :k]
+    acc_m = mq
+    for j in range(k - 1, -1, -1):
+        above[j] = acc_m
+        acc_m += m[j]
+    mm = wk[WK_ROWS : WK_ROWS + k, :k]
+    for a in range(k):
+        for b in range(k):
+            kk = a if a > b else b
+            w = above[kk] + (0.25 if a == b else 0.5) * m[kk]
+            mm[a, b] = lam[a] * lam[b] * (cs[a] * cs[b] + sn[a] * sn[b]) * w
+        mm[a, a] += inertia[a]
+    for a in range(k):
+        sdiag = mm[a, a]
+        for c in range(a):
+            sdiag -= mm[a, c] * mm[a, c]
+        mm[a, a] = math.sqrt(sdiag)
+        for b in range(a + 1, k):
+            v = mm[b, a]
+            for c in range(a):
+                v -= mm[b, c] * mm[a, c]
+            mm[b, a] = v / mm[a, a]
+    y = wk[18, :k]
+    for a in range(k):
+        v = rhs[a]
+        for c in range(a):
+            v -= mm[a, c] * y[c]
+        y[a] = v / mm[a, a]
+    for a in range(k - 1, -1, -1):
+        v = y[a]
+        for c in range(a + 1, k):
+            v -= mm[c, a] * out[c]
+        out[a] = v / mm[a, a]
+
+    if full:
+        # Point accelerations with psi_ddot, then the hinge forces (sums over what is above).
+        ex2 = ez2 = 0.0
+        gcx = wk[19, :k]
+        gcz = wk[20, :k]
+        for j in range(k):
+            dx2 = -lam[j] * out[j] * sn[j]
+            dz2 = lam[j] * out[j] * cs[j]
+            acx = cax[j] + ex2 + 0.5 * dx2
+            acz = caz[j] + ez2 + 0.5 * dz2
+            ex2 += dx2
+            ez2 += dz2
+            gcx[j] = m[j] * acx + md[j] * cvx[j] - fx[j]
+            gcz[j] = m[j] * acz + md[j] * cvz[j] - fz[j]
+        gqx = mq * (qax + ex2) - fqx
+        gqz = mq * (qaz + ez2) - fqz
+        topx, topz = gqx, gqz
+        if pitch:
+            topx += gcx[n]
+            topz += gcz[n]
+        base = k
+        out[base + 2 * n] = topx
+        out[base + 2 * n + 1] = topz
+        sx, sz = gqx, gqz
+        for j in range(k - 1, -1, -1):
+            sx += gcx[j]
+            sz += gcz[j]
+            if j < n:
+                out[base + 2 * j] = sx
+                out[base + 2 * j + 1] = sz
+        ke = mq * (qvx * qvx + qvz * qvz)
+        pe = (ms + he) * qz
+        for j in range(k):
+            ke += m[j] * (cvx[j] * cvx[j] + cvz[j] * cvz[j]) + inertia[j] * psid[j] * psid[j]
+            pe += m[j] * cz[j]
+        out[base + 2 * (n + 1)] = 0.5 * ke
+        out[base + 2 * (n + 1) + 1] = g * pe
+        for i in range(n + 1):
+            out[base + 2 * (n + 1) + 2 + i] = area_h[i]
+    return he, drag_rate, qx, qz
+
+
+@njit(cache=True)
+def _deriv(prm, nodes, area, cum, wrow, gustf, y, k, acc, va, out, dy, wk):
+    evaluate_one(
+        prm,
+        nodes,
+        area,
+        cum,
+        wrow,
+        gustf,
+        y[:k],
+        y[k : 2 * k],
+        y[2 * k],
+        y[2 * k + 1],
+        acc,
+        y[2 * k + 2],
+        False,
+        out,
+        wk,
+    )
+    for j in range(k):
+        dy[j] = y[k + j]
+        dy[k + j] = out[j]
+    dy[2 * k] = y[2 * k + 1]
+    dy[2 * k + 1] = acc
+    dy[2 * k + 2] = -va
+
+
+@njit(cache=True)
+def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res):
+    """Advance one system by dt in place (y = psi, psi_dot, L, L_dot, helium).
+
+    ``res`` receives: [n_sub, peak ratio, last winch acceleration, helium vented, failed,
+    duct excess]. ``forced_h`` > 0 forces the sub-step.
+    """
+    n = int(prm[P_N])
+    k = n + (1 if prm[P_PITCH] > 0.5 else 0)
+    nout = k + 2 * (n + 1) + 2 + (n + 1)
+    out = np.empty(nout)
+    wk = workspace(k)
+    nv = y.size
+    # Sub-step from the start state.
+    he, drag_rate, _qx, _qz = evaluate_one(
+        prm,
+        nodes,
+        area,
+        cum,
+        wrow,
+        gustf,
+        y[:k],
+        y[k : 2 * k],
+        y[2 * k],
+        y[2 * k + 1],
+        0.0,
+        y[2 * k + 2],
+        False,
+        out,
+        wk,
+    )
+    if forced_h > 0.0:
+        n_sub = max(1, round(dt / forced_h))
+    else:
+        h_wave = prm[P_COURANT] * (y[2 * k] / n) / prm[P_CMAX]
+        h_drag = prm[P_DRAGF] / max(drag_rate, 1e-12)
+        h_auto = min(min(h_wave, h_drag), prm[P_HMAX])
+        if not (h_auto > 0.0 and math.isfinite(h_auto)):
+            h_auto = prm[P_HMAX]
+        n_sub = max(math.ceil(dt / h_auto - 1e-9), 1)
+    h = dt / n_sub
+    peak = 0.0
+    acc = 0.0
+    vented = 0.0
+    failed = 0.0
+    a_max = prm[P_AMAX]
+    lmin, lmax = prm[P_LMIN], prm[P_LMAX]
+    k1 = np.empty(nv)
+    k2 = np.empty(nv)
+    k3 = np.empty(nv)
+    k4 = np.empty(nv)
+    yt = np.empty(nv)
+    sigma = prm[P_SIGMA]
+    for _j in range(n_sub):
+        ln = y[2 * k]
+        rt = y[2 * k + 1]
+        lo = -math.sqrt(2.0 * a_max * max(ln - lmin, 0.0))
+        hi = math.sqrt(2.0 * a_max * max(lmax - ln, 0.0))
+        target = min(max(cmd, lo), hi)
+        a_new = min(max((target - rt) / h, -a_max), a_max)
+        va = min(vent, y[2 * k + 2] / h)
+        # Stage 1 with the tension check at the start of the sub-step.
+        evaluate_one(
+            prm,
+            nodes,
+            area,
+            cum,
+            wrow,
+            gustf,
+            y[:k],
+            y[k : 2 * k],
+            ln,
+            rt,
+            a_new,
+            y[2 * k + 2],
+            True,
+            out,
+            wk,
+        )
+        for i in range(n + 1):
+            tx = out[k + 2 * i]
+            tz = out[k + 2 * i + 1]
+            r = math.sqrt(tx * tx + tz * tz) / (sigma * out[k + 2 * (n + 1) + 2 + i])
+            if r > peak:
+                peak = r
+        for j in range(k):
+            k1[j] = y[k + j]
+            k1[k + j] = out[j]
+        k1[2 * k] = rt
+        k1[2 * k + 1] = a_new
+        k1[2 * k + 2] = -va
+        for i in range(nv):
+            yt[i] = y[i] + 0.5 * h * k1[i]
+        _deriv(prm, nodes, area, cum, wrow, gustf, yt, k, a_new, va, out, k2, wk)
+        for i in range(nv):
+            yt[i] = y[i] + 0.5 * h * k2[i]
+        _deriv(prm, nodes, area, cum, wrow, gustf, yt, k, a_new, va, out, k3, wk)
+        for i in range(nv):
+            yt[i] = y[i] + h * k3[i]
+        _deriv(prm, nodes, area, cum, wrow, gustf, yt, k, a_new, va, out, k4, wk)
+        ok = True
+        for i in range(nv):
+            yt[i] = y[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            if not math.isfinite(yt[i]):
+                ok = False
+        for j in range(k):
+            if abs(yt[k + j]) >= 100.0:
+                ok = False
+        if not ok:
+            failed = 1.0
+            break
+        for i in range(nv):
+            y[i] = yt[i]
+        y[2 * k] = min(max(y[2 * k], lmin), lmax)
+        y[2 * k + 2] = max(y[2 * k + 2], 0.0)
+        vented += va * h
+        acc = a_new
+    excess = 0.0
+    if failed == 0.0:
+        he, _dr, _qx, _qz = evaluate_one(
+            prm,
+            nodes,
+            area,
+            cum,
+            wrow,
+            gustf,
+            y[:k],
+            y[k : 2 * k],
+            y[2 * k],
+            y[2 * k + 1],
+            acc,
+            y[2 * k + 2],
+            False,
+            out,
+            wk,
+        )
+        excess = max(y[2 * k + 2] - he, 0.0)
+        y[2 * k + 2] -= excess
+    res[0] = n_sub
+    res[1] = peak
+    res[2] = acc
+    res[3] = vented
+    res[4] = failed
+    res[5] = excess
+
+
+@njit(cache=True, parallel=True)
+def step_batch(
+    prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res
+):
+    """step_one over every live system of the batch (in parallel)."""
+    for b in prange(ys.shape[0]):
+        if alive[b]:
+            step_one(
+                prm,
+                nodes,
+                area,
+                cum,
+                wtables[widx[b]],
+                gustf[b],
+                ys[b],
+                cmd[b],
+                vent[b],
+                dt,
+                forced_h,
+                res[b],
+            )
+
+
+def pack_params(p, cfg) -> np.ndarray:
+    """The kernel's parameter vector from ChainParams ``p`` and a SystemConfig ``cfg``."""
+    out = np.zeros(N_PARAMS)
+    out[P_N] = p.n_links
+    out[P_PITCH] = 1.0 if p.pitch else 0.0
+    out[P_G] = p.gravity
+    out[P_RHOC] = p.cable_density
+    out[P_SIGMA] = p.cable_strength_per_area
+    out[P_CDN] = p.cd_normal
+    out[P_CFT] = p.cf_tangential
+    out[P_VD] = p.design_volume
+    out[P_MS] = p.structural_mass
+    out[P_LH] = p.harness_length
+    out[P_MH] = p.harness_mass
+    out[P_CD] = p.drag_coefficient
+    out[P_SMOOTH] = 1.0 if p.smooth_sphere_drag else 0.0
+    out[P_CA] = p.added_mass_coefficient
+    out[P_WDZ] = p.wind_dz
+    out[P_COURANT] = cfg.courant
+    out[P_CMAX] = cfg.tether.wave_speed_bound_mps
+    out[P_DRAGF] = cfg.drag_step_factor
+    out[P_HMAX] = cfg.max_substep_s
+    w = cfg.winch
+    out[P_AMAX] = w.max_acceleration_mps2
+    out[P_LMIN] = w.min_length_m
+    out[P_LMAX] = cfg.drum_capacity_m
+    out[P_RIN] = w.max_reel_in_rate_mps
+    out[P_ROUT] = w.max_payout_rate_mps
+    out[P_VMAX] = cfg.balloon.max_vent_rate_kg_s
+    return out
+
+
+def num_threads() -> int:
+    """Threads the compiled kernel may use (1 without numba)."""
+    return numba.get_num_threads() if AVAILABLE else 1
