@@ -17,6 +17,7 @@ ends at the ground. The solver itself is validated against the closed-form weigh
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -107,14 +108,7 @@ def _external_forces(cfg: SystemConfig, length: float, diag) -> tuple[np.ndarray
     return np.array(forces), np.array(points)
 
 
-@pytest.mark.parametrize("n_links", [3, 10])
-@pytest.mark.parametrize(
-    ("wind_name", "length"), [("summer_i_75", 20_000.0), ("uniform_20", 5_000.0)]
-)
-def test_force_and_moment_balance(wind_name: str, length: float, n_links: int) -> None:
-    wind = WindProfile.summer_i(75) if wind_name == "summer_i_75" else WindProfile.uniform(20.0)
-    cfg = _config(n_links, wind)
-    _state, d = _solve(cfg, length)
+def _check_force_and_moment_balance(cfg: SystemConfig, length: float, d, label: str) -> None:
     forces, points = _external_forces(cfg, length, d)
     winch = d.hinge_forces[0, 0]  # force of the winch on the bottom of the cable
     t_winch = float(d.tensions[0, 0])
@@ -123,29 +117,72 @@ def test_force_and_moment_balance(wind_name: str, length: float, n_links: int) -
     resid = forces.sum(axis=0) + winch
     rel = float(np.hypot(*resid)) / t_winch
     assert rel < 1e-3, (
-        f"{wind_name}, L={length:.0f} m, N={n_links}: external forces {forces.sum(axis=0)} N "
-        f"+ winch reaction {winch} N = {resid} N, |.|/T_winch = {rel:.3e} (T_winch "
-        f"{t_winch:.1f} N)"
+        f"{label}: external forces {forces.sum(axis=0)} N + winch reaction {winch} N = "
+        f"{resid} N, |.|/T_winch = {rel:.3e} (T_winch {t_winch:.1f} N)"
     )
-    # The winch's reaction is the opposite of the total external load.
-    assert winch[1] < 0.0 and winch[0] < 0.0, f"winch pulls down and upwind, got {winch} N"
-
-    # Moments about the winch (the reaction acts there and has none).
-    moment = float(np.sum(points[:, 0] * forces[:, 1] - points[:, 1] * forces[:, 0]))
-    scale = t_winch * length
-    assert abs(moment) / scale < 1e-3, (
-        f"{wind_name}, L={length:.0f} m, N={n_links}: moment of the external forces about the "
-        f"winch {moment:.4e} N m, relative to T_winch*L = {abs(moment) / scale:.3e}"
-    )
+    # The winch holds the cable down and upwind.
+    assert winch[1] < 0.0 and winch[0] < 0.0, f"{label}: winch reaction {winch} N"
 
     # The top hinge force is the balloon's force balance (the balloon is at rest).
     f_balloon = forces[-3:].sum(axis=0)
     top = d.hinge_forces[0, -1]
     err = float(np.hypot(*(top + f_balloon))) / float(np.hypot(*f_balloon))
     assert err < 1e-3, (
-        f"{wind_name}, L={length:.0f} m, N={n_links}: top hinge force {top} N != -(balloon "
-        f"forces) {-f_balloon} N (relative error {err:.3e})"
+        f"{label}: top hinge force {top} N != -(balloon forces) {-f_balloon} N "
+        f"(relative error {err:.3e})"
     )
+
+    # Moments about the winch (the reaction acts there and has none).
+    if cfg.pitch_dof:
+        # Free pitch: the massless harness is a two-force member, so it lies along the
+        # balloon's resultant, and the balloon's forces act at its centre.
+        rod = d.balloon_position[0] - d.hinge_positions[0, -1]
+        harness = cfg.balloon.harness_length_m
+        assert float(np.hypot(*rod)) == pytest.approx(harness, rel=1e-9)
+        cross = float(rod[0] * f_balloon[1] - rod[1] * f_balloon[0])
+        sin_mis = cross / (harness * float(np.hypot(*f_balloon)))
+        assert abs(sin_mis) < 1e-6, f"{label}: harness {rod} m not along {f_balloon} N"
+    else:
+        # Pitch held (the paper): the balloon's centre is rigidly l_h above the top of the
+        # cable and the constraint that holds the pitch carries the couple l_h x F_balloon,
+        # so the chain balances the balloon's forces as if applied at the top of the cable.
+        points = points.copy()
+        points[-3:] = d.hinge_positions[0, -1]
+    moment = float(np.sum(points[:, 0] * forces[:, 1] - points[:, 1] * forces[:, 0]))
+    scale = t_winch * length
+    assert abs(moment) / scale < 1e-3, (
+        f"{label}: moment of the external forces about the winch {moment:.4e} N m, "
+        f"relative to T_winch*L = {abs(moment) / scale:.3e}"
+    )
+
+
+@pytest.mark.parametrize("pitch_dof", [False, True], ids=["pitch_held", "pitch_free"])
+@pytest.mark.parametrize("n_links", [3, 10])
+@pytest.mark.parametrize(
+    ("wind_name", "length"), [("summer_i_75", 20_000.0), ("uniform_20", 5_000.0)]
+)
+def test_force_and_moment_balance(
+    wind_name: str, length: float, n_links: int, pitch_dof: bool
+) -> None:
+    wind = WindProfile.summer_i(75) if wind_name == "summer_i_75" else WindProfile.uniform(20.0)
+    cfg = dataclasses.replace(_config(n_links, wind), pitch_dof=pitch_dof)
+    _state, d = _solve(cfg, length)
+    label = f"{wind_name}, L={length:.0f} m, N={n_links}, pitch_dof={pitch_dof}"
+    _check_force_and_moment_balance(cfg, length, d, label)
+
+
+def test_equilibrium_with_excess_helium_at_full_length_is_an_equilibrium() -> None:
+    cfg = SystemConfig.paper(helium_ratio=1.5, n_links=3)
+    cfg = dataclasses.replace(
+        cfg, tether=dataclasses.replace(cfg.tether, tangential_drag_coefficient=0.0)
+    )
+    length = cfg.tether.length_m
+    _state, d = _solve(cfg, length)
+    angles = np.degrees(d.link_angles[0])
+    assert np.all((angles > 0.0) & (angles < 90.0)), (
+        f"link angles {angles.round(2).tolist()} deg, balloon at {d.balloon_position[0]} m"
+    )
+    _check_force_and_moment_balance(cfg, length, d, "helium x1.5, full length, N=3")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -239,14 +276,12 @@ class _CableRef:
         rows = [y] if record else None
         for k in range(self.n):
             j = 2 * k
-            t0, p0, x0, z0 = y
+            t0, p0, _x0, z0 = y
             a = rhs(j, t0, p0, z0)
             b = rhs(j + 1, t0 + 0.5 * h * a[0], p0 + 0.5 * h * a[1], z0 + 0.5 * h * a[3])
             c = rhs(j + 1, t0 + 0.5 * h * b[0], p0 + 0.5 * h * b[1], z0 + 0.5 * h * b[3])
             e = rhs(j + 2, t0 + h * c[0], p0 + h * c[1], z0 + h * c[3])
-            y = tuple(
-                y[m] + h / 6.0 * (a[m] + 2.0 * b[m] + 2.0 * c[m] + e[m]) for m in range(4)
-            )
+            y = tuple(y[m] + h / 6.0 * (a[m] + 2.0 * b[m] + 2.0 * c[m] + e[m]) for m in range(4))
             if not (y[0] > 0.0 and 0.0 < y[1] < math.pi):
                 return None
             if record:
@@ -308,8 +343,17 @@ def _continuous_equilibrium(
         end = ref.integrate(tension, phi, z_top)
         return -length if end is None else end[3]  # a collapsed cable counts as too low
 
-    lo = max(z_guess - 0.15 * length, 0.0)
-    hi = min(z_guess + 0.15 * length, length - 1e-6)
+    # Bracket outward from the guess (far above it the balloon cannot hold the cable up,
+    # which also reads as "too low", so the miss is not monotonic over [0, L]).
+    step = 2e-3 * length
+    lo, hi = z_guess - step, z_guess + step
+    while miss(lo) >= 0.0 and lo > 0.0:
+        step *= 2.0
+        lo = max(z_guess - step, 0.0)
+    step = 2e-3 * length
+    while miss(hi) <= 0.0 and hi < length:
+        step *= 2.0
+        hi = min(z_guess + step, length - 1e-6)
     z_top = _root(miss, lo, hi)
     prof = ref.integrate(*top_state(z_top), z_top, record=True)
     assert prof is not None
@@ -324,7 +368,7 @@ def _continuous_equilibrium(
 
 def test_reference_solver_matches_weightless_closed_form() -> None:
     rho, v, d, cd_n = 0.2, 25.0, 0.02, 1.1
-    length, tension, phi_top = 20_000.0, 6.0e4, math.radians(70.0)
+    length, tension, phi_top = 20_000.0, 2.0e4, math.radians(70.0)  # phi: 70 -> 30 deg
     k = 0.5 * rho * cd_n * d * v * v
     ref = _CableRef(
         length,
@@ -354,6 +398,7 @@ def test_reference_solver_matches_weightless_closed_form() -> None:
         "z": float(np.max(np.abs(z_num - z_an))) / span,
         "x": float(np.max(np.abs(x_num - x_an))) / span,
     }
+    print(f"\nweightless closed form, max relative errors: {errs}")
     assert all(e < 1e-6 for e in errs.values()), f"relative errors vs closed form: {errs}"
     # The closed form's top height must match the integration's own drop.
     assert (prof.z[0] - prof.z[-1]) == pytest.approx(z_an[0], rel=1e-6)
@@ -380,19 +425,15 @@ def test_chain_converges_to_continuous_cable(case: str) -> None:
     lines = [
         f"{case}: continuous balloon (x, z) = ({ref[0]:.2f}, {ref[1]:.2f}) m",
         "   N      x [m]      z [m]   |dr|/|r|",
-        *(
-            f"{n:4d} {nlink[n][0]:10.2f} {nlink[n][1]:10.2f}   {errors[n]:.3e}"
-            for n in _N_VALUES
-        ),
+        *(f"{n:4d} {nlink[n][0]:10.2f} {nlink[n][1]:10.2f}   {errors[n]:.3e}" for n in _N_VALUES),
     ]
     table = "\n".join(lines)
     print("\n" + table)
     assert errors[20] < 1e-2, f"N = 20 error {errors[20]:.3e} >= 1 %\n{table}"
-    for n0, n1 in zip(_N_VALUES[:-1], _N_VALUES[1:], strict=True):
+    for n0, n1 in itertools.pairwise(_N_VALUES):
         # Non-increasing, with slack only where both errors are already tiny.
         assert errors[n1] <= errors[n0] * 1.02 + 2e-5, (
-            f"error grows from N = {n0} ({errors[n0]:.3e}) to N = {n1} ({errors[n1]:.3e})\n"
-            f"{table}"
+            f"error grows from N = {n0} ({errors[n0]:.3e}) to N = {n1} ({errors[n1]:.3e})\n{table}"
         )
 
 
@@ -462,12 +503,20 @@ def test_volume_ratio_is_inverse_density_ratio_below_full() -> None:
 
 def test_volume_capped_and_ducts_vent_above_full() -> None:
     cfg = SystemConfig.paper(helium_ratio=1.5, n_links=10)
-    length = cfg.tether.length_m
+    length = 30_000.0
     sim = Simulator(cfg, batch_size=1)
     state = sim.equilibrium(cable_length=length)
     d = sim.diagnostics(state)
     z = float(d.balloon_position[0, 1])
     assert z > 27_000.0, f"balloon at {z:.0f} m, expected above full-volume altitude ~27 km"
+    angles = np.degrees(d.link_angles[0])
+    assert np.all((angles > 0.0) & (angles < 90.0)), f"link angles {angles.round(2)} deg"
+    # Above full volume: the air the full envelope displaces is less than the launch helium's
+    # below-full displaced mass m_He R_He / R_air.
+    rho_vd = float(atmosphere(z).density) * cfg.balloon.design_volume_m3
+    assert rho_vd < cfg.balloon.helium_mass_kg * R_HELIUM / R_AIR, (
+        f"rho V_design = {rho_vd:.1f} kg at {z:.0f} m: the balloon is not above full volume"
+    )
     vd = cfg.balloon.design_volume_m3
     assert float(d.gas_volume[0]) == pytest.approx(vd, rel=1e-12), (
         f"gas volume {float(d.gas_volume[0]):.1f} m^3 vs design {vd:.1f} m^3 at {z:.0f} m"

@@ -455,7 +455,7 @@ class Simulator:
         helium_mass=None,
         time=0.0,
         tol: float = 1e-12,
-        max_iter: int = 500,
+        max_iter: int = 2000,
     ) -> SimState:
         """Static equilibrium of every system at the given deployed length(s) and wind.
 
@@ -493,7 +493,7 @@ class Simulator:
         zero_b = np.zeros(bsz)
         zero_k = np.zeros((bsz, k))
 
-        def evaluate(angles, rows):
+        def evaluate(angles, rows, full=False):
             return self._evaluate(
                 angles,
                 zero_k[rows],
@@ -503,40 +503,56 @@ class Simulator:
                 he[rows],
                 widx[rows],
                 zero_b[rows],
+                full=full,
             )
 
         # Each system iterates until its own update is below tol, so its result never depends
-        # on the rest of the batch.
+        # on the rest of the batch. A system whose update reverses direction (an oscillation:
+        # the helium cap at full volume makes the lift jump with altitude) is under-relaxed.
         active = np.arange(bsz)
+        relax = np.ones(bsz)
+        prev = np.zeros((bsz, k))
         for _ in range(max_iter):
             r = evaluate(psi[active], active).force_above
             # Keep iterates physical (upward force) while far from the solution; a converged
             # solution with a non-positive vertical force is rejected below.
             new = np.arctan2(np.maximum(r[..., 1], 1e-9 * np.abs(r[..., 0]) + 1e-30), r[..., 0])
-            delta = np.max(np.abs(new - psi[active]), axis=1)
-            psi[active] = new
+            change = new - psi[active]
+            delta = np.max(np.abs(change), axis=1)
+            flip = np.sum(change * prev[active], axis=1) < 0.0
+            relax[active] = np.where(flip, np.maximum(0.5 * relax[active], 0.01), relax[active])
+            prev[active] = change
+            psi[active] += relax[active, None] * change
             active = active[delta >= tol]
             if active.size == 0:
                 break
         everyone = np.arange(bsz)
-        r = evaluate(psi, everyone).force_above
-        if np.any(r[..., 1] <= 0.0):
-            bad = np.flatnonzero(np.any(r[..., 1] <= 0.0, axis=1))
-            raise ValueError(
-                "equilibrium: the balloon cannot hold the cable up at cable_length "
-                f"{length[bad]} m (net upward force through a link <= 0)"
-            )
-        # Two Newton steps on the generalized forces (finite-difference Jacobian) polish the
-        # fixed point where it converges slowly.
+        # Newton steps on the generalized forces (finite-difference Jacobian) polish the fixed
+        # point where it converged slowly; a step is kept only where it lowers the residual.
         eps = 1e-7
-        for _ in range(2):
-            resid = evaluate(psi, everyone).generalized_force
+        resid = evaluate(psi, everyone).generalized_force
+        for _ in range(4):
             jac = np.empty((bsz, k, k))
             for j in range(k):
                 dp = psi.copy()
                 dp[:, j] += eps
                 jac[:, :, j] = (evaluate(dp, everyone).generalized_force - resid) / eps
-            psi = psi - np.linalg.solve(jac, resid[..., None])[..., 0]
+            trial = psi - np.linalg.solve(jac, resid[..., None])[..., 0]
+            r_trial = evaluate(trial, everyone).generalized_force
+            better = np.max(np.abs(r_trial), axis=1) < np.max(np.abs(resid), axis=1)
+            psi = np.where(better[:, None], trial, psi)
+            resid = np.where(better[:, None], r_trial, resid)
+        ev = evaluate(psi, everyone, full=True)
+        scale = np.linalg.norm(ev.tension_vec[:, 0], axis=-1) * length / cfg.n_links
+        bad = (np.max(np.abs(resid), axis=1) > 1e-6 * scale) | np.any(
+            ev.force_above[..., 1] <= 0.0, axis=1
+        )
+        if np.any(bad):
+            raise ValueError(
+                "equilibrium: no static equilibrium found at cable_length "
+                f"{length[bad]} m (the balloon cannot hold the cable up, or the solver did not "
+                "converge)"
+            )
         ev = evaluate(psi, everyone)
         vented = he - ev.helium_held
         return SimState(
