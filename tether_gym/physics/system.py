@@ -350,7 +350,8 @@ _NEG_LOG_RHO = -np.log(temperature_pressure_density(_Z_TABLE)[2])
 
 
 def _altitude_of_density(rho: np.ndarray) -> np.ndarray:
-    return np.interp(-np.log(rho), _NEG_LOG_RHO, _Z_TABLE)
+    """Altitude (m) where the standard density equals rho (kg/m^3); rho = 0 maps to the top."""
+    return np.interp(-np.log(np.maximum(rho, 1e-300)), _NEG_LOG_RHO, _Z_TABLE)
 
 
 class Simulator:
@@ -690,7 +691,7 @@ class Simulator:
         diag = self.diagnostics(
             new_state,
             accel=np.where(failed, 0.0, accel),
-            vent_rate=vent_applied / dt,
+            vent_rate=np.where(failed, 0.0, vent_applied / dt),
             substeps=n_sub,
             peak_ratio=peak,
         )
