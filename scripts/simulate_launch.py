@@ -61,14 +61,20 @@ def main(argv: list[str] | None = None) -> int:
     ratio = np.array([d.tension_ratio_peak[0] for d in rows])
 
     print(f"Launch: Summer I p{args.percentile:g} wind, {args.rate:g} m/s, N = {args.links}")
-    print(f"{'t (s)':>7} {'alt (ft)':>9} {'range (ft)':>10} {'T winch (lbf)':>13} "
-          f"{'T balloon (lbf)':>15} {'T/S max':>7} {'q (psf)':>8}")
+    print(
+        f"{'t (s)':>7} {'alt (ft)':>9} {'range (ft)':>10} {'T winch (lbf)':>13} "
+        f"{'T balloon (lbf)':>15} {'T/S max':>7} {'q (psf)':>8}"
+    )
     for i in range(0, len(rows), max(1, len(rows) // 15)):
-        print(f"{t[i]:7.0f} {z[i] / FT:9.0f} {x[i] / FT:10.0f} {tw[i] / LBF:13.0f} "
-              f"{tb[i] / LBF:15.0f} {ratio[i]:7.3f} {q[i] / PSF:8.2f}")
+        print(
+            f"{t[i]:7.0f} {z[i] / FT:9.0f} {x[i] / FT:10.0f} {tw[i] / LBF:13.0f} "
+            f"{tb[i] / LBF:15.0f} {ratio[i]:7.3f} {q[i] / PSF:8.2f}"
+        )
     broken = bool(np.any(ratio >= 1.0))
-    print(f"final altitude {z[-1] / FT:.0f} ft, peak T/S {ratio.max():.3f}, "
-          f"cable {'BROKEN' if broken else 'intact'}, wall time {wall:.1f} s")
+    print(
+        f"final altitude {z[-1] / FT:.0f} ft, peak T/S {ratio.max():.3f}, "
+        f"cable {'BROKEN' if broken else 'intact'}, wall time {wall:.1f} s"
+    )
 
     import matplotlib
 

@@ -96,3 +96,20 @@ def test_still_air_equilibrium_is_vertical_and_exact():
     s = np.linspace(8000.0, 0.0, 5)
     expected = d.net_lift[0] - cfg.tether.cumulative_mass(s) * cfg.gravity
     np.testing.assert_allclose(d.tensions[0], expected, rtol=1e-9)
+
+
+def test_energy_conserved_with_pitch_degree_of_freedom():
+    """The optional balloon pitch adds a harness segment; energy stays conserved."""
+    cfg = dataclasses.replace(_frictionless(3), pitch_dof=True)
+    sim = Simulator(cfg)
+    state = _perturbed(sim, 5000.0, 0.05)
+    err, ke_max, _e0, d = _energy_error(sim, state, None, 300.0)
+    assert abs(d.pitch[0]) > 1e-3, "the pitch should move in this test"
+    # The automatic sub-step is chosen for stability with drag (its accuracy is checked by
+    # halving it over whole launches); undamped, it keeps the drift bounded and small.
+    assert err / ke_max < 2e-2, (
+        f"energy drift {err:.3g} J = {err / ke_max:.2e} of max kinetic energy with pitch on "
+        "at the automatic sub-step"
+    )
+    err2 = _energy_error(sim, state, 0.05, 300.0)[0]
+    assert err2 / ke_max < 1e-5, f"energy drift {err2 / ke_max:.2e} at a 0.05 s sub-step"

@@ -440,7 +440,11 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
     if forced_h > 0.0:
         n_sub = max(1, round(dt / forced_h))
     else:
-        h_wave = prm[P_COURANT] * (y[2 * k] / n) / prm[P_CMAX]
+        link = y[2 * k] / n
+        h_wave = prm[P_COURANT] * link / prm[P_CMAX]
+        if k > n:
+            lh = max(prm[P_LH], 1e-3)
+            h_wave = min(h_wave, prm[P_COURANT] * 2.0 * math.sqrt(link * lh / 3.0) / prm[P_CMAX])
         h_drag = prm[P_DRAGF] / max(drag_rate, 1e-12)
         h_auto = min(min(h_wave, h_drag), prm[P_HMAX])
         if not (h_auto > 0.0 and math.isfinite(h_auto)):

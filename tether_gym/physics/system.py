@@ -17,8 +17,10 @@ each call to ``step``, chosen per system from the state at the start of the call
 where l = L/N is the link length, c_max = sqrt(sigma_ult / rho_c) bounds the transverse wave
 speed sqrt(T/m') of any cable that is not broken (so the fastest chain mode, about 2 c/l, stays
 inside RK4's stability region), and r_drag is the largest linearised drag damping rate of a
-link or of the balloon. Short cables at launch therefore take short sub-steps and the full
-cable at float long ones; the number of sub-steps of a whole launch grows only with log(L).
+link or of the balloon. With the pitch degree of freedom the harness mode, about
+c sqrt(3 / (l l_h)), bounds the step too. Short cables at launch therefore take short
+sub-steps and the full cable at float long ones; the number of sub-steps of a whole launch
+grows only with log(L).
 """
 
 from __future__ import annotations
@@ -590,7 +592,13 @@ class Simulator:
     def _substep_from(self, length: np.ndarray, ev: chain.ChainEval) -> np.ndarray:
         cfg = self.cfg
         link = length / cfg.n_links
-        h_wave = cfg.courant * link / cfg.tether.wave_speed_bound_mps
+        c_max = cfg.tether.wave_speed_bound_mps
+        h_wave = cfg.courant * link / c_max
+        if cfg.pitch_dof:
+            # The short harness makes the top hinge a light mass on a stiff lever:
+            # omega ~ c sqrt(3 / (l l_h)).
+            lh = max(cfg.balloon.harness_length_m, 1e-3)
+            h_wave = np.minimum(h_wave, cfg.courant * 2.0 * np.sqrt(link * lh / 3.0) / c_max)
         h_drag = cfg.drag_step_factor / np.maximum(ev.drag_rate, 1e-12)
         return np.minimum(np.minimum(h_wave, h_drag), cfg.max_substep_s)
 
