@@ -23,10 +23,22 @@ class Renderer:
 
         dpi = 100
         self._fig = Figure(figsize=(self.width_px / dpi, self.height_px / dpi), dpi=dpi)
-        gs = self._fig.add_gridspec(3, 4)
-        self._ax_main = self._fig.add_subplot(gs[:, :3])
-        self._ax_wind = self._fig.add_subplot(gs[0:2, 3])
-        self._ax_gauge = self._fig.add_subplot(gs[2, 3])
+        gs = self._fig.add_gridspec(
+            3,
+            3,
+            width_ratios=[1, 1, 0.9],
+            left=0.08,
+            right=0.97,
+            bottom=0.1,
+            top=0.9,
+            wspace=0.35,
+            hspace=0.55,
+        )
+        self._ax_main = self._fig.add_subplot(gs[:, :2])
+        self._ax_wind = self._fig.add_subplot(gs[0, 2])
+        self._ax_zoom = self._fig.add_subplot(gs[1, 2])
+        self._ax_gauge = self._fig.add_subplot(gs[2, 2])
+        self._ax_cbar = self._fig.add_axes((0.12, 0.8, 0.25, 0.025))
 
     def frame(self, diag, index: int, wind_profile, q_limit_pa: float, helium0: float):
         """An RGB frame (H, W, 3) uint8 of system ``index`` of a Diagnostics batch."""
@@ -37,7 +49,8 @@ class Renderer:
         if self._fig is None:
             self._setup()
         fig, ax, axw, axg = self._fig, self._ax_main, self._ax_wind, self._ax_gauge
-        for a in (ax, axw, axg):
+        axz = self._ax_zoom
+        for a in (ax, axw, axg, axz):
             a.clear()
         hinges = diag.hinge_positions[index] / FT
         ratio = diag.tensions[index] / diag.strengths[index]
@@ -49,8 +62,19 @@ class Renderer:
         ax.add_collection(lc)
         bx, bz = diag.balloon_position[index] / FT
         radius = (3.0 * diag.gas_volume[index] / (4.0 * np.pi)) ** (1.0 / 3.0) / FT
-        ax.add_patch(Circle((bx, bz), radius, color="#4a90d9", alpha=0.6))
+        ax.plot([bx], [bz], "o", color="#4a90d9", ms=9, mec="k")
         ax.plot([0], [0], "ks", ms=8)
+        # Inset: the balloon to scale on the top of the cable.
+        axz.add_collection(LineCollection(seg, colors="k", linewidths=1.5))
+        axz.plot([hinges[-1, 0], bx], [hinges[-1, 1], bz], "k:", lw=1)  # harness
+        axz.add_patch(Circle((bx, bz), radius, color="#4a90d9", alpha=0.7))
+        span = 3.0 * radius
+        axz.set_xlim(bx - span, bx + span)
+        axz.set_ylim(bz - span, bz + span)
+        axz.set_aspect("equal")
+        axz.set_xticks([])
+        axz.set_yticks([])
+        axz.set_title(f"balloon to scale (r = {radius:.0f} ft)", fontsize=9)
         top = max(110_000.0, bz + 2 * radius)
         ax.set_xlim(-5_000, max(60_000.0, bx + 10_000))
         ax.set_ylim(-2_000, top)
@@ -62,13 +86,16 @@ class Renderer:
         )
         ax.grid(alpha=0.3)
         if not self._colorbar:
-            fig.colorbar(lc, ax=ax, fraction=0.03, pad=0.01).set_label("tension / strength")
+            cb = fig.colorbar(lc, cax=self._ax_cbar, orientation="horizontal")
+            cb.set_label("tension / strength", fontsize=8)
             self._colorbar = True
         z = np.linspace(0.0, 50_000.0, 200)
         axw.plot(wind_profile.speed(z), z / FT, "b-")
+        axw.set_ylim(0, 160_000)
+        axw.tick_params(labelsize=7)
         axw.axhline(bz, color="#4a90d9", ls="--")
         axw.set_xlabel("wind (m/s)")
-        axw.set_ylabel("altitude (ft)")
+        axw.set_ylabel("altitude (ft)", fontsize=8)
         axw.set_title("wind")
         axw.grid(alpha=0.3)
         vals = [

@@ -556,11 +556,7 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
     res[5] = excess
 
 
-@njit(cache=True, parallel=True)
-def step_batch(
-    prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res
-):
-    """step_one over every live system of the batch (in parallel)."""
+def _step_all(prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res):
     for b in prange(ys.shape[0]):
         if alive[b]:
             step_one(
@@ -577,6 +573,25 @@ def step_batch(
                 forced_h,
                 res[b],
             )
+
+
+_step_serial = njit(cache=True)(_step_all)
+_step_parallel = njit(cache=True, parallel=True)(_step_all)
+
+PARALLEL_MIN_BATCH = 32
+"""Smallest batch stepped with threads: below it, thread start-up costs more than it saves."""
+
+
+def step_batch(
+    prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res
+):
+    """step_one over every live system of the batch, on all cores for large batches.
+
+    Each system runs the same scalar code either way, so its result never depends on the
+    batch size or on the number of threads.
+    """
+    run = _step_parallel if ys.shape[0] >= PARALLEL_MIN_BATCH else _step_serial
+    run(prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res)
 
 
 def pack_params(p, cfg) -> np.ndarray:
