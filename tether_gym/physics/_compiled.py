@@ -376,7 +376,66 @@ def evaluate_one(
         out[base + 2 * (n + 1) + 1] = g * pe
         for i in range(n + 1):
             out[base + 2 * (n + 1) + 2 + i] = area_h[i]
+        off = base + 2 * (n + 1) + 2 + (n + 1)
+        out[off] = 0.0
+        out[off + 1] = 0.0
+        for i in range(n):
+            out[off + 2 * (i + 1)] = px[i]
+            out[off + 2 * (i + 1) + 1] = pz[i]
+        off += 2 * (n + 1)
+        out[off] = qx
+        out[off + 1] = qz
+        out[off + 2] = qvx
+        out[off + 3] = qvz
+        out[off + 4] = he
+        out[off + 5] = vol
+        out[off + 6] = rhoq * g * vol
+        out[off + 7] = 0.5 * rhoq * spd * spd
+        out[off + 8] = wq
+        out[off + 9] = rhoq
+        out[off + 10] = mq
+        for i in range(n):
+            out[off + 11 + i] = m[i]
     return he, drag_rate, qx, qz
+
+
+def full_size(n: int, k: int) -> int:
+    """Length of evaluate_one's output with ``full`` (N links, K segments)."""
+    return k + 2 * (n + 1) + 2 + (n + 1) + 2 * (n + 1) + 11 + n
+
+
+@njit(cache=True)
+def _evaluate_full_all(prm, nodes, area, cum, wtables, widx, gustf, y, accel, outs):
+    n = int(prm[P_N])
+    k = n + (1 if prm[P_PITCH] > 0.5 else 0)
+    wk = workspace(k)
+    for b in range(y.shape[0]):
+        evaluate_one(
+            prm,
+            nodes,
+            area,
+            cum,
+            wtables[widx[b]],
+            gustf[b],
+            y[b, :k],
+            y[b, k : 2 * k],
+            y[b, 2 * k],
+            y[b, 2 * k + 1],
+            accel[b],
+            y[b, 2 * k + 2],
+            True,
+            outs[b],
+            wk,
+        )
+
+
+def evaluate_full(prm, nodes, area, cum, wtables, widx, gustf, y, accel):
+    """Full evaluation (psi_ddot, hinge forces, energies, geometry) of every system: (B, size)."""
+    n = int(prm[P_N])
+    k = n + (1 if prm[P_PITCH] > 0.5 else 0)
+    outs = np.empty((y.shape[0], full_size(n, k)))
+    _evaluate_full_all(prm, nodes, area, cum, wtables, widx, gustf, y, accel, outs)
+    return outs
 
 
 @njit(cache=True)
@@ -415,7 +474,7 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
     """
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
-    nout = k + 2 * (n + 1) + 2 + (n + 1)
+    nout = k + 2 * (n + 1) + 2 + (n + 1) + 2 * (n + 1) + 11 + n
     out = np.empty(nout)
     wk = workspace(k)
     nv = y.size

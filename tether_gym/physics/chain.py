@@ -144,10 +144,10 @@ class ChainEval:
     balloon_mass: np.ndarray  # (B,) effective (with added mass) kg
     buoyancy: np.ndarray  # (B,) N
     q_balloon: np.ndarray  # (B,) Pa
-    drag_rate: np.ndarray  # (B,) 1/s, largest linearised drag damping rate (for sub-stepping)
-    force_above: np.ndarray  # (B, K, 2) force transmitted through each segment's centre, N
-    generalized_force: np.ndarray  # (B, K) right-hand side G, N m
     hinge_area: np.ndarray  # (B, N+1) cable cross-section at the hinges, m^2
+    drag_rate: np.ndarray | None = None  # (B,) 1/s, largest linearised drag damping rate
+    force_above: np.ndarray | None = None  # (B, K, 2) force transmitted through each centre, N
+    generalized_force: np.ndarray | None = None  # (B, K) right-hand side G, N m
     tension_vec: np.ndarray | None = None  # (B, N+1, 2) force on each hinge from below, N
     kinetic_energy: np.ndarray | None = None  # (B,) J
     potential_energy_grav: np.ndarray | None = None  # (B,) J (without buoyancy)

@@ -431,6 +431,10 @@ class Simulator:
 
     def _evaluate(self, psi, psi_dot, length, rate, accel, helium, wind_index, gust, full=False):
         gust_factor = self._gust_factor(gust)
+        if full and self.backend == "numba":
+            return self._evaluate_full_compiled(
+                psi, psi_dot, length, rate, accel, helium, wind_index, gust_factor
+            )
         return chain.evaluate(
             self.params,
             psi,
@@ -442,6 +446,53 @@ class Simulator:
             wind_index,
             gust_factor,
             full=full,
+        )
+
+    def _evaluate_full_compiled(self, psi, psi_dot, length, rate, accel, helium, widx, gustf):
+        """chain.evaluate(..., full=True) through the compiled kernel (the diagnostics' needs)."""
+        p = self.params
+        n, k = p.n_links, p.n_segments
+        y = np.concatenate((psi, psi_dot, np.stack((length, rate, helium), axis=1)), axis=1)
+        o = _compiled.evaluate_full(
+            self._packed,
+            p.cable_nodes,
+            p.cable_area,
+            p.cable_cum_mass,
+            p.wind_tables,
+            np.ascontiguousarray(widx, dtype=np.int64),
+            np.ascontiguousarray(gustf, dtype=np.float64),
+            np.ascontiguousarray(y),
+            np.ascontiguousarray(accel, dtype=np.float64),
+        )
+        bsz = y.shape[0]
+        i = k
+        tension_vec = o[:, i : i + 2 * (n + 1)].reshape(bsz, n + 1, 2)
+        i += 2 * (n + 1)
+        ke, pe = o[:, i], o[:, i + 1]
+        i += 2
+        hinge_area = o[:, i : i + n + 1]
+        i += n + 1
+        hinge = o[:, i : i + 2 * (n + 1)].reshape(bsz, n + 1, 2)
+        i += 2 * (n + 1)
+        q = o[:, i : i + 11]
+        link_mass = o[:, i + 11 : i + 11 + n]
+        return chain.ChainEval(
+            psi_ddot=o[:, :k],
+            hinge=hinge,
+            balloon_pos=q[:, 0:2],
+            balloon_vel=q[:, 2:4],
+            link_mass=link_mass,
+            helium_held=q[:, 4],
+            volume=q[:, 5],
+            rho_balloon=q[:, 9],
+            wind_balloon=q[:, 8],
+            balloon_mass=q[:, 10],
+            buoyancy=q[:, 6],
+            q_balloon=q[:, 7],
+            hinge_area=hinge_area,
+            tension_vec=tension_vec,
+            kinetic_energy=ke,
+            potential_energy_grav=pe,
         )
 
     def _gust_factor(self, gust: np.ndarray) -> np.ndarray:
@@ -545,10 +596,10 @@ class Simulator:
             better = np.max(np.abs(r_trial), axis=1) < np.max(np.abs(resid), axis=1)
             psi = np.where(better[:, None], trial, psi)
             resid = np.where(better[:, None], r_trial, resid)
-        ev = evaluate(psi, everyone, full=True)
-        scale = np.linalg.norm(ev.tension_vec[:, 0], axis=-1) * length / cfg.n_links
+        winch_force = evaluate(psi, everyone, full=True).tension_vec[:, 0]
+        scale = np.linalg.norm(winch_force, axis=-1) * length / cfg.n_links
         bad = (np.max(np.abs(resid), axis=1) > 1e-6 * scale) | np.any(
-            ev.force_above[..., 1] <= 0.0, axis=1
+            evaluate(psi, everyone).force_above[..., 1] <= 0.0, axis=1
         )
         if np.any(bad):
             raise ValueError(
