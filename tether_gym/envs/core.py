@@ -119,18 +119,17 @@ class TaskConfig:
             low_open=True,
             unit="Pa",
         )
-        if self.initial_cable_length_m is not None:
-            check_range("initial_cable_length_m", self.initial_cable_length_m, 10.0, 1e5, unit="m")
         check_range("target_band_m", self.target_band_m, 0.0, 1e4, low_open=True, unit="m")
         check_range("settle_speed_mps", self.settle_speed_mps, 0.0, 100.0, low_open=True)
         check_range("success_cable_length_m", self.success_cable_length_m, 10.0, 1e4, unit="m")
 
     @property
     def episode_seconds(self) -> float:
-        """The time limit, s (default 7,200 s for deployment, 50,000 s for retrieval)."""
+        """The time limit, s (default 20,000 s for deployment, long enough for a launch at
+        2 m/s, and 50,000 s for retrieval)."""
         if self.max_episode_s is not None:
             return self.max_episode_s
-        return 7_200.0 if self.task == "deploy" else 50_000.0
+        return 20_000.0 if self.task == "deploy" else 50_000.0
 
 
 def _config_for(tc: TaskConfig) -> SystemConfig:
@@ -190,9 +189,18 @@ class TetherTask:
             200.0 if tc.initial_cable_length_m is None else tc.initial_cable_length_m
         )
         self.retrieve_start = (
-            self.full_length
-            if tc.initial_cable_length_m is None
-            else min(tc.initial_cable_length_m, self.full_length)
+            self.full_length if tc.initial_cable_length_m is None else tc.initial_cable_length_m
+        )
+        if tc.initial_cable_length_m is not None:
+            self._check_start_length(tc.initial_cable_length_m)
+
+    def _check_start_length(self, length: float) -> None:
+        check_range(
+            "initial_cable_length_m",
+            length,
+            self.sys_config.winch.min_length_m,
+            self.full_length,
+            unit="m",
         )
 
     # ------------------------------------------------------------------ reset
@@ -233,6 +241,7 @@ class TetherTask:
         start = self.deploy_start if tc.task == "deploy" else self.retrieve_start
         if options and "initial_cable_length_m" in options:
             start = float(options["initial_cable_length_m"])
+            self._check_start_length(start)
         new = self.sim.equilibrium(
             np.full(index.size, start), wind_index=widx, helium_mass=np.full(index.size, helium)
         )
@@ -244,8 +253,12 @@ class TetherTask:
         self.length0[index] = new.cable_length
         self.elapsed[index] = 0.0
         self.peak_ratio[index] = 0.0
-        self.last_diag = self.sim.diagnostics(self.state)
-        self.potential[index] = self._potential(self.last_diag)[index]
+        # Only the reset rows change: the others keep the diagnostics of their last step.
+        fresh = self.sim.diagnostics(new)
+        if self.last_diag is None:
+            self.last_diag = fresh.select(np.zeros(self.batch_size, dtype=np.intp))
+        self.last_diag = self.last_diag.merge(index, fresh)
+        self.potential[index] = self._potential(fresh)
 
     # ------------------------------------------------------------------ step
     def actions_to_commands(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -78,7 +78,7 @@ _DOC_COMMON = """
     - the cable breaks (tension >= local strength at any hinge during the step),
     - the integration fails (``info["diverged"]`` is True; the observation stays finite).
     ### Truncation
-    The time limit ``max_episode_s`` (default 7,200 s for deployment, 50,000 s for retrieval)
+    The time limit ``max_episode_s`` (default 20,000 s for deployment, 50,000 s for retrieval)
     of simulated time; ``time left`` in the observation makes it observable.
 
     ## Arguments

@@ -320,6 +320,21 @@ class Diagnostics:
     broken: np.ndarray  # tension >= strength at some hinge during the step
     diverged: np.ndarray  # the integration failed; the state is frozen
 
+    def select(self, index) -> Diagnostics:
+        """The sub-batch at ``index``."""
+        return Diagnostics(
+            **{f.name: getattr(self, f.name)[index] for f in dataclasses.fields(self)}
+        )
+
+    def merge(self, index, other: Diagnostics) -> Diagnostics:
+        """A copy with the systems at ``index`` replaced by ``other``'s."""
+        out = {}
+        for f in dataclasses.fields(self):
+            arr = getattr(self, f.name).copy()
+            arr[index] = getattr(other, f.name)
+            out[f.name] = arr
+        return Diagnostics(**out)
+
     @property
     def altitude(self) -> np.ndarray:
         """Altitude of the balloon's centre, m."""

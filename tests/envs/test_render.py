@@ -1,0 +1,93 @@
+"""Rendering: rgb_array frames, and no matplotlib (let alone a pyplot figure) without a mode."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+DEPLOY = "tether_gym/Deploy-v0"
+FAST = {"max_episode_s": 100.0, "initial_cable_length_m": 5000.0}
+
+
+def check_frame(frame, where: str) -> None:
+    assert isinstance(frame, np.ndarray), f"{where}: frame is {type(frame)}"
+    assert frame.dtype == np.uint8, f"{where}: dtype {frame.dtype}"
+    assert frame.ndim == 3 and frame.shape[2] == 3, f"{where}: shape {frame.shape}"
+    assert frame.shape[0] >= 100 and frame.shape[1] >= 100, f"{where}: shape {frame.shape}"
+    colours = np.unique(frame.reshape(-1, 3), axis=0).shape[0]
+    assert colours > 5, f"{where}: only {colours} distinct colours"
+    assert frame.min() != frame.max(), f"{where}: frame is a single value {frame.min()}"
+
+
+@pytest.mark.parametrize("env_id", [DEPLOY, "tether_gym/Retrieve-v0"])
+def test_rgb_array_frames(env_id):
+    import matplotlib.pyplot as plt
+
+    figs_before = plt.get_fignums()
+    env = gym.make(env_id, render_mode="rgb_array", **FAST)
+    env.reset(seed=0)
+    first = env.render()
+    check_frame(first, "after reset")
+    for _ in range(3):
+        env.step(np.array([1.0, -1.0], np.float32))
+    later = env.render()
+    check_frame(later, "after 3 steps")
+    assert later.shape == first.shape, f"frame size changed: {first.shape} -> {later.shape}"
+    assert not np.array_equal(first, later), "the frame did not change as the system moved"
+    assert plt.get_fignums() == figs_before, "rgb_array rendering created a pyplot figure"
+    env.close()
+
+
+def test_native_vector_env_renders_sub_env_0():
+    vec = gym.make_vec(
+        DEPLOY, num_envs=2, vectorization_mode="vector_entry_point", render_mode="rgb_array", **FAST
+    )
+    vec.reset(seed=0)
+    check_frame(vec.render(), "vector env")
+    vec.close()
+
+
+def test_no_render_mode_returns_none_without_a_figure():
+    import matplotlib.pyplot as plt
+
+    figs_before = plt.get_fignums()
+    env = gym.make(DEPLOY, **FAST)
+    env.reset(seed=0)
+    env.step(np.zeros(2, np.float32))
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.unwrapped.render() is None
+    assert plt.get_fignums() == figs_before, "render() without a mode created a pyplot figure"
+    env.close()
+
+
+def test_no_render_mode_never_imports_matplotlib(tmp_path):
+    code = (
+        "import sys, warnings\n"
+        "import numpy as np\n"
+        "import gymnasium as gym\n"
+        "import tether_gym\n"
+        "env = gym.make('tether_gym/Deploy-v0', max_episode_s=30, initial_cable_length_m=5000)\n"
+        "env.reset(seed=0)\n"
+        "env.step(np.array([0.5, -1.0], np.float32))\n"
+        "with warnings.catch_warnings():\n"
+        "    warnings.simplefilter('ignore')\n"
+        "    assert env.unwrapped.render() is None\n"
+        "vec = gym.make_vec('tether_gym/Deploy-v0', num_envs=2, "
+        "vectorization_mode='vector_entry_point', max_episode_s=30, "
+        "initial_cable_length_m=5000)\n"
+        "vec.reset(seed=0)\n"
+        "assert vec.render() is None\n"
+        "env.close(); vec.close()\n"
+        "print('pyplot' if 'matplotlib.pyplot' in sys.modules else 'no-pyplot')\n"
+        "print('matplotlib' if 'matplotlib' in sys.modules else 'no-matplotlib')\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, f"stdout:{proc.stdout}\nstderr:{proc.stderr}"
+    assert "no-pyplot" in proc.stdout, f"matplotlib.pyplot was imported: {proc.stdout}"
+    assert "no-matplotlib" in proc.stdout, f"matplotlib was imported: {proc.stdout}"
