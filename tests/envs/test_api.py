@@ -371,3 +371,16 @@ def test_safety_wrapper_six_tuple(threshold, action_rng):
         costs.append(cost)
     expected = 1.0 if threshold == 0.01 else 0.0
     assert costs == [expected] * 3, f"cost_threshold {threshold}: costs {costs}"
+
+
+def test_observation_names_match_the_layout():
+    from tether_gym.envs import observation_names
+
+    for n_links, pct in [(1, False), (3, False), (5, True)]:
+        env = gym.make("tether_gym/Deploy-v0", n_links=n_links, observe_wind_percentile=pct)
+        names = observation_names(n_links, pct)
+        obs, info = env.reset(seed=0)
+        assert len(names) == env.observation_space.shape[0], (n_links, pct, len(names))
+        ratio = info["tensions_n"] / info["strengths_n"]
+        assert obs[names.index("tension_ratio_worst")] == np.float32(ratio.max())
+        assert obs[names.index("altitude")] == np.float32(info["altitude_m"] / 30480.0)

@@ -4,7 +4,13 @@
 from any codebase without the import.
 """
 
-from tether_gym.envs.core import INFO_KEYS, RewardWeights, TaskConfig, TetherTask
+from tether_gym.envs.core import (
+    INFO_KEYS,
+    RewardWeights,
+    TaskConfig,
+    TetherTask,
+    observation_names,
+)
 from tether_gym.envs.tether_env import DeployEnv, RetrieveEnv, TetherEnv
 from tether_gym.envs.vector import (
     DeployVectorEnv,
@@ -27,4 +33,5 @@ __all__ = [
     "TetherTask",
     "TetherVectorEnv",
     "make_sb3_vec_env",
+    "observation_names",
 ]

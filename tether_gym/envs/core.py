@@ -396,6 +396,29 @@ class TetherTask:
         return obs.astype(np.float32)
 
 
+def observation_names(n_links: int = 3, observe_wind_percentile: bool = False) -> list[str]:
+    """Names of the observation's components, in order (see the environments' table)."""
+    names = ["altitude", "downrange", "velocity_x", "velocity_z"]
+    names += [f"sin_phi_{i + 1}" for i in range(n_links)]
+    names += [f"cos_phi_{i + 1}" for i in range(n_links)]
+    names += [f"phi_rate_{i + 1}" for i in range(n_links)]
+    names += [
+        "cable_length",
+        "winch_rate",
+        "tension_ratio_winch",
+        "tension_ratio_worst",
+        "dynamic_pressure",
+        "helium_left",
+        "lift_margin",
+        "wind_speed",
+        "time_left",
+        "n_links",
+    ]
+    if observe_wind_percentile:
+        names.append("wind_percentile")
+    return names
+
+
 def check_actions(actions, batch_size: int) -> np.ndarray:
     """Validate a batch of actions: shape (B, 2), finite. Raises ValueError saying what's wrong."""
     a = np.asarray(actions, dtype=np.float64)
