@@ -1,0 +1,334 @@
+"""Speed and accuracy benchmark of tether_gym, as ratios measured side by side in one run.
+
+Measures (see issue "Speed"):
+  1. single environment through ``gymnasium.make`` (default wrappers), steps/s averaged over
+     whole episodes of both tasks, against CartPole-v1 made the same way;
+  2. the native vector environment at 1,024 environments, environment steps/s, against
+     CartPole-v1's single-env steps/s;
+  3. SB3 PPO training frames/s on Deploy-v0 against CartPole-v1 with the same settings;
+  4. the default integration against a reference (scipy solve_ivp, DOP853, rtol 1e-10) over a
+     launch: peak winch tension and final altitude, and the speed-up;
+  5. ``import tether_gym`` time and the first step's latency (compilation included).
+
+    python scripts/benchmark.py [--quick] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+import sys
+import time
+from datetime import date
+
+import numpy as np
+
+TARGETS = {
+    "single_env_vs_cartpole": 0.2,
+    "vector_1024_vs_cartpole": 2.0,
+    "ppo_fps_vs_cartpole": 0.8,
+    "reference_peak_tension_rel_err": 1e-3,
+    "reference_final_altitude_rel_err": 1e-3,
+    "reference_speedup": 50.0,
+    "import_s": 1.0,
+}
+
+
+def _cartpole_steps_per_s(seconds: float) -> float:
+    import gymnasium as gym
+
+    env = gym.make("CartPole-v1")
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        _o, _r, term, trunc, _i = env.step(int(rng.integers(2)))
+        n += 1
+        if term or trunc:
+            env.reset()
+    return n / (time.perf_counter() - t0)
+
+
+def _tether_single_steps_per_s(episodes: int, max_retrieve_s: float | None) -> dict:
+    """Whole episodes of both tasks under a constant-rate rule (deploy 10 m/s; retrieve 1 m/s
+    with 20 % of the helium valved first)."""
+    import gymnasium as gym
+
+    import tether_gym  # noqa: F401
+
+    out = {}
+    for task, kwargs in (
+        ("tether_gym/Deploy-v0", {}),
+        (
+            "tether_gym/Retrieve-v0",
+            {} if max_retrieve_s is None else {"max_episode_s": max_retrieve_s},
+        ),
+    ):
+        env = gym.make(task, **kwargs)
+        steps, wall = 0, 0.0
+        for ep in range(episodes):
+            obs, _ = env.reset(seed=ep)
+            he0 = None
+            t0 = time.perf_counter()
+            while True:
+                if task.endswith("Deploy-v0"):
+                    a = np.array([10.0 / 15.0, -1.0], np.float32)
+                else:
+                    he = obs[-5]
+                    he0 = he if he0 is None else he0
+                    vent = 1.0 if he > 0.8 else -1.0
+                    a = np.array([-1.0 / 5.0, vent], np.float32)
+                obs, _r, term, trunc, _i = env.step(a)
+                steps += 1
+                if term or trunc:
+                    break
+            wall += time.perf_counter() - t0
+        out[task] = {"steps": steps, "seconds": wall, "steps_per_s": steps / wall}
+    total_steps = sum(v["steps"] for v in out.values())
+    total_wall = sum(v["seconds"] for v in out.values())
+    out["both"] = {
+        "steps": total_steps,
+        "seconds": total_wall,
+        "steps_per_s": total_steps / total_wall,
+    }
+    return out
+
+
+def _vector_steps_per_s(num_envs: int, steps: int) -> float:
+    import gymnasium as gym
+
+    import tether_gym  # noqa: F401
+
+    env = gym.make_vec(
+        "tether_gym/Deploy-v0", num_envs=num_envs, vectorization_mode="vector_entry_point"
+    )
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    act = np.column_stack((rng.uniform(0.3, 0.9, num_envs), -np.ones(num_envs))).astype(np.float32)
+    env.step(act)  # warm-up (compilation)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        env.step(act)
+    return num_envs * steps / (time.perf_counter() - t0)
+
+
+def _ppo_fps(env_id: str, timesteps: int) -> float:
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+
+    import tether_gym  # noqa: F401
+
+    torch.set_num_threads(1)
+    venv = make_vec_env(env_id, n_envs=1, seed=0)
+    model = PPO("MlpPolicy", venv, n_steps=512, batch_size=64, n_epochs=4, seed=0, device="cpu")
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=timesteps)
+    return timesteps / (time.perf_counter() - t0)
+
+
+def _reference_accuracy(duration_s: float) -> dict:
+    """A launch at 10 m/s from 200 m for ``duration_s``: default sub-stepping vs DOP853.
+
+    Both are sampled every 15 s after the start, so that no sample falls on an instant where
+    the winch's acceleration jumps (0 s and 20 s; the tension jumps with it).
+    """
+    from scipy.integrate import solve_ivp
+
+    from tether_gym.physics import Simulator, SystemConfig, chain
+
+    cfg = SystemConfig.paper(wind_percentile=75)
+    dt, rate = 15.0, 10.0
+    sim = Simulator(cfg)
+    state0 = sim.equilibrium(200.0)
+    t0 = time.perf_counter()
+    state = state0
+    t_winch = []
+    for _ in range(round(duration_s / dt)):
+        state, d = sim.step(state, rate, 0.0, dt)
+        t_winch.append(d.tension_winch[0])
+    fast_wall = time.perf_counter() - t0
+    fast_peak, fast_alt = max(t_winch), float(d.altitude[0])
+
+    ref = Simulator(cfg, backend="numpy")
+    p = ref.params
+    k = p.n_segments
+    a_max = cfg.winch.max_acceleration_mps2
+    t_acc = rate / a_max
+    widx = np.zeros(1, dtype=np.intp)
+    one = np.ones(1)
+
+    def rhs(accel):
+        def f(_t, y):
+            yy = y[None, :]
+            ev = chain.evaluate(
+                p,
+                yy[:, :k],
+                yy[:, k : 2 * k],
+                yy[:, 2 * k],
+                yy[:, 2 * k + 1],
+                np.full(1, accel),
+                yy[:, 2 * k + 2],
+                widx,
+                one,
+            )
+            return np.concatenate((y[k : 2 * k], ev.psi_ddot[0], [y[2 * k + 1], accel, 0.0]))
+
+        return f
+
+    y0 = np.concatenate((state0.psi[0], state0.psi_dot[0], [200.0, 0.0, state0.helium_mass[0]]))
+    t0 = time.perf_counter()
+    times = np.arange(0.0, duration_s + 1e-9, dt)
+    s1 = solve_ivp(
+        rhs(a_max), (0.0, t_acc), y0, method="DOP853", rtol=1e-10, atol=1e-10, dense_output=True
+    )
+    s2 = solve_ivp(
+        rhs(0.0),
+        (t_acc, duration_s),
+        s1.y[:, -1],
+        method="DOP853",
+        rtol=1e-10,
+        atol=1e-10,
+        dense_output=True,
+    )
+    ref_wall = time.perf_counter() - t0
+    ys = np.array([s1.sol(t) if t <= t_acc else s2.sol(t) for t in times])
+    st = ref.equilibrium(200.0)
+    import dataclasses
+
+    tw = []
+    for t, y in zip(times[1:], ys[1:], strict=True):
+        acc = a_max if t < t_acc else 0.0
+        s = dataclasses.replace(
+            st,
+            psi=y[None, :k],
+            psi_dot=y[None, k : 2 * k],
+            cable_length=np.array([y[2 * k]]),
+            winch_rate=np.array([y[2 * k + 1]]),
+            helium_mass=np.array([y[2 * k + 2]]),
+        )
+        dd = ref.diagnostics(s, accel=np.array([acc]))
+        tw.append(dd.tension_winch[0])
+    ref_peak, ref_alt = max(tw), float(dd.altitude[0])
+    return {
+        "duration_s": duration_s,
+        "peak_winch_tension_n": fast_peak,
+        "reference_peak_winch_tension_n": ref_peak,
+        "peak_tension_rel_err": abs(fast_peak / ref_peak - 1.0),
+        "final_altitude_m": fast_alt,
+        "reference_final_altitude_m": ref_alt,
+        "final_altitude_rel_err": abs(fast_alt / ref_alt - 1.0),
+        "default_wall_s": fast_wall,
+        "reference_wall_s": ref_wall,
+        "reference_evaluations": int(s1.nfev + s2.nfev),
+        "speedup": ref_wall / fast_wall,
+    }
+
+
+def _import_time() -> float:
+    code = "import time; t=time.perf_counter(); import tether_gym; print(time.perf_counter()-t)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip())
+
+
+def _first_step_latency() -> float:
+    code = (
+        "import time; t=time.perf_counter(); import gymnasium as gym; import numpy as np; "
+        "import tether_gym; e=gym.make('tether_gym/Deploy-v0'); e.reset(seed=0); "
+        "e.step(np.array([0.5,-1],np.float32)); print(time.perf_counter()-t)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip())
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="a reduced run (under a minute)")
+    ap.add_argument("--json", type=str, default=None, help="write the figures to this file")
+    args = ap.parse_args(argv)
+    q = args.quick
+
+    res: dict = {"date": date.today().isoformat(), "machine": _machine(), "quick": q}
+    res["import_s"] = _import_time()
+    res["first_step_s"] = _first_step_latency()
+    cart = _cartpole_steps_per_s(0.5 if q else 3.0)
+    res["cartpole_steps_per_s"] = cart
+    single = _tether_single_steps_per_s(1 if q else 3, 3000.0 if q else None)
+    res["single_env"] = single
+    res["single_env_vs_cartpole"] = single["both"]["steps_per_s"] / cart
+    n_vec = 64 if q else 1024
+    vec = _vector_steps_per_s(n_vec, 5 if q else 30)
+    res["vector_num_envs"] = n_vec
+    res["vector_steps_per_s"] = vec
+    res["vector_1024_vs_cartpole"] = vec / cart
+    ts = 512 if q else 4096
+    cp_fps = _ppo_fps("CartPole-v1", ts)
+    tg_fps = _ppo_fps("tether_gym/Deploy-v0", ts)
+    res["ppo_fps_cartpole"] = cp_fps
+    res["ppo_fps_deploy"] = tg_fps
+    res["ppo_fps_vs_cartpole"] = tg_fps / cp_fps
+    acc = _reference_accuracy(300.0 if q else 3000.0)
+    res["reference"] = acc
+    res["reference_peak_tension_rel_err"] = acc["peak_tension_rel_err"]
+    res["reference_final_altitude_rel_err"] = acc["final_altitude_rel_err"]
+    res["reference_speedup"] = acc["speedup"]
+
+    rows = [
+        ("single env (gym.make) vs CartPole-v1", "single_env_vs_cartpole", ">=", "{:.3f}x"),
+        (f"vector env ({n_vec} envs) vs CartPole-v1", "vector_1024_vs_cartpole", ">=", "{:.2f}x"),
+        ("SB3 PPO fps, Deploy vs CartPole", "ppo_fps_vs_cartpole", ">=", "{:.2f}x"),
+        ("peak winch tension vs DOP853", "reference_peak_tension_rel_err", "<=", "{:.1e}"),
+        ("final altitude vs DOP853", "reference_final_altitude_rel_err", "<=", "{:.1e}"),
+        ("speed-up over DOP853", "reference_speedup", ">=", "{:.0f}x"),
+        ("import tether_gym", "import_s", "<=", "{:.2f} s"),
+    ]
+    print(f"tether_gym benchmark, {res['date']}, {res['machine']}{' (quick)' if q else ''}")
+    print(f"{'measure':44} {'target':>10} {'measured':>12}  met")
+    table = []
+    for label, key, op, fmt in rows:
+        target, val = TARGETS[key], res[key]
+        ok = val >= target if op == ">=" else val <= target
+        met = "yes" if ok else "NO"
+        print(f"{label:44} {op + ' ' + format(target, 'g'):>10} {fmt.format(val):>12}  {met}")
+        table.append(
+            {
+                "measure": label,
+                "key": key,
+                "target": f"{op} {target:g}",
+                "measured": val,
+                "met": bool(ok),
+            }
+        )
+    res["table"] = table
+    print(f"first step latency (fresh process, compilation cached): {res['first_step_s']:.2f} s")
+    print(
+        f"CartPole {cart:,.0f} steps/s; tether single "
+        f"{single['both']['steps_per_s']:,.0f} steps/s; "
+        f"vector {vec:,.0f} env-steps/s; PPO fps CartPole {cp_fps:,.0f}, Deploy {tg_fps:,.0f}"
+    )
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(res, fh, indent=2, default=float)
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _machine() -> str:
+    import os
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

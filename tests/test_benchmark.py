@@ -1,0 +1,30 @@
+"""The benchmark's quick mode runs and reports every measure (no timing assertions)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("scipy")
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "benchmark.py"
+
+
+def test_benchmark_quick_reports_every_measure(tmp_path):
+    spec = importlib.util.spec_from_file_location("benchmark", SCRIPT)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    out = tmp_path / "bench.json"
+    assert bench.main(["--quick", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    keys = {row["key"] for row in res["table"]}
+    assert keys == set(bench.TARGETS), keys
+    for row in res["table"]:
+        assert math.isfinite(row["measured"]) and row["measured"] > 0, row
+    # Accuracy is physics, not speed: the default integration must match the DOP853 reference.
+    assert res["reference_final_altitude_rel_err"] < 1e-3, res["reference"]
+    assert res["reference_peak_tension_rel_err"] < 1e-3, res["reference"]
