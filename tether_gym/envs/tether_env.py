@@ -260,10 +260,5 @@ def _row(info: dict[str, np.ndarray], i: int) -> dict[str, Any]:
     """One system's entries of a batched info dict (scalars as Python numbers)."""
     out: dict[str, Any] = {}
     for key, val in info.items():
-        v = val[i]
-        if np.ndim(v) == 0:
-            v = v.item()
-        else:
-            v = np.array(v)
-        out[key] = v
+        out[key] = val[i].item() if val.ndim == 1 else val[i].copy()
     return out

@@ -416,6 +416,7 @@ class Simulator:
             wind_tables=np.zeros((0, self._grid.size)),
         )
         self._packed = _compiled.pack_params(self.params, cfg)
+        self._ones = np.ones(batch_size)
         self.register_wind(cfg.wind)
 
     # ------------------------------------------------------------------ wind bank
@@ -512,7 +513,9 @@ class Simulator:
 
     def _gust_factor(self, gust: np.ndarray) -> np.ndarray:
         if self.cfg.gusts is None:
-            return np.ones_like(gust)
+            if self._ones.shape != gust.shape:
+                self._ones = np.ones_like(gust)
+            return self._ones
         return np.maximum(1.0 + self.cfg.gusts.intensity * gust, 0.0)
 
     # ------------------------------------------------------------------ equilibrium
@@ -706,13 +709,14 @@ class Simulator:
             raise ValueError(f"winch_rate must be finite (m/s), got {winch_rate!r}")
         if not np.all(np.isfinite(vent)):
             raise ValueError(f"vent_rate must be finite (kg/s), got {vent_rate!r}")
-        check_range("dt", dt, 0.0, 3600.0, low_open=True, unit="s")
+        if not (isinstance(dt, (int, float, np.floating)) and 0.0 < dt <= 3600.0):
+            check_range("dt", dt, 0.0, 3600.0, low_open=True, unit="s")
         if substep is not None:
             check_range("substep", substep, 0.0, dt, low_open=True, unit="s")
 
         w = cfg.winch
-        cmd = np.clip(cmd, -w.max_reel_in_rate_mps, w.max_payout_rate_mps)
-        vent = np.clip(vent, 0.0, cfg.balloon.max_vent_rate_kg_s)
+        cmd = np.minimum(np.maximum(cmd, -w.max_reel_in_rate_mps), w.max_payout_rate_mps)
+        vent = np.minimum(np.maximum(vent, 0.0), cfg.balloon.max_vent_rate_kg_s)
 
         gust = state.gust
         if cfg.gusts is not None:
@@ -901,7 +905,8 @@ class Simulator:
             full=True,
         )
         n = cfg.n_links
-        tensions = np.linalg.norm(ev.tension_vec, axis=-1)
+        tv = ev.tension_vec
+        tensions = np.sqrt(tv[..., 0] ** 2 + tv[..., 1] ** 2)
         strengths = self.params.cable_strength_per_area * ev.hinge_area
         ratio = tensions / strengths
         ratio_max = ratio.max(axis=1)
@@ -914,8 +919,8 @@ class Simulator:
         z_q = ev.balloon_pos[:, 1]
         z_full = _altitude_of_density(m_disp / cfg.balloon.design_volume_m3)
         below = z_q <= z_full
-        _t, p_q, _r = temperature_pressure_density(z_q)
-        _t, p_f, _r = temperature_pressure_density(z_full)
+        _t, p_both, _r = temperature_pressure_density(np.concatenate((z_q, z_full)))
+        p_q, p_f = p_both[:bsz], p_both[bsz:]
         u_buoy = np.where(
             below,
             -g * m_disp * z_q,
