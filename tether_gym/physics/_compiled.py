@@ -399,6 +399,28 @@ def evaluate_one(
     return he, drag_rate, qx, qz
 
 
+@njit(cache=True, inline="always")
+def _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, accel, full, out, wk):
+    """evaluate_one on a packed state y = (psi, psi_dot, L, L_dot, helium)."""
+    return evaluate_one(
+        prm,
+        nodes,
+        area,
+        cum,
+        wrow,
+        gustf,
+        y[:k],
+        y[k : 2 * k],
+        y[2 * k],
+        y[2 * k + 1],
+        accel,
+        y[2 * k + 2],
+        full,
+        out,
+        wk,
+    )
+
+
 def full_size(n: int, k: int) -> int:
     """Length of evaluate_one's output with ``full`` (N links, K segments)."""
     return k + 2 * (n + 1) + 2 + (n + 1) + 2 * (n + 1) + 11 + n
@@ -410,22 +432,8 @@ def _evaluate_full_all(prm, nodes, area, cum, wtables, widx, gustf, y, accel, ou
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
     wk = workspace(k)
     for b in range(y.shape[0]):
-        evaluate_one(
-            prm,
-            nodes,
-            area,
-            cum,
-            wtables[widx[b]],
-            gustf[b],
-            y[b, :k],
-            y[b, k : 2 * k],
-            y[b, 2 * k],
-            y[b, 2 * k + 1],
-            accel[b],
-            y[b, 2 * k + 2],
-            True,
-            outs[b],
-            wk,
+        _evaluate_y(
+            prm, nodes, area, cum, wtables[widx[b]], gustf[b], y[b], k, accel[b], True, outs[b], wk
         )
 
 
@@ -440,23 +448,7 @@ def evaluate_full(prm, nodes, area, cum, wtables, widx, gustf, y, accel):
 
 @njit(cache=True)
 def _deriv(prm, nodes, area, cum, wrow, gustf, y, k, acc, va, out, dy, wk):
-    evaluate_one(
-        prm,
-        nodes,
-        area,
-        cum,
-        wrow,
-        gustf,
-        y[:k],
-        y[k : 2 * k],
-        y[2 * k],
-        y[2 * k + 1],
-        acc,
-        y[2 * k + 2],
-        False,
-        out,
-        wk,
-    )
+    _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, acc, False, out, wk)
     for j in range(k):
         dy[j] = y[k + j]
         dy[k + j] = out[j]
@@ -479,22 +471,8 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
     wk = workspace(k)
     nv = y.size
     # Sub-step from the start state.
-    he, drag_rate, _qx, _qz = evaluate_one(
-        prm,
-        nodes,
-        area,
-        cum,
-        wrow,
-        gustf,
-        y[:k],
-        y[k : 2 * k],
-        y[2 * k],
-        y[2 * k + 1],
-        0.0,
-        y[2 * k + 2],
-        False,
-        out,
-        wk,
+    he, drag_rate, _qx, _qz = _evaluate_y(
+        prm, nodes, area, cum, wrow, gustf, y, k, 0.0, False, out, wk
     )
     if forced_h > 0.0:
         n_sub = max(1, round(dt / forced_h))
@@ -531,23 +509,7 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
         a_new = min(max((target - rt) / h, -a_max), a_max)
         va = min(vent, y[2 * k + 2] / h)
         # Stage 1 with the tension check at the start of the sub-step.
-        evaluate_one(
-            prm,
-            nodes,
-            area,
-            cum,
-            wrow,
-            gustf,
-            y[:k],
-            y[k : 2 * k],
-            ln,
-            rt,
-            a_new,
-            y[2 * k + 2],
-            True,
-            out,
-            wk,
-        )
+        _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, a_new, True, out, wk)
         for i in range(n + 1):
             tx = out[k + 2 * i]
             tz = out[k + 2 * i + 1]
@@ -588,22 +550,8 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
         acc = a_new
     excess = 0.0
     if failed == 0.0:
-        he, _dr, _qx, _qz = evaluate_one(
-            prm,
-            nodes,
-            area,
-            cum,
-            wrow,
-            gustf,
-            y[:k],
-            y[k : 2 * k],
-            y[2 * k],
-            y[2 * k + 1],
-            acc,
-            y[2 * k + 2],
-            False,
-            out,
-            wk,
+        he, _dr, _qx, _qz = _evaluate_y(
+            prm, nodes, area, cum, wrow, gustf, y, k, acc, False, out, wk
         )
         excess = max(y[2 * k + 2] - he, 0.0)
         y[2 * k + 2] -= excess

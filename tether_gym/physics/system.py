@@ -230,8 +230,27 @@ def designed_tether(
     return profile
 
 
+class _BatchOps:
+    """Sub-batch selection and merging for frozen dataclasses of per-system arrays."""
+
+    def select(self, index):
+        """The sub-batch at ``index`` (an integer array or a boolean mask)."""
+        return type(self)(
+            **{f.name: getattr(self, f.name)[index] for f in dataclasses.fields(self)}
+        )
+
+    def merge(self, index, other):
+        """A copy with the systems at ``index`` replaced by ``other``'s."""
+        out = {}
+        for f in dataclasses.fields(self):
+            arr = getattr(self, f.name).copy()
+            arr[index] = getattr(other, f.name)
+            out[f.name] = arr
+        return type(self)(**out)
+
+
 @dataclass(frozen=True)
-class SimState:
+class SimState(_BatchOps):
     """State of B systems (arrays with a leading batch dimension; SI units).
 
     Attributes:
@@ -266,22 +285,9 @@ class SimState:
         """Number of systems B."""
         return self.psi.shape[0]
 
-    def select(self, index) -> SimState:
-        """The sub-batch at ``index`` (an integer array or a boolean mask)."""
-        return SimState(**{f.name: getattr(self, f.name)[index] for f in dataclasses.fields(self)})
-
-    def merge(self, index, other: SimState) -> SimState:
-        """A copy of this state with the systems at ``index`` replaced by ``other``."""
-        out = {}
-        for f in dataclasses.fields(self):
-            arr = getattr(self, f.name).copy()
-            arr[index] = getattr(other, f.name)
-            out[f.name] = arr
-        return SimState(**out)
-
 
 @dataclass(frozen=True)
-class Diagnostics:
+class Diagnostics(_BatchOps):
     """What an operator or an analyst would read after each step (arrays over the batch, SI).
 
     Hinge arrays have N+1 entries: index 0 is the winch, index N the top of the cable (the
@@ -319,21 +325,6 @@ class Diagnostics:
     substeps: np.ndarray  # RK4 sub-steps used in the last step
     broken: np.ndarray  # tension >= strength at some hinge during the step
     diverged: np.ndarray  # the integration failed; the state is frozen
-
-    def select(self, index) -> Diagnostics:
-        """The sub-batch at ``index``."""
-        return Diagnostics(
-            **{f.name: getattr(self, f.name)[index] for f in dataclasses.fields(self)}
-        )
-
-    def merge(self, index, other: Diagnostics) -> Diagnostics:
-        """A copy with the systems at ``index`` replaced by ``other``'s."""
-        out = {}
-        for f in dataclasses.fields(self):
-            arr = getattr(self, f.name).copy()
-            arr[index] = getattr(other, f.name)
-            out[f.name] = arr
-        return Diagnostics(**out)
 
     @property
     def altitude(self) -> np.ndarray:
