@@ -283,3 +283,33 @@ def test_sb3_adapter_matches_single_envs_with_staggered_episodes(
         )
     assert dones >= 3, f"{dones} episode ends"
     vec.close()
+
+
+def test_retrieve_vector_env_with_staggered_resets_matches_single_envs():
+    """A retrieval sub-environment that resets alone keeps the others' episodes intact."""
+    kwargs = {"initial_cable_length_m": 2000.0, "max_episode_s": 60.0}
+    vec = gym.make_vec(
+        "tether_gym/Retrieve-v0", num_envs=2, vectorization_mode="vector_entry_point", **kwargs
+    )
+    singles = [gym.make("tether_gym/Retrieve-v0", **kwargs) for _ in range(2)]
+    v_obs, _ = vec.reset(seed=3)
+    for i, e in enumerate(singles):
+        np.testing.assert_array_equal(v_obs[i], e.reset(seed=3 + i)[0], err_msg=f"reset env {i}")
+    actions = np.array([[-0.5, -1.0], [-0.2, 0.3]], dtype=np.float32)
+    for step in range(3):
+        v_obs, v_rew, *_ = vec.step(actions)
+        for i, e in enumerate(singles):
+            o, r, *_ = e.step(actions[i])
+            np.testing.assert_array_equal(v_obs[i], o, err_msg=f"step {step} env {i}")
+            assert v_rew[i] == r, (step, i, v_rew[i], r)
+    # Reset env 1 alone; env 0 continues its episode unchanged.
+    v_obs, _ = vec.reset(seed=[None, 11], options={"reset_mask": np.array([False, True])})
+    o1, _ = singles[1].reset(seed=11)
+    np.testing.assert_array_equal(v_obs[1], o1)
+    for step in range(3):
+        v_obs, v_rew, *_ = vec.step(actions)
+        for i, e in enumerate(singles):
+            o, r, *_ = e.step(actions[i])
+            np.testing.assert_array_equal(v_obs[i], o, err_msg=f"after reset, step {step} env {i}")
+            assert v_rew[i] == r, (step, i, v_rew[i], r)
+    vec.close()

@@ -258,7 +258,7 @@ class TetherTask:
         if self.last_diag is None:
             self.last_diag = fresh.select(np.zeros(self.batch_size, dtype=np.intp))
         self.last_diag = self.last_diag.merge(index, fresh)
-        self.potential[index] = self._potential(fresh)
+        self.potential[index] = self._potential(fresh, index)
 
     # ------------------------------------------------------------------ step
     def actions_to_commands(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -328,10 +328,11 @@ class TetherTask:
         return reward, terminated, truncated, info
 
     # ------------------------------------------------------------------ helpers
-    def _potential(self, d) -> np.ndarray:
+    def _potential(self, d, index=slice(None)) -> np.ndarray:
+        """The task's potential for diagnostics ``d`` of the systems at ``index``."""
         if self.config.task == "deploy":
             return 1.0 - np.abs(d.altitude - self.target_altitude) / self.target_altitude
-        return 1.0 - d.cable_length / np.maximum(self.length0, 1.0)
+        return 1.0 - d.cable_length / np.maximum(self.length0[index], 1.0)
 
     def _success(self, d) -> np.ndarray:
         tc = self.config
