@@ -111,3 +111,24 @@ def test_configs_are_frozen_and_replaceable(cfg):
         cfg.n_links = 5
     five = dataclasses.replace(cfg, n_links=5)
     assert five.n_links == 5 and cfg.n_links == 3
+
+
+def test_step_accepts_any_batch_size(cfg):
+    """A state of any batch size steps on one simulator; each row equals its solo run."""
+    sim = Simulator(cfg, batch_size=1)
+    pair = sim.equilibrium(np.array([300.0, 800.0]))
+    _, d2 = sim.step(pair, np.array([5.0, -1.0]), 0.0, 10.0)
+    _, d1 = sim.step(pair.select([1]), -1.0, 0.0, 10.0)
+    assert d2.altitude.shape == (2,)
+    assert d2.altitude[1] == d1.altitude[0]
+    with pytest.raises(ValueError, match=r"winch_rate must be a scalar or have shape \(2,\)"):
+        sim.step(pair, np.zeros(3), 0.0, 10.0)
+
+
+def test_equilibrium_initial_guess(cfg):
+    sim = Simulator(cfg)
+    ref = sim.equilibrium(5000.0)
+    again = sim.equilibrium(5000.0, initial_psi=ref.psi + 0.01)
+    np.testing.assert_allclose(again.psi, ref.psi, atol=1e-9)
+    with pytest.raises(ValueError, match="initial_psi must be finite"):
+        sim.equilibrium(5000.0, initial_psi=np.full((1, 3), np.nan))

@@ -517,6 +517,7 @@ class Simulator:
         wind_index=0,
         helium_mass=None,
         time=0.0,
+        initial_psi=None,
         tol: float = 1e-12,
         max_iter: int = 2000,
     ) -> SimState:
@@ -533,6 +534,9 @@ class Simulator:
             wind_index: wind-bank row(s) (see :meth:`register_wind`).
             helium_mass: helium, kg (default: the configuration's).
             time: the state's time stamp, s.
+            initial_psi: starting segment angles (B, K) in rad for the iteration (default all
+                vertical). In strong winds there can be two equilibria at one length (the
+                balloon held in the jet, or above it); start near the one wanted.
 
         Raises:
             ValueError: bad arguments, or the balloon cannot hold the cable up.
@@ -552,7 +556,12 @@ class Simulator:
         if np.any((widx < 0) | (widx >= len(self._wind_profiles))):
             raise ValueError(f"wind_index must be in [0, {len(self._wind_profiles) - 1}]")
         k = self.params.n_segments
-        psi = np.full((bsz, k), 0.5 * np.pi)
+        if initial_psi is None:
+            psi = np.full((bsz, k), 0.5 * np.pi)
+        else:
+            psi = np.array(initial_psi, dtype=float).reshape(bsz, k)
+            if not np.all(np.isfinite(psi)):
+                raise ValueError("initial_psi must be finite angles in rad")
         zero_b = np.zeros(bsz)
         zero_k = np.zeros((bsz, k))
 
@@ -675,7 +684,7 @@ class Simulator:
         """Advance every system by ``dt`` seconds under the given commands.
 
         Args:
-            state: the systems' state (batch size B).
+            state: the systems' state (batch size B; any B, not only the simulator's own).
             winch_rate: commanded winch rate(s), m/s, positive pays out; limited to the winch's
                 rate, acceleration and drum limits (the applied rate is reported).
             vent_rate: commanded helium vent rate(s), kg/s; limited to [0, max_vent_rate_kg_s]
@@ -690,12 +699,9 @@ class Simulator:
             ``diverged``; nothing NaN is ever returned.
         """
         cfg = self.cfg
-        if state.batch_size != self.batch_size:
-            raise ValueError(
-                f"state has batch size {state.batch_size}, simulator {self.batch_size}"
-            )
-        cmd = self._batch("winch_rate", winch_rate)
-        vent = self._batch("vent_rate", vent_rate)
+        bsz = state.batch_size  # any batch size works; commands broadcast to it
+        cmd = self._batch("winch_rate", winch_rate, size=bsz)
+        vent = self._batch("vent_rate", vent_rate, size=bsz)
         if not np.all(np.isfinite(cmd)):
             raise ValueError(f"winch_rate must be finite (m/s), got {winch_rate!r}")
         if not np.all(np.isfinite(vent)):
@@ -714,8 +720,8 @@ class Simulator:
             if rng is None:
                 raise ValueError("step: rng is required when gusts are enabled")
             gens = [rng] if isinstance(rng, np.random.Generator) else list(rng)
-            if len(gens) != self.batch_size:
-                raise ValueError(f"rng must hold {self.batch_size} generators, got {len(gens)}")
+            if len(gens) != bsz:
+                raise ValueError(f"rng must hold {bsz} generators, got {len(gens)}")
             gust = np.array([cfg.gusts.step(gust[i : i + 1], dt, g)[0] for i, g in enumerate(gens)])
 
         alive = ~state.diverged
@@ -776,7 +782,7 @@ class Simulator:
         length = y[:, 2 * k].copy()
         rate = y[:, 2 * k + 1].copy()
         helium = y[:, 2 * k + 2].copy()
-        zero = np.zeros(self.batch_size)
+        zero = np.zeros(y.shape[0])
 
         ev0 = self._evaluate(psi, psi_dot, length, rate, zero, helium, wind_index, gust)
         if substep is None:
@@ -784,13 +790,13 @@ class Simulator:
             h_auto = np.where(np.isfinite(h_auto) & (h_auto > 0), h_auto, cfg.max_substep_s)
             n_sub = np.maximum(np.ceil(dt / h_auto - 1e-9), 1).astype(np.int64)
         else:
-            n_sub = np.full(self.batch_size, max(1, round(dt / substep)), dtype=np.int64)
+            n_sub = np.full(y.shape[0], max(1, round(dt / substep)), dtype=np.int64)
         n_sub = np.where(alive, n_sub, 0)
         h = dt / np.maximum(n_sub, 1)
-        peak = np.zeros(self.batch_size)
-        vent_applied = np.zeros(self.batch_size)
-        accel = np.zeros(self.batch_size)
-        failed = np.zeros(self.batch_size, dtype=bool)
+        peak = np.zeros(y.shape[0])
+        vent_applied = np.zeros(y.shape[0])
+        accel = np.zeros(y.shape[0])
+        failed = np.zeros(y.shape[0], dtype=bool)
         strength_per_area = self.params.cable_strength_per_area
 
         for j in range(int(n_sub.max(initial=0))):
@@ -848,7 +854,7 @@ class Simulator:
         """The same sub-stepping as ``_advance_numpy`` in the compiled kernel."""
         p = self.params
         ys = np.ascontiguousarray(y, dtype=np.float64).copy()
-        res = np.zeros((self.batch_size, 6))
+        res = np.zeros((y.shape[0], 6))
         _compiled.step_batch(
             self._packed,
             p.cable_nodes,
