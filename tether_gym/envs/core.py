@@ -263,7 +263,7 @@ class TetherTask:
     # ------------------------------------------------------------------ step
     def actions_to_commands(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Map actions in [-1, 1]^2 (clipped) to (winch rate m/s, vent rate kg/s)."""
-        a = np.clip(actions, -1.0, 1.0)
+        a = np.minimum(np.maximum(actions, -1.0), 1.0)
         w = self.sys_config.winch
         winch = np.where(
             a[:, 0] >= 0, a[:, 0] * w.max_payout_rate_mps, a[:, 0] * w.max_reel_in_rate_mps
@@ -367,33 +367,31 @@ class TetherTask:
         cfg = self.sys_config
         zt = self.target_altitude
         n = self.n_links
-        vel = d.balloon_velocity / 20.0
         ratios = d.tensions / d.strengths
-        lift_margin = (d.net_lift - d.cable_mass_deployed * cfg.gravity) / np.maximum(
+        obs = np.empty((self.batch_size, self.obs_dim))
+        obs[:, 0] = d.altitude / zt
+        obs[:, 1] = d.downrange / zt
+        obs[:, 2:4] = d.balloon_velocity / 20.0
+        obs[:, 4 : 4 + n] = np.sin(d.link_angles)
+        obs[:, 4 + n : 4 + 2 * n] = np.cos(d.link_angles)
+        obs[:, 4 + 2 * n : 4 + 3 * n] = d.link_rates / 0.01
+        i = 4 + 3 * n
+        obs[:, i] = d.cable_length / self.full_length
+        obs[:, i + 1] = d.winch_rate / cfg.winch.max_payout_rate_mps
+        obs[:, i + 2] = ratios[:, 0]
+        obs[:, i + 3] = ratios.max(axis=1)
+        obs[:, i + 4] = d.dynamic_pressure / tc.dynamic_pressure_limit_pa
+        obs[:, i + 5] = d.helium_mass / self.helium0
+        obs[:, i + 6] = (d.net_lift - d.cable_mass_deployed * cfg.gravity) / np.maximum(
             np.abs(d.net_lift), 1.0
         )
-        parts = [
-            d.altitude[:, None] / zt,
-            d.downrange[:, None] / zt,
-            vel,
-            np.sin(d.link_angles),
-            np.cos(d.link_angles),
-            d.link_rates / 0.01,
-            d.cable_length[:, None] / self.full_length,
-            d.winch_rate[:, None] / cfg.winch.max_payout_rate_mps,
-            ratios[:, :1],
-            ratios.max(axis=1, keepdims=True),
-            d.dynamic_pressure[:, None] / tc.dynamic_pressure_limit_pa,
-            (d.helium_mass / self.helium0)[:, None],
-            lift_margin[:, None],
-            d.wind_speed[:, None] / 50.0,
-            (1.0 - self.elapsed / tc.episode_seconds)[:, None],
-            np.full((self.batch_size, 1), float(n) / 10.0),
-        ]
+        obs[:, i + 7] = d.wind_speed / 50.0
+        obs[:, i + 8] = 1.0 - self.elapsed / tc.episode_seconds
+        obs[:, i + 9] = n / 10.0
         if tc.observe_wind_percentile:
-            parts.append(((self.percentile - 50.0) / 49.0)[:, None])
-        obs = np.concatenate(parts, axis=1)
-        obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6)
+            obs[:, i + 10] = (self.percentile - 50.0) / 49.0
+        if not np.isfinite(obs).all():  # never hand a NaN to the agent
+            obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6)
         return obs.astype(np.float32)
 
 
