@@ -97,6 +97,8 @@ def _tether_single_steps_per_s(episodes: int, max_retrieve_s: float | None) -> d
 
 
 def _vector_steps_per_s(num_envs: int, steps: int) -> float:
+    """Launches at random constant rates (4.5-13.5 m/s) from the start of the episode: the
+    first ``steps`` steps, short cable (the most expensive part) included."""
     import gymnasium as gym
 
     import tether_gym  # noqa: F401
@@ -259,7 +261,7 @@ def main(argv: list[str] | None = None) -> int:
     res["single_env"] = single
     res["single_env_vs_cartpole"] = single["both"]["steps_per_s"] / cart
     n_vec = 64 if q else 1024
-    vec = _vector_steps_per_s(n_vec, 5 if q else 30)
+    vec = _vector_steps_per_s(n_vec, 5 if q else 150)
     res["vector_num_envs"] = n_vec
     res["vector_steps_per_s"] = vec
     res["vector_1024_vs_cartpole"] = vec / cart

@@ -1,0 +1,88 @@
+"""The agent interface every baseline follows, and the observation layout helpers they share.
+
+An agent maps one raw observation of ``Deploy-v0`` or ``Retrieve-v0`` (the environments' table,
+``tether_gym.envs.observation_names``) to an action in [-1, 1]^2: ``[winch, vent]``, where
+winch -1 reels in at 5 m/s and +1 pays out at 15 m/s, and vent 1 opens the valve fully
+(1 kg/s; <= 0 closes it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tether_gym.envs import observation_names
+
+TASKS = ("deploy", "retrieve")
+ENV_IDS = {"deploy": "tether_gym/Deploy-v0", "retrieve": "tether_gym/Retrieve-v0"}
+
+# The winch and valve limits behind the action scaling (tether_gym's paper configuration).
+MAX_PAYOUT_MPS = 15.0
+MAX_REEL_IN_MPS = 5.0
+MAX_VENT_KGPS = 1.0
+
+
+def check_task(task: str) -> str:
+    if task not in TASKS:
+        raise ValueError(f"task must be one of {TASKS}, got {task!r}")
+    return task
+
+
+def winch_action(rate_mps: float | np.ndarray) -> np.ndarray:
+    """The action component for a winch rate in m/s (> 0 pays out, < 0 reels in), clipped."""
+    rate = np.asarray(rate_mps, dtype=np.float64)
+    a = np.where(rate >= 0.0, rate / MAX_PAYOUT_MPS, rate / MAX_REEL_IN_MPS)
+    return np.clip(a, -1.0, 1.0)
+
+
+class Agent:
+    """A controller for both tasks: ``reset`` at an episode's start, ``act`` every step.
+
+    Args:
+        task: ``"deploy"`` or ``"retrieve"``.
+        n_links: number of cable links N of the environment (sets the observation layout).
+        observe_wind_percentile: whether the environment appends the wind percentile.
+
+    Subclasses set ``name`` and implement :meth:`act`. ``stateless`` agents (the action depends
+    on the observation only) may act on a whole batch with :meth:`act_batch`; the evaluator
+    gives every episode its own instance of the others.
+    """
+
+    name: str = "agent"
+    stateless: bool = True
+
+    def __init__(
+        self, task: str = "deploy", n_links: int = 3, observe_wind_percentile: bool = False
+    ) -> None:
+        self.task = check_task(task)
+        self.n_links = int(n_links)
+        self.observe_wind_percentile = bool(observe_wind_percentile)
+        self.obs_names = observation_names(self.n_links, self.observe_wind_percentile)
+        self._index = {n: i for i, n in enumerate(self.obs_names)}
+
+    def idx(self, name: str) -> int:
+        """Position of the named component in the observation."""
+        return self._index[name]
+
+    def _check_obs(self, observation) -> np.ndarray:
+        obs = np.asarray(observation, dtype=np.float64)
+        if obs.shape[-1] != len(self.obs_names):
+            raise ValueError(
+                f"{self.name}: observation must have {len(self.obs_names)} components "
+                f"(n_links={self.n_links}, observe_wind_percentile="
+                f"{self.observe_wind_percentile}), got shape {obs.shape}"
+            )
+        return obs
+
+    def reset(self, seed: int | None = None) -> None:
+        """Start an episode (seeds the agent's own randomness, if it has any)."""
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """The action ``[winch, vent]`` in [-1, 1]^2 (float32) for one raw observation."""
+        raise NotImplementedError
+
+    def act_batch(self, observations: np.ndarray) -> np.ndarray:
+        """Actions (B, 2) for observations (B, obs_dim); only for ``stateless`` agents."""
+        return np.stack([self.act(o) for o in np.asarray(observations)]).astype(np.float32)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(name={self.name!r}, task={self.task!r})"

@@ -1,0 +1,60 @@
+# PPO hyperparameters for tether_gym (RL Baselines3 Zoo layout: one block per environment id).
+# Keys besides the algorithm's own: n_envs, n_timesteps, policy, normalize, env_kwargs,
+# eval_env_kwargs (merged over env_kwargs for the periodic evaluation), drop_observations,
+# initial_action and residual_agent (see agents/training.py). The shipped policies
+# agents/policies/ppo-deploy and ppo-retrieve were trained with these blocks (seed 0).
+tether_gym/Deploy-v0:
+  n_envs: 16
+  n_timesteps: !!float 1.5e6
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true}
+  # Train across the three Summer I winds with 10 % gusts; a 6,000 s limit (the default is
+  # 20,000 s) cuts the idle tail of the 90/95-percentile episodes, and time_left is dropped
+  # so the policy reads the same at the default limit.
+  env_kwargs:
+    wind_percentile: [75, 90, 95]
+    gusts: true
+    max_episode_s: 6000
+  drop_observations: [time_left]
+  # start exploring around the paper's fast launch (10 m/s pay-out, valve closed)
+  initial_action: [0.667, -1.0]
+  n_steps: 256
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+
+tether_gym/Retrieve-v0:
+  n_envs: 16
+  n_timesteps: !!float 2e6
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true}
+  # A residual policy on the tension-limited controller (its action + the policy's, clipped):
+  # plain PPO from a 2 m/s reel-in never found the venting that a 90-percentile retrieval needs
+  # and learnt to stop above the jet and wait for the time limit (2.5M steps, two tries).
+  residual_agent: tension-limited
+  # Training reward: the dynamic-pressure weight is cut from 1 to 0.1 (with the default, the
+  # hours that a 90-percentile retrieval must spend with the balloon in the jet, q ~ 150-230 Pa,
+  # cost more than the success bonus and progress together, so stopping above the jet pays
+  # best), and the helium weight raised from 20 to 50 (per fraction of the fill vented) to ask
+  # for less venting than the base controller's. Evaluation uses the default weights.
+  env_kwargs:
+    wind_percentile: [75, 90]
+    gusts: true
+    reward_weights: {dynamic_pressure: 0.1, helium: 50.0}
+  drop_observations: [time_left]
+  n_steps: 256
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.998
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"

@@ -1,0 +1,69 @@
+"""Agents by name: ``make_agent("tension-limited", "retrieve")``, ``list_agents()``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from agents.base import Agent, check_task
+from agents.policy import load_policy, resolve_policy_dir, shipped_policies
+from agents.rule_based import ConstantRate, RandomAgent, TensionLimited
+
+RULE_BASED = (
+    "constant-slow",
+    "constant-intermediate",
+    "constant-fast",
+    "tension-limited",
+    "random",
+)
+
+
+def list_agents(task: str | None = None) -> list[str]:
+    """The rule-based agents' names and the shipped policies (those for ``task``, if given)."""
+    policies = shipped_policies()
+    if task is not None:
+        check_task(task)
+        policies = [p for p in policies if p.endswith(f"-{task}")]
+    return [*RULE_BASED, *policies]
+
+
+def make_agent(
+    name: str | Path,
+    task: str = "deploy",
+    n_links: int = 3,
+    observe_wind_percentile: bool = False,
+    **kwargs: Any,
+) -> Agent:
+    """Build an agent for ``task`` by name.
+
+    ``name`` is a rule-based agent (``constant-slow``, ``constant-intermediate``,
+    ``constant-fast``, ``tension-limited``, ``random``; ``kwargs`` go to its constructor), a
+    shipped policy (``ppo-deploy``; ``ppo`` alone means ``ppo-<task>``) or the folder of a
+    policy trained by ``scripts/train.py``.
+    """
+    check_task(task)
+    layout = {"n_links": n_links, "observe_wind_percentile": observe_wind_percentile}
+    key = str(name)
+    if key.startswith("constant-"):
+        return ConstantRate(task, speed=key.removeprefix("constant-"), **layout, **kwargs)
+    if key == "tension-limited":
+        return TensionLimited(task, **layout, **kwargs)
+    if key == "random":
+        return RandomAgent(task, **layout, **kwargs)
+    if key in ("ppo", "sac"):
+        key = f"{key}-{task}"
+    try:
+        resolve_policy_dir(key)
+    except FileNotFoundError as err:
+        raise ValueError(
+            f"unknown agent {str(name)!r}: expected one of {list_agents()} or a policy folder"
+        ) from err
+    agent = load_policy(key, **kwargs)
+    if agent.task != task:
+        raise ValueError(f"policy {agent.name!r} was trained for {agent.task!r}, not {task!r}")
+    if agent.n_links != n_links or agent.observe_wind_percentile != observe_wind_percentile:
+        raise ValueError(
+            f"policy {agent.name!r} expects n_links={agent.n_links}, observe_wind_percentile="
+            f"{agent.observe_wind_percentile}; got {n_links}, {observe_wind_percentile}"
+        )
+    return agent

@@ -1,0 +1,636 @@
+"""Train PPO or SAC on ``Deploy-v0`` / ``Retrieve-v0`` (the engine of ``scripts/train.py``).
+
+Hyperparameters come from YAML files in RL Baselines3 Zoo's layout (``agents/hyperparams/
+ppo.yml``, ``sac.yml``): one block per environment id with ``n_envs``, ``n_timesteps``,
+``policy``, ``normalize`` (bool or VecNormalize's keyword arguments), ``env_kwargs``,
+``policy_kwargs`` (a dict or the Zoo's ``"dict(...)"`` string) and the algorithm's own keyword
+arguments (``learning_rate`` may be the Zoo's ``lin_3e-4``). Three keys are tether_gym's own:
+``eval_env_kwargs`` (merged over ``env_kwargs`` for the periodic evaluation),
+``drop_observations`` (observation components the policy does not see, by name) and
+``initial_action`` (the untrained policy's mean action, set through the output layer's bias, so
+exploration starts near a sensible winch rate instead of a standing winch and a half-open valve)
+and ``residual_agent`` (a rule-based agent, by name or as ``{name: ..., kwargs: {...}}``, whose
+action the policy's action is added to: residual policy learning, see
+``agents.wrappers.ResidualActions``).
+
+Training runs on the batched simulator (``make_sb3_vec_env``) wrapped in VecMonitor and, with
+``normalize``, VecNormalize; a frozen-statistics copy evaluates on fixed seeds every
+``eval_freq`` steps; checkpoints (model + VecNormalize statistics, the replay buffer for SAC)
+go to ``OUT/checkpoints``; per-episode info terms go to the SB3 logger under ``episode/``.
+``OUT`` receives ``model.zip``, ``vecnormalize.pkl``, ``agent.json`` and ``MODEL_CARD.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from agents.base import ENV_IDS, check_task
+from agents.policy import algorithm_class
+from agents.wrappers import DropObservations, ResidualActions
+
+HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
+OWN_KEYS = (
+    "n_envs",
+    "n_timesteps",
+    "policy",
+    "normalize",
+    "env_kwargs",
+    "eval_env_kwargs",
+    "drop_observations",
+    "initial_action",
+    "residual_agent",
+)
+
+
+# ---------------------------------------------------------------------------- config
+def _linear_schedule(initial: float):
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * initial
+
+    return schedule
+
+
+def _tuples(value):
+    if isinstance(value, list):
+        return tuple(_tuples(v) for v in value)
+    if isinstance(value, dict):
+        return {k: _tuples(v) for k, v in value.items()}
+    return value
+
+
+def load_hyperparams(algo: str, task: str, config: str | Path | None = None) -> dict[str, Any]:
+    """The YAML block for the task's environment id (a copy; Zoo strings left unparsed)."""
+    check_task(task)
+    path = Path(config) if config is not None else HYPERPARAMS_DIR / f"{algo}.yml"
+    doc = yaml.safe_load(path.read_text())
+    env_id = ENV_IDS[task]
+    if env_id not in doc:
+        raise KeyError(f"{path}: no block for {env_id!r} (blocks: {sorted(doc)})")
+    return dict(doc[env_id])
+
+
+def algo_kwargs(hp: dict[str, Any]) -> dict[str, Any]:
+    """The algorithm's keyword arguments of a hyperparameter block, Zoo strings parsed."""
+    import torch
+
+    kw = {k: v for k, v in hp.items() if k not in OWN_KEYS}
+    for key in ("learning_rate", "clip_range"):
+        v = kw.get(key)
+        if isinstance(v, str) and v.startswith("lin_"):
+            kw[key] = _linear_schedule(float(v.removeprefix("lin_")))
+    pk = kw.get("policy_kwargs")
+    if isinstance(pk, str):
+        kw["policy_kwargs"] = eval(pk, {"__builtins__": {}}, {"dict": dict, "nn": torch.nn})
+    for key in ("buffer_size", "learning_starts", "batch_size", "n_steps", "train_freq"):
+        if isinstance(kw.get(key), float):
+            kw[key] = int(kw[key])
+    return kw
+
+
+def normalize_kwargs(hp: dict[str, Any], gamma: float) -> dict[str, Any] | None:
+    norm = hp.get("normalize", False)
+    if isinstance(norm, str):
+        norm = eval(norm, {"__builtins__": {}}, {"dict": dict})
+    if norm is False or norm is None:
+        return None
+    kw = {"gamma": gamma}
+    if isinstance(norm, dict):
+        kw.update(norm)
+    return kw
+
+
+# ---------------------------------------------------------------------------- envs
+def make_env(
+    task: str,
+    n_envs: int,
+    env_kwargs: dict[str, Any],
+    drop: list[str],
+    norm_kwargs: dict[str, Any] | None,
+    training: bool = True,
+    seed: int | None = None,
+    residual: dict[str, Any] | None = None,
+):
+    """make_sb3_vec_env -> VecMonitor -> ResidualActions (with ``residual``) ->
+    DropObservations -> VecNormalize (when normalising)."""
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from tether_gym.envs import make_sb3_vec_env
+
+    venv = make_sb3_vec_env(task, n_envs, **env_kwargs)
+    if seed is not None:
+        venv.seed(seed)
+    venv = VecMonitor(venv, info_keywords=("is_success",))
+    if residual is not None:
+        venv = ResidualActions(venv, residual_base(residual, task, env_kwargs))
+    if drop:
+        venv = DropObservations(
+            venv,
+            drop,
+            int(env_kwargs.get("n_links", 3)),
+            bool(env_kwargs.get("observe_wind_percentile", False)),
+        )
+    if norm_kwargs is not None:
+        kw = dict(norm_kwargs)
+        if not training:
+            kw["norm_reward"] = False
+        venv = VecNormalize(venv, training=training, **kw)
+    return venv
+
+
+def set_initial_action(model, action) -> None:
+    """Make the untrained policy's mean action ``action`` (in [-1, 1]^2): the output layer's
+    bias (PPO: the Gaussian mean; SAC: the pre-tanh mean, so atanh of it)."""
+    import torch
+
+    a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+    policy = model.policy
+    if hasattr(policy, "action_net"):
+        layer, bias = policy.action_net, a
+    else:
+        layer, bias = policy.actor.mu, np.arctanh(np.clip(a, -0.99, 0.99))
+    with torch.no_grad():
+        layer.bias.copy_(torch.as_tensor(bias, dtype=layer.bias.dtype))
+
+
+def residual_spec(value) -> dict[str, Any] | None:
+    """``residual_agent`` of a hyperparameter block as ``{"name": ..., "kwargs": {...}}``."""
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return {"name": value, "kwargs": {}}
+    return {"name": value["name"], "kwargs": dict(value.get("kwargs") or {})}
+
+
+def residual_base(spec: dict[str, Any], task: str, env_kwargs: dict[str, Any]):
+    """The base agent of a residual policy (rule-based, on the env's observation layout)."""
+    from agents.registry import RULE_BASED, make_agent
+
+    if spec["name"] not in RULE_BASED:
+        raise ValueError(f"residual_agent must be one of {RULE_BASED}, got {spec['name']!r}")
+    return make_agent(
+        spec["name"],
+        task,
+        n_links=int(env_kwargs.get("n_links", 3)),
+        observe_wind_percentile=bool(env_kwargs.get("observe_wind_percentile", False)),
+        **spec["kwargs"],
+    )
+
+
+def agent_params(agent) -> dict[str, Any]:
+    """A rule-based agent's constructor parameters (beyond task and layout) as set."""
+    import inspect
+
+    skip = {"self", "task", "n_links", "observe_wind_percentile"}
+    names = inspect.signature(type(agent).__init__).parameters
+    return {n: getattr(agent, n) for n in names if n not in skip and hasattr(agent, n)}
+
+
+# ---------------------------------------------------------------------------- callbacks
+def _callbacks():
+    """Callback classes (defined lazily: stable-baselines3 imports torch)."""
+    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+
+    class EpisodeInfoCallback(BaseCallback):
+        """Log per-episode info terms: cost sum, peak tension ratio, success, helium vented."""
+
+        def _on_training_start(self) -> None:
+            self._cost = np.zeros(self.training_env.num_envs)
+
+        def _on_step(self) -> bool:
+            infos = self.locals["infos"]
+            dones = self.locals["dones"]
+            for i, info in enumerate(infos):
+                self._cost[i] += float(info.get("cost", 0.0))
+                if not dones[i]:
+                    continue
+                rec = self.logger.record_mean
+                rec("episode/cost_sum", self._cost[i])
+                rec("episode/peak_tension_ratio", float(info["episode_peak_tension_ratio"]))
+                rec("episode/is_success", float(info["is_success"]))
+                rec("episode/broken", float(info["broken"]))
+                rec("episode/helium_vented_kg", float(info["helium_vented_kg"]))
+                rec("episode/final_altitude_km", float(info["altitude_m"]) / 1000.0)
+                rec("episode/final_cable_km", float(info["cable_length_m"]) / 1000.0)
+                self._cost[i] = 0.0
+            return True
+
+    class SeededEvalCallback(EvalCallback):
+        """EvalCallback on fixed seeds (the eval env is re-seeded before every evaluation);
+        keeps the best model's VecNormalize statistics and agent.json beside it."""
+
+        def __init__(self, *args, eval_seed: int, meta: dict, **kwargs) -> None:
+            super().__init__(*args, **kwargs)
+            self.eval_seed = eval_seed
+            self.meta = meta
+
+        def _on_step(self) -> bool:
+            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                self.eval_env.seed(self.eval_seed)
+            best = self.best_mean_reward
+            cont = super()._on_step()
+            if self.best_model_save_path is not None and self.best_mean_reward > best:
+                from stable_baselines3.common.vec_env import VecNormalize
+
+                out = Path(self.best_model_save_path)
+                env = self.model.get_env()
+                if isinstance(env, VecNormalize):
+                    env.save(str(out / "vecnormalize.pkl"))
+                (out / "agent.json").write_text(
+                    json.dumps({**self.meta, "timesteps": int(self.num_timesteps)}, indent=1)
+                )
+                (out / "best_model.zip").replace(out / "model.zip")
+            return cont
+
+    return EpisodeInfoCallback, SeededEvalCallback
+
+
+def _tensorboard_available() -> bool:
+    try:
+        import tensorboard  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+# ---------------------------------------------------------------------------- resume
+def checkpoint_files(path: str | Path) -> tuple[Path, Path | None, Path | None]:
+    """(model zip, VecNormalize pickle or None, replay buffer or None) of a checkpoint.
+
+    ``path`` is a CheckpointCallback zip (``model_1000_steps.zip``, whose statistics are
+    ``model_vecnormalize_1000_steps.pkl``) or a folder written by this module (``model.zip``,
+    ``vecnormalize.pkl``).
+    """
+    p = Path(path)
+    if p.is_dir():
+        model = p / "model.zip"
+        vn = p / "vecnormalize.pkl"
+        rb = p / "replay_buffer.pkl"
+    else:
+        model = p
+        m = re.fullmatch(r"(.*)_(\d+)_steps\.zip", p.name)
+        if m:
+            vn = p.with_name(f"{m.group(1)}_vecnormalize_{m.group(2)}_steps.pkl")
+            rb = p.with_name(f"{m.group(1)}_replay_buffer_{m.group(2)}_steps.pkl")
+        else:
+            vn = p.with_name("vecnormalize.pkl")
+            rb = p.with_name("replay_buffer.pkl")
+    if not model.is_file():
+        raise FileNotFoundError(f"resume: no model at {model}")
+    return model, (vn if vn.is_file() else None), (rb if rb.is_file() else None)
+
+
+# ---------------------------------------------------------------------------- train
+def train(
+    algo: str,
+    task: str,
+    config: str | Path | None = None,
+    timesteps: int | None = None,
+    seed: int = 0,
+    out: str | Path = "runs/train",
+    resume: str | Path | None = None,
+    n_envs: int | None = None,
+    eval_freq: int | None = 10_000,
+    eval_episodes: int = 6,
+    checkpoint_freq: int | None = 50_000,
+    progress: bool = False,
+    env_overrides: dict[str, Any] | None = None,
+    card_suite: str | None = "tiny",
+    card_env_overrides: dict[str, Any] | None = None,
+    command: str | None = None,
+    verbose: int = 1,
+) -> dict[str, Any]:
+    """Train (or resume) and save ``model.zip``, ``vecnormalize.pkl``, ``agent.json`` and
+    ``MODEL_CARD.md`` into ``out``; returns a summary dict.
+
+    ``timesteps`` is the total (a resumed run trains what is left of it); ``eval_freq`` and
+    ``checkpoint_freq`` count total environment steps (None or 0 disables them);
+    ``card_suite`` is the evaluation suite of the model card (None skips it), run in the
+    benchmark's evaluation conditions (the environment's defaults with gusts) plus
+    ``card_env_overrides``.
+    """
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    check_task(task)
+    torch.set_num_threads(1)
+    t_start = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    hp = load_hyperparams(algo, task, config)
+    n_envs = int(n_envs or hp.get("n_envs", 1))
+    total = int(float(timesteps if timesteps is not None else hp.get("n_timesteps", 100_000)))
+    env_kwargs = _tuples(dict(hp.get("env_kwargs") or {}))
+    env_kwargs.update(env_overrides or {})
+    eval_kwargs = {**env_kwargs, **_tuples(dict(hp.get("eval_env_kwargs") or {}))}
+    eval_kwargs.update(env_overrides or {})
+    drop = list(hp.get("drop_observations") or [])
+    kwargs = algo_kwargs(hp)
+    gamma = float(kwargs.get("gamma", 0.99))
+    norm = normalize_kwargs(hp, gamma)
+    residual = residual_spec(hp.get("residual_agent"))
+    if residual is not None:  # record every parameter, so later default changes do not matter
+        residual["kwargs"] = agent_params(residual_base(residual, task, env_kwargs))
+    env_id = ENV_IDS[task]
+    meta = {
+        "name": f"{algo}-{task}",
+        "algo": algo,
+        "task": task,
+        "env_id": env_id,
+        "env_kwargs": env_kwargs,
+        "drop_observations": drop,
+        "residual_agent": residual,
+        "seed": seed,
+    }
+
+    venv = make_env(
+        task, n_envs, env_kwargs, drop, norm, training=True, seed=seed, residual=residual
+    )
+    cls = algorithm_class(algo)
+    tb = str(out / "tensorboard") if _tensorboard_available() else None
+    if resume is not None:
+        model_path, vn_path, rb_path = checkpoint_files(resume)
+        if norm is not None:
+            if vn_path is None:
+                raise FileNotFoundError(f"resume: no VecNormalize statistics beside {model_path}")
+            venv = VecNormalize.load(str(vn_path), venv.venv)
+            venv.training = True
+        model = cls.load(model_path, env=venv, device="cpu", tensorboard_log=tb)
+        if rb_path is not None and hasattr(model, "load_replay_buffer"):
+            model.load_replay_buffer(rb_path)
+        done_steps = int(model.num_timesteps)
+        if verbose:
+            print(f"resumed {model_path} at {done_steps} steps")
+    else:
+        model = cls(
+            hp.get("policy", "MlpPolicy"),
+            venv,
+            seed=seed,
+            verbose=verbose,
+            device="cpu",
+            tensorboard_log=tb,
+            **kwargs,
+        )
+        if hp.get("initial_action") is not None:
+            set_initial_action(model, hp["initial_action"])
+        done_steps = 0
+    remaining = max(total - done_steps, 0)
+
+    callbacks = []
+    EpisodeInfoCallback, SeededEvalCallback = _callbacks()
+    callbacks.append(EpisodeInfoCallback())
+    if checkpoint_freq:
+        callbacks.append(
+            CheckpointCallback(
+                save_freq=max(int(checkpoint_freq) // n_envs, 1),
+                save_path=str(out / "checkpoints"),
+                name_prefix="model",
+                save_vecnormalize=norm is not None,
+                save_replay_buffer=algo == "sac",
+            )
+        )
+    eval_env = None
+    if eval_freq:
+        eval_env = make_env(
+            task, eval_episodes, eval_kwargs, drop, norm, training=False, residual=residual
+        )
+        best_dir = out / "best"
+        best_dir.mkdir(exist_ok=True)
+        callbacks.append(
+            SeededEvalCallback(
+                eval_env,
+                eval_seed=10_000 + seed,
+                meta=meta,
+                n_eval_episodes=eval_episodes,
+                eval_freq=max(int(eval_freq) // n_envs, 1),
+                best_model_save_path=str(best_dir),
+                log_path=str(out / "eval"),
+                deterministic=True,
+                verbose=verbose,
+            )
+        )
+    t_learn = time.perf_counter()
+    if remaining > 0:
+        model.learn(
+            total_timesteps=remaining,
+            callback=CallbackList(callbacks),
+            progress_bar=progress,
+            reset_num_timesteps=resume is None,
+            tb_log_name=f"{algo}-{task}",
+        )
+    learn_s = time.perf_counter() - t_learn
+
+    model.save(out / "model.zip")
+    if isinstance(model.get_env(), VecNormalize):
+        model.get_env().save(str(out / "vecnormalize.pkl"))
+    if algo == "sac":
+        model.save_replay_buffer(out / "replay_buffer.pkl")
+    meta["timesteps"] = int(model.num_timesteps)
+    (out / "agent.json").write_text(json.dumps(meta, indent=1) + "\n")
+    if eval_env is not None:
+        eval_env.close()
+    venv.close()
+
+    card_eval = None
+    if card_suite:
+        from agents.evaluation import evaluate
+
+        card_eval = evaluate(
+            [str(out)], task, suite=card_suite, seed=0, env_kwargs=card_env_overrides
+        )
+    wall_s = time.perf_counter() - t_start
+    summary = {
+        **meta,
+        "n_envs": n_envs,
+        "hyperparams": {
+            **{k: v for k, v in hp.items() if k != "env_kwargs"},
+            "n_envs": n_envs,
+            "n_timesteps": total,
+        },
+        "learn_wall_s": learn_s,
+        "wall_s": wall_s,
+        "resumed_from": str(resume) if resume else None,
+        "command": command,
+        "last_eval": _last_eval(out / "eval" / "evaluations.npz"),
+        "card_eval": card_eval,
+        "card_benchmark": not card_env_overrides,
+        "out": str(out),
+    }
+    write_model_card(out / "MODEL_CARD.md", summary)
+    return summary
+
+
+def _last_eval(path: Path) -> dict[str, float] | None:
+    if not path.is_file():
+        return None
+    data = np.load(path)
+    if data["results"].size == 0:
+        return None
+    means = data["results"].mean(axis=1)
+    best = int(np.argmax(means))
+    return {
+        "timesteps": int(data["timesteps"][-1]),
+        "mean_reward": float(means[-1]),
+        "best_timesteps": int(data["timesteps"][best]),
+        "best_mean_reward": float(means[best]),
+    }
+
+
+def write_model_card(path: Path, s: dict[str, Any]) -> None:
+    """MODEL_CARD.md: algorithm, environment, timesteps, seed, wall time, evaluation, command."""
+    from agents.evaluation import format_table
+
+    lines = [
+        f"# {s['name']}: {s['algo'].upper()} on {s['env_id']}",
+        "",
+        "| field | value |",
+        "| --- | --- |",
+        f"| algorithm | stable-baselines3 {s['algo'].upper()} |",
+        f"| environment | `{s['env_id']}` |",
+        f"| training env_kwargs | `{json.dumps(s['env_kwargs'])}` |",
+        f"| observations dropped | {', '.join(s['drop_observations']) or 'none'} |",
+        f"| residual on | {_residual_text(s.get('residual_agent'))} |",
+        f"| timesteps | {s['timesteps']:,} |",
+        f"| parallel envs | {s['n_envs']} |",
+        f"| seed | {s['seed']} |",
+        f"| wall time | {s['wall_s'] / 60:.1f} min ({s['learn_wall_s'] / 60:.1f} min learning)"
+        " on one CPU thread |",
+    ]
+    if s.get("resumed_from"):
+        lines.append(f"| resumed from | `{s['resumed_from']}` |")
+    lines += [
+        "",
+        "## Hyperparameters",
+        "",
+        "```yaml",
+        yaml.safe_dump(_plain(s["hyperparams"]), sort_keys=True).rstrip(),
+        "```",
+    ]
+    if s.get("last_eval"):
+        e = s["last_eval"]
+        lines += [
+            "",
+            "## Evaluation during training",
+            "",
+            f"Fixed-seed evaluation on the training env_kwargs: mean return {e['mean_reward']:.1f} "
+            f"at {e['timesteps']:,} steps (best {e['best_mean_reward']:.1f} at "
+            f"{e['best_timesteps']:,}; that model is in `best/` of the training folder).",
+        ]
+    if s.get("card_eval"):
+        doc = s["card_eval"]
+        lines += [
+            "",
+            "## Evaluation",
+            "",
+            f"`agents.evaluation`, suite `{doc['suite']}` (seeds {doc['seeds']}), env_kwargs "
+            f"`{json.dumps(doc['env_kwargs'])}`"
+            + (" (the benchmark's conditions):" if s.get("card_benchmark", True) else ":"),
+            "",
+            format_table(doc),
+        ]
+    lines += ["", "## Command", "", "```", s.get("command") or "(called from Python)", "```", ""]
+    path.write_text("\n".join(lines))
+
+
+def _residual_text(spec) -> str:
+    if not spec:
+        return "nothing (the policy's action is the action)"
+    return f"`{spec['name']}` {json.dumps(spec['kwargs'])} (action = base + policy, clipped)"
+
+
+def _plain(v):
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, float) and math.isinf(v):
+        return str(v)
+    return v
+
+
+# ---------------------------------------------------------------------------- CLI
+def parse_env_overrides(items: list[str] | None) -> dict[str, Any]:
+    """``KEY=VALUE`` pairs (VALUE parsed as YAML: numbers, lists, booleans)."""
+    out: dict[str, Any] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f"--env-kwarg expects KEY=VALUE, got {item!r}")
+        key, value = item.split("=", 1)
+        out[key.strip()] = _tuples(yaml.safe_load(value))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(
+        description="Train PPO or SAC on tether_gym's Deploy-v0 / Retrieve-v0."
+    )
+    ap.add_argument("--algo", choices=("ppo", "sac"), required=True)
+    ap.add_argument("--task", choices=("deploy", "retrieve"), required=True)
+    ap.add_argument(
+        "--config", type=Path, help="hyperparameter YAML (default agents/hyperparams/ALGO.yml)"
+    )
+    ap.add_argument(
+        "--timesteps", type=float, help="total environment steps (default: the YAML's n_timesteps)"
+    )
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, help="output folder (default runs/ALGO-TASK)")
+    ap.add_argument("--resume", type=Path, help="checkpoint zip or training folder to continue")
+    ap.add_argument("--n-envs", type=int, help="parallel environments (default: the YAML's n_envs)")
+    ap.add_argument(
+        "--eval-freq", type=int, default=10_000, help="evaluate every N steps (0: never)"
+    )
+    ap.add_argument("--eval-episodes", type=int, default=6)
+    ap.add_argument(
+        "--checkpoint-freq", type=int, default=50_000, help="checkpoint every N steps (0: never)"
+    )
+    ap.add_argument(
+        "--env-kwarg",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override an env kwarg (repeatable)",
+    )
+    ap.add_argument(
+        "--card-suite", default="tiny", help="evaluation suite of the model card ('none' skips it)"
+    )
+    ap.add_argument("--progress", action="store_true", help="show SB3's progress bar")
+    ap.add_argument("--verbose", type=int, default=1)
+    args = ap.parse_args(argv)
+    command = "python scripts/train.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    overrides = parse_env_overrides(args.env_kwarg)
+    s = train(
+        args.algo,
+        args.task,
+        config=args.config,
+        timesteps=None if args.timesteps is None else int(args.timesteps),
+        seed=args.seed,
+        out=args.out or Path("runs") / f"{args.algo}-{args.task}",
+        resume=args.resume,
+        n_envs=args.n_envs,
+        eval_freq=args.eval_freq,
+        eval_episodes=args.eval_episodes,
+        checkpoint_freq=args.checkpoint_freq,
+        progress=args.progress,
+        env_overrides=overrides,
+        card_suite=None if args.card_suite == "none" else args.card_suite,
+        card_env_overrides={k: v for k, v in overrides.items() if k == "max_episode_s"} or None,
+        command=command,
+        verbose=args.verbose,
+    )
+    wall = s["wall_s"] / 60
+    print(f"saved {s['out']}/model.zip after {s['timesteps']:,} steps, wall {wall:.1f} min")
+    if s.get("card_eval"):
+        from agents.evaluation import format_table
+
+        print(format_table(s["card_eval"]))
+    return 0

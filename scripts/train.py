@@ -1,0 +1,17 @@
+"""Train PPO or SAC on tether_gym's deployment or retrieval task with a committed YAML config.
+
+    python scripts/train.py --algo ppo --task deploy --out runs/ppo-deploy --progress
+    python scripts/train.py --algo ppo --task deploy --out runs/ppo-deploy \
+        --resume runs/ppo-deploy/checkpoints/model_250000_steps.zip
+    python scripts/train.py --algo sac --task retrieve --timesteps 2e4 --n-envs 4 \
+        --env-kwarg max_episode_s=3000
+
+Hyperparameters: agents/hyperparams/{ppo,sac}.yml (RL Baselines3 Zoo layout, one block per
+environment id). Writes model.zip, vecnormalize.pkl, agent.json and MODEL_CARD.md into --out
+(plus checkpoints/, best/ and eval/). See agents/training.py for the details.
+"""
+
+from agents.training import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())
