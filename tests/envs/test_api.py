@@ -26,6 +26,7 @@ REWARD_TERMS = (
     "reward_dynamic_pressure",
     "reward_helium",
     "reward_break",
+    "reward_ground",
     "reward_success",
 )
 # Documented step-info entries beyond INFO_KEYS (see the environments' docstrings).
@@ -33,6 +34,7 @@ EXTRA_STEP_KEYS = (
     "cost",
     "is_success",
     "diverged",
+    "ground_contact",
     "wind_percentile",
     "tension_ratio_peak",
     "episode_peak_tension_ratio",

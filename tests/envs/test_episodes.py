@@ -126,3 +126,19 @@ def test_slow_launch_in_90_percentile_wind_breaks(slow_launch_90: Episode):
 def test_excess_helium_launch_in_95_percentile_wind_breaks(excess_helium_95: Episode):
     check_break(excess_helium_95)
     assert excess_helium_95.info["altitude_m"] < 20_000.0, excess_helium_95.summary()
+
+
+def test_balloon_out_of_lift_comes_down_and_ends_the_episode():
+    """Venting the helium brings the balloon down: the slack cable ends the episode."""
+    env = gym.make("tether_gym/Deploy-v0")
+    env.reset(seed=0)
+    info = {}
+    for _ in range(400):
+        _o, _r, terminated, truncated, info = env.step(np.array([0.0, 1.0], np.float32))
+        if terminated or truncated:
+            break
+    assert terminated and info["ground_contact"], (
+        f"after venting, altitude {info['altitude_m']:.0f} m, terminated {terminated}"
+    )
+    assert info["reward_ground"] < 0 and not info["broken"], info["altitude_m"]
+    assert not info["is_success"]

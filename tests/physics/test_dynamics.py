@@ -113,3 +113,15 @@ def test_energy_conserved_with_pitch_degree_of_freedom():
     )
     err2 = _energy_error(sim, state, 0.05, 300.0)[0]
     assert err2 / ke_max < 1e-5, f"energy drift {err2 / ke_max:.2e} at a 0.05 s sub-step"
+
+
+def test_slack_is_reported_when_the_balloon_loses_its_lift():
+    """A rigid link can push; a cable cannot. Out of lift, the chain is flagged slack."""
+    cfg = SystemConfig.paper()
+    sim = Simulator(cfg)
+    state = sim.equilibrium(2000.0)
+    assert not sim.diagnostics(state).slack[0]
+    heavy = dataclasses.replace(state, helium_mass=state.helium_mass * 0.1)
+    d = sim.diagnostics(heavy)
+    assert d.net_lift[0] < 0 and d.slack[0], (d.net_lift, d.hinge_forces)
+    assert not d.broken[0], "a compressed chain is not a broken cable"

@@ -53,7 +53,8 @@ class RewardWeights:
         tension: weight of the overload penalty ((ratio - threshold) / (1 - threshold))^2 per step.
         dynamic_pressure: weight of the penalty (q / q_limit - 1) per step above the limit.
         helium: cost per fraction of the initial helium vented.
-        cable_break: penalty when the cable breaks (the episode then terminates).
+        cable_break: penalty when the cable breaks, or when the balloon comes down to the ground
+            (either ends the episode).
         success: bonus on success.
     """
 
@@ -300,11 +301,15 @@ class TetherTask:
         r_helium = -w.helium * vented / self.helium0
         broken = d.broken
         diverged = d.diverged
-        success = self._success(d) & ~broken & ~diverged
+        # A balloon that has lost its lift comes down: a slack cable (which the rigid-link
+        # model cannot represent) or the balloon at the ground ends the episode.
+        grounded = (d.slack | (d.altitude <= 0.0)) & ~broken
+        success = self._success(d) & ~broken & ~diverged & ~grounded
         r_break = np.where(broken, -w.cable_break, 0.0)
+        r_ground = np.where(grounded, -w.cable_break, 0.0)
         r_success = np.where(success, w.success, 0.0)
-        reward = r_progress + r_tension + r_q + r_helium + r_break + r_success
-        terminated = broken | diverged | success
+        reward = r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success
+        terminated = broken | diverged | success | grounded
         truncated = ~terminated & (self.elapsed >= tc.episode_seconds - 1e-9)
         cost = (ratio >= tc.cost_threshold).astype(float)
         info = self.info_arrays(d)
@@ -314,10 +319,12 @@ class TetherTask:
             reward_dynamic_pressure=r_q,
             reward_helium=r_helium,
             reward_break=r_break,
+            reward_ground=r_ground,
             reward_success=r_success,
             cost=cost,
             is_success=success,
             diverged=diverged,
+            ground_contact=grounded,
             winch_rate_mps=d.winch_rate,
             vent_rate_kgps=d.vent_rate,
             tension_ratio_peak=ratio,

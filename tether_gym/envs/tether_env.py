@@ -61,6 +61,8 @@ _DOC_COMMON = """
       design limit q_limit (``dynamic_pressure_limit_pa``, default 100 Pa, about 2.1 lb/ft^2).
     - ``reward_helium``: -``helium`` x the fraction of the starting helium vented this step.
     - ``reward_break``: -``cable_break`` (default 100) when the cable breaks.
+    - ``reward_ground``: -``cable_break`` when the balloon, out of lift, comes down: the cable
+      goes slack or the balloon reaches the ground (``info["ground_contact"]``).
     - ``reward_success``: +``success`` (default 50) on success.
 
     ``info["cost"]`` is 1.0 in a step whose peak tension/strength ratio reaches
@@ -76,7 +78,9 @@ _DOC_COMMON = """
     ### Termination
     - success (see Starting State / Description),
     - the cable breaks (tension >= local strength at any hinge during the step),
-    - the integration fails (``info["diverged"]`` is True; the observation stays finite).
+    - the integration fails (``info["diverged"]`` is True; the observation stays finite),
+    - the balloon loses its lift: the cable goes slack or the balloon reaches the ground
+      (``info["ground_contact"]``).
     ### Truncation
     The time limit ``max_episode_s`` (default 20,000 s for deployment, 50,000 s for retrieval)
     of simulated time; ``time left`` in the observation makes it observable.

@@ -323,7 +323,8 @@ class Diagnostics(_BatchOps):
     helium_vented_valve: np.ndarray  # kg so far
     helium_vented_ducts: np.ndarray  # kg so far
     substeps: np.ndarray  # RK4 sub-steps used in the last step
-    broken: np.ndarray  # tension >= strength at some hinge during the step
+    slack: np.ndarray  # some hinge is in compression: out of lift, the model no longer applies
+    broken: np.ndarray  # tension >= strength at some hinge during the step (never when slack)
     diverged: np.ndarray  # the integration failed; the state is frozen
 
     @property
@@ -924,6 +925,11 @@ class Simulator:
             -g * m_disp * z_full - cfg.balloon.design_volume_m3 * (p_f - p_q) * (g / G0),
         )
         pitch = state.psi[:, n] - 0.5 * np.pi if cfg.pitch_dof else zero
+        # The force from below on hinge k points down the link above it when the cable pulls;
+        # along the link it must be a pull (a real cable cannot push).
+        links = state.psi[:, np.minimum(np.arange(n + 1), n - 1)]
+        along = tv[..., 0] * np.cos(links) + tv[..., 1] * np.sin(links)
+        slack = np.any(along > 0.0, axis=1)
         return Diagnostics(
             time=state.time.copy(),
             balloon_position=ev.balloon_pos,
@@ -953,6 +959,7 @@ class Simulator:
             helium_vented_valve=state.helium_vented_valve.copy(),
             helium_vented_ducts=state.helium_vented_ducts.copy(),
             substeps=np.zeros(bsz, dtype=np.int64) if substeps is None else substeps,
-            broken=peak >= 1.0,
+            slack=slack,
+            broken=(peak >= 1.0) & ~slack,
             diverged=state.diverged.copy(),
         )
