@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import pickle
 
 import gymnasium as gym
@@ -162,3 +163,24 @@ def test_gymnasium_async_vector_env_spawn():
 def test_gymnasium_async_vector_env_default_context():
     """Gymnasium's AsyncVectorEnv forks by default on Linux (Python < 3.14)."""
     _async_vs_sync(None)
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")
+def test_forked_child_can_step_a_threaded_batch_after_the_parent_did():
+    """After the parent ran the threaded kernel, a forked child can run it too."""
+    big = gym.make_vec(DEPLOY, num_envs=64, vectorization_mode="vector_entry_point", **FAST)
+    big.reset(seed=0)
+    big.step(np.zeros((64, 2), np.float32))
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - runs in the child
+        try:
+            child = gym.make_vec(
+                DEPLOY, num_envs=64, vectorization_mode="vector_entry_point", **FAST
+            )
+            child.reset(seed=1)
+            child.step(np.zeros((64, 2), np.float32))
+        finally:
+            os._exit(0)
+    _, status = os.waitpid(pid, 0)
+    assert status == 0, f"forked child died with status {status} (threading layer problem)"
+    big.close()

@@ -10,6 +10,7 @@ Each system's arithmetic depends only on its own inputs, so results never depend
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -30,6 +31,13 @@ try:  # pragma: no cover - exercised by whichever environment runs the tests
     from numba import njit, prange
 
     AVAILABLE = True
+    # Large batches run on numba's threads. GNU OpenMP (numba's usual layer here) kills a
+    # fork()ed child that starts threads again, which breaks SubprocVecEnv and Gymnasium's
+    # AsyncVectorEnv after the parent has stepped a batch; the workqueue layer survives fork.
+    # (It does not support concurrent calls from several Python threads.) An explicit
+    # NUMBA_THREADING_LAYER setting wins.
+    if "NUMBA_THREADING_LAYER" not in os.environ:
+        numba.config.THREADING_LAYER = "workqueue"
 except ImportError:  # pragma: no cover
     AVAILABLE = False
 
@@ -563,8 +571,11 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
     res[5] = excess
 
 
-def _step_all(prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res):
-    for b in prange(ys.shape[0]):
+@njit(cache=True)
+def _step_serial(
+    prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res
+):
+    for b in range(ys.shape[0]):
         if alive[b]:
             step_one(
                 prm,
@@ -582,8 +593,29 @@ def _step_all(prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, fo
             )
 
 
-_step_serial = njit(cache=True)(_step_all)
-_step_parallel = njit(cache=True, parallel=True)(_step_all)
+# A separate function (not a second njit of the same one): numba's on-disk cache is keyed by
+# the function, so two dispatchers of one function would share one (serial) compilation.
+@njit(cache=True, parallel=True)
+def _step_parallel(
+    prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res
+):
+    for b in prange(ys.shape[0]):
+        if alive[b]:
+            step_one(
+                prm,
+                nodes,
+                area,
+                cum,
+                wtables[widx[b]],
+                gustf[b],
+                ys[b],
+                cmd[b],
+                vent[b],
+                dt,
+                forced_h,
+                res[b],
+            )
+
 
 PARALLEL_MIN_BATCH = 32
 """Smallest batch stepped with threads: below it, thread start-up costs more than it saves."""
