@@ -20,18 +20,3 @@ LB = 0.45359237
 
 FPS = FT
 """metres per second per foot per second."""
-
-
-def m_to_ft(x):
-    """Metres to feet (works on scalars and arrays)."""
-    return x / FT
-
-
-def n_to_lbf(x):
-    """Newtons to pounds-force."""
-    return x / LBF
-
-
-def pa_to_psf(x):
-    """Pascals to pounds-force per square foot."""
-    return x / PSF

@@ -663,8 +663,3 @@ def pack_params(p, cfg) -> np.ndarray:
     out[P_ROUT] = w.max_payout_rate_mps
     out[P_VMAX] = cfg.balloon.max_vent_rate_kg_s
     return out
-
-
-def num_threads() -> int:
-    """Threads the compiled kernel may use (1 without numba)."""
-    return numba.get_num_threads() if AVAILABLE else 1

@@ -7,13 +7,6 @@ import math
 import numpy as np
 
 
-def check_finite(name: str, value) -> None:
-    """Raise ValueError if any element of `value` is NaN or infinite."""
-    arr = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-
-
 def check_range(
     name: str,
     value,

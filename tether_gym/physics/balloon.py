@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tether_gym.physics._validate import check_range
-from tether_gym.physics.atmosphere import R_AIR, temperature_pressure_density
+from tether_gym.physics.atmosphere import temperature_pressure_density
 from tether_gym.units import FT3
 
 R_HELIUM = 8.31432 / 0.0040026
@@ -113,26 +113,9 @@ def nominal_helium_mass_kg(design_volume_m3: float, float_altitude_m: float) -> 
     return float(helium_capacity_kg(design_volume_m3, p, t))
 
 
-def gas_state(helium_mass, design_volume_m3, pressure, temperature):
-    """Helium actually held (capped at full volume) and gas volume.
-
-    Returns (helium mass in the balloon [kg], gas volume [m^3]) for ambient pressure [Pa] and
-    temperature [K]; array-friendly.
-    """
-    cap = helium_capacity_kg(design_volume_m3, pressure, temperature)
-    held = np.minimum(helium_mass, cap)
-    volume = held * R_HELIUM * temperature / pressure
-    return held, volume
-
-
 def drag_coefficient(cfg: BalloonConfig, reynolds):
     """Balloon drag coefficient for the configured model at Reynolds number(s) ``reynolds``."""
     if cfg.drag_model == "constant":
         return np.full_like(np.asarray(reynolds, dtype=float), cfg.drag_coefficient)
     log_re = np.log(np.maximum(reynolds, 1.0))
     return np.interp(log_re, _LOG_SPHERE_RE, _SPHERE_CD)
-
-
-def displaced_air_mass_below_full(helium_mass):
-    """Displaced air mass rho V of a balloon below full volume, kg: m_He R_He / R_air."""
-    return helium_mass * R_HELIUM / R_AIR
