@@ -142,3 +142,28 @@ def test_balloon_out_of_lift_comes_down_and_ends_the_episode():
     )
     assert info["reward_ground"] < 0 and not info["broken"], info["altitude_m"]
     assert not info["is_success"]
+
+
+def test_lower_target_altitude_makes_the_strong_wind_launch_succeed():
+    """In the 90-percentile wind the balloon settles near 26.5 km on the full cable: a target
+    there is reachable, the default 30,480 m is not (the paper's finding 2)."""
+    results = {}
+    for target in (None, 26_500.0):
+        env = gym.make(
+            "tether_gym/Deploy-v0",
+            wind_percentile=90,
+            target_altitude_m=target,
+            max_episode_s=8_000.0,
+        )
+        obs, info = env.reset(seed=0)
+        scale_obs = obs[0]
+        while True:
+            obs, _r, terminated, truncated, info = env.step(np.array([10 / 15, -1], np.float32))
+            if terminated or truncated:
+                break
+        results[target] = (info["is_success"], info["broken"], info["altitude_m"], scale_obs)
+    assert not results[None][0] and not results[None][1], results
+    assert results[26_500.0][0] and not results[26_500.0][1], results
+    assert results[None][3] == results[26_500.0][3], "the observation scale must not change"
+    with pytest.raises(ValueError, match=r"target_altitude_m must be in \[1000, 40000\]"):
+        gym.make("tether_gym/Deploy-v0", target_altitude_m=90_000.0)

@@ -89,6 +89,7 @@ class TaskConfig:
     dynamic_pressure_limit_pa: float = 100.0
     observe_wind_percentile: bool = False
     initial_cable_length_m: float | None = None
+    target_altitude_m: float | None = None
     target_band_m: float = 600.0
     settle_speed_mps: float = 1.0
     success_cable_length_m: float = 250.0
@@ -120,6 +121,8 @@ class TaskConfig:
             low_open=True,
             unit="Pa",
         )
+        if self.target_altitude_m is not None:
+            check_range("target_altitude_m", self.target_altitude_m, 1000.0, 40000.0, unit="m")
         check_range("target_band_m", self.target_band_m, 0.0, 1e4, low_open=True, unit="m")
         check_range("settle_speed_mps", self.settle_speed_mps, 0.0, 100.0, low_open=True)
         check_range("success_cable_length_m", self.success_cable_length_m, 10.0, 1e4, unit="m")
@@ -184,7 +187,10 @@ class TetherTask:
         self.last_diag = None
         self.n_links = cfg.n_links
         self.obs_dim = 4 + 3 * cfg.n_links + 10 + (1 if tc.observe_wind_percentile else 0)
-        self.target_altitude = cfg.float_altitude_m
+        self.obs_altitude_scale = cfg.float_altitude_m
+        self.target_altitude = (
+            cfg.float_altitude_m if tc.target_altitude_m is None else tc.target_altitude_m
+        )
         self.full_length = cfg.drum_capacity_m
         self.deploy_start = (
             200.0 if tc.initial_cable_length_m is None else tc.initial_cable_length_m
@@ -372,7 +378,7 @@ class TetherTask:
         d = self.last_diag
         tc = self.config
         cfg = self.sys_config
-        zt = self.target_altitude
+        zt = self.obs_altitude_scale
         n = self.n_links
         ratios = d.tensions / d.strengths
         obs = np.empty((self.batch_size, self.obs_dim))

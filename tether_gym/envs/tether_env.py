@@ -53,7 +53,8 @@ _DOC_COMMON = """
     The reward is the sum of these terms, each also in ``info`` under its name:
 
     - ``reward_progress``: ``progress`` x the change of the task's potential (deploy:
-      1 - |altitude - 30,480 m| / 30,480 m; retrieve: 1 - L / L_start), so a whole task is worth
+      1 - |altitude - target| / target, target 30,480 m by default; retrieve: 1 - L / L_start),
+      so a whole task is worth
       ``progress`` (default 100).
     - ``reward_tension``: -``tension`` x ((r - t) / (1 - t))^2 when the peak tension/strength
       ratio r over the step exceeds the threshold t (``tension_threshold``, default 0.7).
@@ -102,7 +103,8 @@ _DOC_COMMON = """
     | ``dynamic_pressure_limit_pa`` | float | 100 | the balloon's design dynamic pressure, Pa |
     | ``observe_wind_percentile`` | bool | False | append the percentile to the observation |
     | ``initial_cable_length_m`` | float or None | None | starting cable length (deploy 200 m; retrieve full length) |
-    | ``target_band_m`` | float | 600 | deploy: success band around 30,480 m |
+    | ``target_altitude_m`` | float or None | None | deploy: target altitude, m (None: the float altitude, 30,480 m; lower it for a task that strong winds allow) |
+    | ``target_band_m`` | float | 600 | deploy: success band around the target altitude |
     | ``settle_speed_mps`` | float | 1.0 | deploy: balloon speed below which it counts as settled |
     | ``success_cable_length_m`` | float | 250 | retrieve: success when the cable is this short |
     | ``render_mode`` | str or None | None | ``"rgb_array"`` or ``"human"`` |
@@ -214,7 +216,10 @@ class DeployEnv(TetherEnv):
     ``control_interval_s`` seconds. Paying out slowly holds the balloon in the high winds near
     40,000 ft and can break the cable at the winch; paying out fast lets it rise. The task
     succeeds when the balloon is settled (speed <= ``settle_speed_mps``) within
-    ``target_band_m`` of 100,000 ft (30,480 m) without breaking the cable.
+    ``target_band_m`` of the target altitude (``target_altitude_m``, default 100,000 ft =
+    30,480 m) without breaking the cable. With all the cable out the balloon settles near
+    30.6 km in the 75-percentile wind but only near 26.8 km in the 90th: the default target is
+    then out of reach (the paper's finding that a 90-percentile wind defeats the balloon).
 
     ## Starting State
     Static equilibrium with ``initial_cable_length_m`` (default 200 m) deployed, the winch at
