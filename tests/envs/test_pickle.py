@@ -35,10 +35,9 @@ def _parent_threading_layer() -> str | None:
 
 FORK_UNSAFE = _parent_threading_layer() == "omp"
 FORK_BUG = (
-    "BUG: the numba kernel (tether_gym/physics/_compiled.py, step_batch is "
-    "@njit(parallel=True)) initialises GNU OpenMP in the parent; a fork()ed child then dies "
-    "with 'Terminating: fork() called from a process already using GNU OpenMP, this is "
-    "unsafe.' (workaround: NUMBA_THREADING_LAYER=workqueue)"
+    "numba is on the GNU OpenMP threading layer (NUMBA_THREADING_LAYER=omp set by the user; "
+    "tether_gym selects the fork-safe workqueue layer otherwise): a fork()ed child that starts "
+    "threads again is killed by libgomp"
 )
 
 
