@@ -63,6 +63,7 @@ def half_substep_config(cfg: SystemConfig) -> SystemConfig:
         courant=cfg.courant / 2,
         drag_step_factor=cfg.drag_step_factor / 2,
         max_substep_s=cfg.max_substep_s / 2,
+        max_substep_winch_s=cfg.max_substep_winch_s / 2,
     )
 
 

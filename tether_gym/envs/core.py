@@ -16,12 +16,14 @@ from typing import Any
 
 import numpy as np
 
+from tether_gym.envs import _kernel
 from tether_gym.physics import (
     GustModel,
     SimState,
     Simulator,
     SystemConfig,
     WindProfile,
+    _compiled,
 )
 from tether_gym.physics._validate import check_int_range, check_range
 
@@ -153,6 +155,11 @@ def _config_for(tc: TaskConfig) -> SystemConfig:
 class TetherTask:
     """B deployment or retrieval episodes stepped together (the environments' engine).
 
+    The systems' state lives in packed arrays (see :meth:`Simulator.step_packed`) and the
+    rewards, flags, observations and info rows come from :mod:`tether_gym.envs._kernel`: a
+    step is three compiled calls whatever B is. ``state`` and ``last_diag`` rebuild the full
+    :class:`SimState` and :class:`Diagnostics` on demand (rendering, analysis).
+
     Args:
         batch_size: number of systems B.
         **options: fields of :class:`TaskConfig` (``task="deploy"`` or ``"retrieve"``).
@@ -175,16 +182,6 @@ class TetherTask:
                 tc.wind_profile, float(np.atleast_1d(tc.wind_percentile)[0])
             )
         self._wind_cache: dict[float, int] = {}
-        # Episode bookkeeping.
-        b = batch_size
-        self.state: SimState | None = None
-        self.percentile = np.full(b, float(np.atleast_1d(tc.wind_percentile)[0]))
-        self.helium0 = np.full(b, cfg.balloon.helium_mass_kg)
-        self.length0 = np.zeros(b)
-        self.potential = np.zeros(b)
-        self.elapsed = np.zeros(b)
-        self.peak_ratio = np.zeros(b)
-        self.last_diag = None
         self.n_links = cfg.n_links
         self.obs_dim = 4 + 3 * cfg.n_links + 10 + (1 if tc.observe_wind_percentile else 0)
         self.obs_altitude_scale = cfg.float_altitude_m
@@ -200,6 +197,55 @@ class TetherTask:
         )
         if tc.initial_cable_length_m is not None:
             self._check_start_length(tc.initial_cable_length_m)
+        self._tp = self._task_params()
+        # Packed state and per-step buffers (filled by the first reset).
+        b = batch_size
+        k = self.sim.params.n_segments
+        self._started = False
+        self._y = np.zeros((b, 2 * k + 3))
+        self._aux = np.zeros((b, 4))
+        self._widx = np.zeros(b, dtype=np.int64)
+        self._gust = np.zeros(b)
+        self._diag = np.zeros((b, self.sim.diag_size()))
+        self._ep = np.zeros((b, _kernel.N_EPISODE))
+        self._info = np.zeros((b, _kernel.N_INFO))
+        self._obs = np.zeros((b, self.obs_dim), dtype=np.float32)
+        self._cmd = np.zeros(b)
+        self._vent = np.zeros(b)
+        self._reward = np.zeros(b)
+        self._terminated = np.zeros(b, dtype=bool)
+        self._truncated = np.zeros(b, dtype=bool)
+
+    def _task_params(self) -> np.ndarray:
+        tc, cfg, w = self.config, self.sys_config, self.config.reward_weights
+        k = _kernel
+        tp = np.zeros(k.N_TASK_PARAMS)
+        tp[k.T_DEPLOY] = 1.0 if tc.task == "deploy" else 0.0
+        tp[k.T_TARGET] = self.target_altitude
+        tp[k.T_BAND] = tc.target_band_m
+        tp[k.T_SETTLE] = tc.settle_speed_mps
+        tp[k.T_SUCCESS_L] = tc.success_cable_length_m
+        tp[k.T_W_PROGRESS] = w.progress
+        tp[k.T_W_TENSION] = w.tension
+        tp[k.T_W_Q] = w.dynamic_pressure
+        tp[k.T_W_HELIUM] = w.helium
+        tp[k.T_W_BREAK] = w.cable_break
+        tp[k.T_W_SUCCESS] = w.success
+        tp[k.T_TENSION_THR] = tc.tension_threshold
+        tp[k.T_COST_THR] = tc.cost_threshold
+        tp[k.T_QLIM] = tc.dynamic_pressure_limit_pa
+        tp[k.T_EPISODE_S] = tc.episode_seconds
+        tp[k.T_DT] = tc.control_interval_s
+        tp[k.T_ZT] = self.obs_altitude_scale
+        tp[k.T_FULL_L] = self.full_length
+        tp[k.T_RATE_OUT] = cfg.winch.max_payout_rate_mps
+        tp[k.T_RATE_IN] = cfg.winch.max_reel_in_rate_mps
+        tp[k.T_VENT_MAX] = cfg.balloon.max_vent_rate_kg_s
+        tp[k.T_OBS_PCT] = 1.0 if tc.observe_wind_percentile else 0.0
+        tp[k.T_G] = cfg.gravity
+        tp[k.T_N] = cfg.n_links
+        tp[k.T_K] = self.sim.params.n_segments
+        return tp
 
     def _check_start_length(self, length: float) -> None:
         check_range(
@@ -209,6 +255,46 @@ class TetherTask:
             self.full_length,
             unit="m",
         )
+
+    # ------------------------------------------------------------------ episode bookkeeping
+    @property
+    def percentile(self) -> np.ndarray:
+        """Each system's wind percentile this episode."""
+        return self._ep[:, _kernel.E_PCT]
+
+    @property
+    def helium0(self) -> np.ndarray:
+        """Each system's helium at the start of its episode, kg."""
+        return self._ep[:, _kernel.E_HE0]
+
+    @property
+    def length0(self) -> np.ndarray:
+        """Each system's deployed length at the start of its episode, m."""
+        return self._ep[:, _kernel.E_L0]
+
+    @property
+    def elapsed(self) -> np.ndarray:
+        """Simulated time of each system's episode so far, s."""
+        return self._ep[:, _kernel.E_ELAPSED]
+
+    @property
+    def peak_ratio(self) -> np.ndarray:
+        """Each episode's peak tension/strength ratio so far."""
+        return self._ep[:, _kernel.E_PEAK]
+
+    @property
+    def state(self) -> SimState | None:
+        """The systems' state (rebuilt from the packed arrays; None before the first reset)."""
+        if not self._started:
+            return None
+        return self.sim.unpack(self._y, self._aux, self._widx, self._gust)
+
+    @property
+    def last_diag(self):
+        """Diagnostics of the last step or reset (rebuilt from the packed arrays)."""
+        if not self._started:
+            return None
+        return self.sim.diagnostics_packed(self._y, self._aux, self._widx, self._gust, self._diag)
 
     # ------------------------------------------------------------------ reset
     def _draw_percentile(self, rng: np.random.Generator, options: dict | None) -> float:
@@ -252,160 +338,111 @@ class TetherTask:
         new = self.sim.equilibrium(
             np.full(index.size, start), wind_index=widx, helium_mass=np.full(index.size, helium)
         )
-        if self.state is None:
-            self.state = new.select(np.zeros(self.batch_size, dtype=np.intp))
-        self.state = self.state.merge(index, new)
-        self.percentile[index] = pcts
-        self.helium0[index] = new.helium_mass
-        self.length0[index] = new.cable_length
-        self.elapsed[index] = 0.0
-        self.peak_ratio[index] = 0.0
-        # Only the reset rows change: the others keep the diagnostics of their last step.
-        fresh = self.sim.diagnostics(new)
-        if self.last_diag is None:
-            self.last_diag = fresh.select(np.zeros(self.batch_size, dtype=np.intp))
-        self.last_diag = self.last_diag.merge(index, fresh)
-        self.potential[index] = self._potential(fresh, index)
+        if not self._started:  # every row gets a valid state before the first step
+            y0, aux0 = self.sim.pack(new.select(np.zeros(self.batch_size, dtype=np.intp)))
+            self._y[:], self._aux[:] = y0, aux0
+            self._widx[:] = new.wind_index[0]
+            self._gust[:] = new.gust[0]
+        y, aux = self.sim.pack(new)
+        self._y[index], self._aux[index] = y, aux
+        self._widx[index] = new.wind_index
+        self._gust[index] = new.gust
+        if not self._started:
+            self._ep[:, _kernel.E_PCT] = pcts[0]
+            self._ep[:, _kernel.E_HE0] = new.helium_mass[0]
+            self._ep[:, _kernel.E_L0] = new.cable_length[0]
+        self._ep[index, _kernel.E_PCT] = pcts
+        self._ep[index, _kernel.E_HE0] = new.helium_mass
+        self._ep[index, _kernel.E_L0] = new.cable_length
+        self._ep[index, _kernel.E_ELAPSED] = 0.0
+        self._ep[index, _kernel.E_PEAK] = 0.0
+        rows = np.zeros((index.size, self._diag.shape[1]))
+        self.sim.diagnose_packed(
+            np.ascontiguousarray(self._y[index]),
+            self._widx[index],
+            self._gust[index],
+            np.zeros(index.size),
+            rows,
+        )
+        if not self._started:
+            self._diag[:] = rows[0]
+            self._started = True
+            everyone = np.arange(self.batch_size)
+            _kernel.reset_rows(
+                self._tp, everyone, self._diag, self._y, self._aux, self._ep, self._info, self._obs
+            )
+        self._diag[index] = rows
+        _kernel.reset_rows(
+            self._tp, index, self._diag, self._y, self._aux, self._ep, self._info, self._obs
+        )
 
     # ------------------------------------------------------------------ step
     def actions_to_commands(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Map actions in [-1, 1]^2 (clipped) to (winch rate m/s, vent rate kg/s)."""
-        a = np.minimum(np.maximum(actions, -1.0), 1.0)
-        w = self.sys_config.winch
-        winch = np.where(
-            a[:, 0] >= 0, a[:, 0] * w.max_payout_rate_mps, a[:, 0] * w.max_reel_in_rate_mps
-        )
-        vent = np.maximum(a[:, 1], 0.0) * self.sys_config.balloon.max_vent_rate_kg_s
-        return winch, vent
+        a = np.ascontiguousarray(actions, dtype=np.float64)
+        b = a.shape[0]
+        cmd, vent = np.zeros(b), np.zeros(b)
+        scratch_aux, scratch_ep = np.zeros((b, 4)), np.zeros((b, _kernel.N_EPISODE))
+        _kernel.commands(self._tp, a, scratch_aux, scratch_ep, cmd, vent)
+        return cmd, vent
 
     def step(self, actions: np.ndarray, rngs: Sequence[np.random.Generator]):
-        """Step every system; returns (reward, terminated, truncated, info dict of arrays)."""
-        tc = self.config
-        winch, vent = self.actions_to_commands(actions)
-        vented_before = self.state.helium_vented_valve + 0.0
-        self.state, d = self.sim.step(
-            self.state,
-            winch,
-            vent,
-            tc.control_interval_s,
-            rng=list(rngs) if self.sys_config.gusts is not None else None,
-        )
-        self.last_diag = d
-        self.elapsed += tc.control_interval_s
-        ratio = d.tension_ratio_peak
-        self.peak_ratio = np.maximum(self.peak_ratio, ratio)
-        w = tc.reward_weights
-        pot = self._potential(d)
-        r_progress = w.progress * (pot - self.potential)
-        self.potential = pot
-        excess = np.maximum(ratio - tc.tension_threshold, 0.0) / (1.0 - tc.tension_threshold)
-        r_tension = -w.tension * excess**2
-        r_q = -w.dynamic_pressure * np.maximum(
-            d.dynamic_pressure / tc.dynamic_pressure_limit_pa - 1.0, 0.0
-        )
-        vented = self.state.helium_vented_valve - vented_before
-        r_helium = -w.helium * vented / self.helium0
-        broken = d.broken
-        diverged = d.diverged
-        # A balloon that has lost its lift comes down: a slack cable (which the rigid-link
-        # model cannot represent) or the balloon at the ground ends the episode.
-        grounded = (d.slack | (d.altitude <= 0.0)) & ~broken
-        success = self._success(d) & ~broken & ~diverged & ~grounded
-        r_break = np.where(broken, -w.cable_break, 0.0)
-        r_ground = np.where(grounded, -w.cable_break, 0.0)
-        r_success = np.where(success, w.success, 0.0)
-        reward = r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success
-        terminated = broken | diverged | success | grounded
-        truncated = ~terminated & (self.elapsed >= tc.episode_seconds - 1e-9)
-        cost = (ratio >= tc.cost_threshold).astype(float)
-        info = self.info_arrays(d)
-        info.update(
-            reward_progress=r_progress,
-            reward_tension=r_tension,
-            reward_dynamic_pressure=r_q,
-            reward_helium=r_helium,
-            reward_break=r_break,
-            reward_ground=r_ground,
-            reward_success=r_success,
-            cost=cost,
-            is_success=success,
-            diverged=diverged,
-            ground_contact=grounded,
-            winch_rate_mps=d.winch_rate,
-            vent_rate_kgps=d.vent_rate,
-            tension_ratio_peak=ratio,
-            episode_peak_tension_ratio=self.peak_ratio.copy(),
-            helium_vented_kg=self.state.helium_vented_valve.copy(),
-            time_s=self.elapsed.copy(),
-        )
-        return reward, terminated, truncated, info
+        """Step every system; returns (reward, terminated, truncated) arrays (copies).
 
-    # ------------------------------------------------------------------ helpers
-    def _potential(self, d, index=slice(None)) -> np.ndarray:
-        """The task's potential for diagnostics ``d`` of the systems at ``index``."""
-        if self.config.task == "deploy":
-            return 1.0 - np.abs(d.altitude - self.target_altitude) / self.target_altitude
-        return 1.0 - d.cable_length / np.maximum(self.length0[index], 1.0)
+        :meth:`info_arrays` and :meth:`info_row` then hold the step's info, :meth:`observe`
+        its observations.
+        """
+        dt = self.config.control_interval_s
+        _kernel.commands(self._tp, actions, self._aux, self._ep, self._cmd, self._vent)
+        if self.sys_config.gusts is not None:
+            self._gust = self.sim.advance_gusts(self._gust, dt, rngs)
+        self.sim.step_packed(
+            self._y, self._aux, self._widx, self._gust, self._cmd, self._vent, dt, self._diag
+        )
+        _kernel.update(
+            self._tp,
+            self._diag,
+            self._y,
+            self._aux,
+            self._ep,
+            self._info,
+            self._obs,
+            self._reward,
+            self._terminated,
+            self._truncated,
+        )
+        return self._reward.copy(), self._terminated.copy(), self._truncated.copy()
 
-    def _success(self, d) -> np.ndarray:
-        tc = self.config
-        if tc.task == "deploy":
-            return (np.abs(d.altitude - self.target_altitude) <= tc.target_band_m) & (
-                np.hypot(d.balloon_velocity[:, 0], d.balloon_velocity[:, 1]) <= tc.settle_speed_mps
-            )
-        return d.cable_length <= tc.success_cable_length_m
+    # ------------------------------------------------------------------ info and observation
+    def _hinge(self, i=slice(None)) -> tuple[np.ndarray, np.ndarray]:
+        n1 = self.n_links + 1
+        h = _compiled.D_HINGE
+        return self._diag[i, h : h + n1].copy(), self._diag[i, h + n1 : h + 2 * n1].copy()
 
-    def info_arrays(self, d) -> dict[str, np.ndarray]:
-        """The stable diagnostics of :data:`INFO_KEYS` plus the episode's wind percentile."""
-        return {
-            "altitude_m": d.altitude.copy(),
-            "downrange_m": d.downrange.copy(),
-            "cable_length_m": d.cable_length.copy(),
-            "tension_winch_n": d.tension_winch.copy(),
-            "tension_balloon_n": d.tension_balloon.copy(),
-            "tensions_n": d.tensions.copy(),
-            "strengths_n": d.strengths.copy(),
-            "tension_ratio_max": d.tension_ratio_max.copy(),
-            "dynamic_pressure_pa": d.dynamic_pressure.copy(),
-            "helium_mass_kg": d.helium_mass.copy(),
-            "wind_speed_mps": d.wind_speed.copy(),
-            "broken": d.broken.copy(),
-            "wind_percentile": self.percentile.copy(),
-        }
+    def info_arrays(self, step: bool = True) -> dict[str, np.ndarray]:
+        """The info of every system as arrays: the :data:`INFO_KEYS` diagnostics and the wind
+        percentile, and with ``step`` also the step's terms (zero in rows just reset)."""
+        keys = _kernel.INFO_SCALARS if step else _kernel.INFO_RESET
+        info: dict[str, np.ndarray] = {}
+        for j, key in enumerate(keys):
+            col = self._info[:, j]
+            info[key] = col > 0.5 if key in _kernel.INFO_BOOL else col.copy()
+        info["tensions_n"], info["strengths_n"] = self._hinge()
+        return info
+
+    def info_row(self, i: int, step: bool = True) -> dict[str, Any]:
+        """System ``i``'s info as a dict of Python numbers (and the two hinge arrays)."""
+        keys = _kernel.INFO_SCALARS if step else _kernel.INFO_RESET
+        info = dict(zip(keys, self._info[i].tolist(), strict=False))
+        for key in _kernel.INFO_BOOL:
+            if key in info:
+                info[key] = info[key] > 0.5
+        info["tensions_n"], info["strengths_n"] = self._hinge(i)
+        return info
 
     def observe(self) -> np.ndarray:
         """Observations of every system, float32 (B, obs_dim); see the environments' table."""
-        d = self.last_diag
-        tc = self.config
-        cfg = self.sys_config
-        zt = self.obs_altitude_scale
-        n = self.n_links
-        ratios = d.tensions / d.strengths
-        obs = np.empty((self.batch_size, self.obs_dim))
-        obs[:, 0] = d.altitude / zt
-        obs[:, 1] = d.downrange / zt
-        obs[:, 2:4] = d.balloon_velocity / 20.0
-        obs[:, 4 : 4 + n] = np.sin(d.link_angles)
-        obs[:, 4 + n : 4 + 2 * n] = np.cos(d.link_angles)
-        obs[:, 4 + 2 * n : 4 + 3 * n] = d.link_rates / 0.01
-        i = 4 + 3 * n
-        obs[:, i] = d.cable_length / self.full_length
-        obs[:, i + 1] = d.winch_rate / cfg.winch.max_payout_rate_mps
-        obs[:, i + 2] = ratios[:, 0]
-        obs[:, i + 3] = ratios.max(axis=1)
-        obs[:, i + 4] = d.dynamic_pressure / tc.dynamic_pressure_limit_pa
-        obs[:, i + 5] = d.helium_mass / self.helium0
-        obs[:, i + 6] = (d.net_lift - d.cable_mass_deployed * cfg.gravity) / np.maximum(
-            np.abs(d.net_lift), 1.0
-        )
-        obs[:, i + 7] = d.wind_speed / 50.0
-        obs[:, i + 8] = 1.0 - self.elapsed / tc.episode_seconds
-        obs[:, i + 9] = n / 10.0
-        if tc.observe_wind_percentile:
-            obs[:, i + 10] = (self.percentile - 50.0) / 49.0
-        if not np.isfinite(obs).all():  # never hand a NaN to the agent
-            obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6)
-        return obs.astype(np.float32)
+        return self._obs.copy()
 
 
 def observation_names(n_links: int = 3, observe_wind_percentile: bool = False) -> list[str]:

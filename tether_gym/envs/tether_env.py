@@ -144,7 +144,7 @@ class TetherEnv(gym.Env):
         super().reset(seed=seed)
         self.task.reset([0], [self.np_random], options)
         self._started = True
-        info = _row(self.task.info_arrays(self.task.last_diag), 0)
+        info = self.task.info_row(0, step=False)
         if self.render_mode == "human":
             self.render()
         return self.task.observe()[0], info
@@ -153,11 +153,12 @@ class TetherEnv(gym.Env):
         if not self._started:
             raise RuntimeError("call reset() before step()")
         a = check_actions(np.reshape(_as_action(action), (1, -1)), 1)
-        reward, terminated, truncated, info = self.task.step(a, [self.np_random])
+        reward, terminated, truncated = self.task.step(a, [self.np_random])
         obs = self.task.observe()[0]
         if self.render_mode == "human":
             self.render()
-        return obs, float(reward[0]), bool(terminated[0]), bool(truncated[0]), _row(info, 0)
+        info = self.task.info_row(0)
+        return obs, float(reward[0]), bool(terminated[0]), bool(truncated[0]), info
 
     def render(self):
         if self.render_mode is None:
@@ -265,9 +266,3 @@ def _as_action(action) -> np.ndarray:
     return a
 
 
-def _row(info: dict[str, np.ndarray], i: int) -> dict[str, Any]:
-    """One system's entries of a batched info dict (scalars as Python numbers)."""
-    out: dict[str, Any] = {}
-    for key, val in info.items():
-        out[key] = val[i].item() if val.ndim == 1 else val[i].copy()
-    return out

@@ -18,26 +18,6 @@ from gymnasium.vector.utils import batch_space
 from tether_gym.envs.core import TetherTask, check_actions
 from tether_gym.envs.tether_env import DeployEnv, RetrieveEnv
 
-_STEP_ONLY_KEYS = (
-    "reward_progress",
-    "reward_tension",
-    "reward_dynamic_pressure",
-    "reward_helium",
-    "reward_break",
-    "reward_ground",
-    "reward_success",
-    "cost",
-    "is_success",
-    "diverged",
-    "ground_contact",
-    "winch_rate_mps",
-    "vent_rate_kgps",
-    "tension_ratio_peak",
-    "episode_peak_tension_ratio",
-    "helium_vented_kg",
-    "time_s",
-)
-
 
 def _seeds(seed, n: int) -> list[int | None]:
     if seed is None:
@@ -109,21 +89,17 @@ class TetherVectorEnv(_BatchedBase, VectorEnv):
         self._reset_systems(index, [seeds[i] for i in index], options or None)
         self._autoreset[index] = False
         obs = self.task.observe()
-        info = self.task.info_arrays(self.task.last_diag)
+        info = self.task.info_arrays(step=False)
         return obs, _vector_info(info, self.num_envs)
 
     def step(self, actions):
         a = check_actions(actions, self.num_envs)
         resetting = self._autoreset.copy()
-        reward, terminated, truncated, info = self.task.step(a, self._step_rngs(resetting))
+        reward, terminated, truncated = self.task.step(a, self._step_rngs(resetting))
         if np.any(resetting):
+            # The rows reset now report their fresh diagnostics and zero step terms.
             idx = np.flatnonzero(resetting)
             self._reset_systems(idx, [None] * idx.size, None)
-            fresh = self.task.info_arrays(self.task.last_diag)
-            for key, val in fresh.items():
-                info[key][idx] = val[idx]
-            for key in _STEP_ONLY_KEYS:
-                info[key][idx] = 0
             reward[idx] = 0.0
             terminated[idx] = False
             truncated[idx] = False
@@ -133,7 +109,7 @@ class TetherVectorEnv(_BatchedBase, VectorEnv):
             reward,
             terminated,
             truncated,
-            _vector_info(info, self.num_envs),
+            _vector_info(self.task.info_arrays(), self.num_envs),
         )
 
     def render(self):
@@ -211,9 +187,7 @@ def make_sb3_vec_env(task: str = "deploy", num_envs: int = 1, **options: Any):
                     self._reset_systems([i], [seeds[i]], opts[i])
             self._reset_seeds()
             self._reset_options()
-            self.reset_infos = [
-                _single_info(self.task.info_arrays(self.task.last_diag), i) for i in range(n)
-            ]
+            self.reset_infos = [self.task.info_row(i, step=False) for i in range(n)]
             return self.task.observe()
 
         def step_async(self, actions) -> None:
@@ -221,12 +195,12 @@ def make_sb3_vec_env(task: str = "deploy", num_envs: int = 1, **options: Any):
 
         def step_wait(self):
             n = self.num_envs
-            reward, terminated, truncated, info = self.task.step(
+            reward, terminated, truncated = self.task.step(
                 self._actions, self._step_rngs(np.zeros(n, dtype=bool))
             )
             obs = self.task.observe()
             dones = terminated | truncated
-            infos = [_single_info(info, i) for i in range(n)]
+            infos = [self.task.info_row(i) for i in range(n)]
             done_idx = np.flatnonzero(dones)
             for i in done_idx:
                 infos[i]["terminal_observation"] = obs[i].copy()
@@ -255,9 +229,3 @@ def make_sb3_vec_env(task: str = "deploy", num_envs: int = 1, **options: Any):
             return [None for _ in range(self.num_envs)]
 
     return TetherSB3VecEnv()
-
-
-def _single_info(info: dict[str, np.ndarray], i: int) -> dict[str, Any]:
-    from tether_gym.envs.tether_env import _row
-
-    return _row(info, i)

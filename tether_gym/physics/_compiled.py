@@ -72,8 +72,27 @@ def workspace(k):
 P_N, P_PITCH, P_G, P_RHOC, P_SIGMA, P_CDN, P_CFT = 0, 1, 2, 3, 4, 5, 6
 P_VD, P_MS, P_LH, P_MH, P_CD, P_SMOOTH, P_CA, P_WDZ = 7, 8, 9, 10, 11, 12, 13, 14
 P_COURANT, P_CMAX, P_DRAGF, P_HMAX = 15, 16, 17, 18
-P_AMAX, P_LMIN, P_LMAX, P_RIN, P_ROUT, P_VMAX = 19, 20, 21, 22, 23, 24
-N_PARAMS = 25
+P_AMAX, P_LMIN, P_LMAX, P_RIN, P_ROUT, P_VMAX, P_HWINCH = 19, 20, 21, 22, 23, 24, 25
+N_PARAMS = 26
+
+
+@njit(cache=True, inline="always")
+def winch_transient(length, rate, cmd, dt, a_max, lmin, lmax):
+    """Whether the winch may change its rate within the next dt: a ramp toward the command,
+    or a braking curve at either end of the drum coming within reach. (A winch at rest against
+    an end of the drum, commanded further, stays at rest: no transient.)"""
+    lo = -math.sqrt(2.0 * a_max * max(length - lmin, 0.0))
+    hi = math.sqrt(2.0 * a_max * max(lmax - length, 0.0))
+    target = min(max(cmd, lo), hi)
+    if abs(target - rate) > 1e-12:
+        return True
+    v_out = max(rate, target, 0.0)
+    v_in = max(-rate, -target, 0.0)
+    reach_out = v_out * v_out / (2.0 * a_max) + v_out * dt
+    reach_in = v_in * v_in / (2.0 * a_max) + v_in * dt
+    return (v_out > 0.0 and lmax - length <= reach_out) or (
+        v_in > 0.0 and length - lmin <= reach_in
+    )
 
 
 @njit(cache=True, inline="always")
@@ -429,6 +448,7 @@ def _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, accel, full, out, wk):
     )
 
 
+@njit(cache=True)
 def full_size(n: int, k: int) -> int:
     """Length of evaluate_one's output with ``full`` (N links, K segments)."""
     return k + 2 * (n + 1) + 2 + (n + 1) + 2 * (n + 1) + 11 + n
@@ -491,9 +511,12 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
             lh = max(prm[P_LH], 1e-3)
             h_wave = min(h_wave, prm[P_COURANT] * 2.0 * math.sqrt(link * lh / 3.0) / prm[P_CMAX])
         h_drag = prm[P_DRAGF] / max(drag_rate, 1e-12)
-        h_auto = min(min(h_wave, h_drag), prm[P_HMAX])
+        h_max = prm[P_HMAX]
+        if winch_transient(y[2 * k], y[2 * k + 1], cmd, dt, prm[P_AMAX], prm[P_LMIN], prm[P_LMAX]):
+            h_max = min(h_max, prm[P_HWINCH])
+        h_auto = min(min(h_wave, h_drag), h_max)
         if not (h_auto > 0.0 and math.isfinite(h_auto)):
-            h_auto = prm[P_HMAX]
+            h_auto = h_max
         n_sub = max(math.ceil(dt / h_auto - 1e-9), 1)
     h = dt / n_sub
     peak = 0.0
@@ -633,6 +656,184 @@ def step_batch(
     run(prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res)
 
 
+# ---------------------------------------------------------------- packed hot loop
+# The environments keep each system's state packed: y = (psi, psi_dot, L, L_dot, helium) and
+# the auxiliary row below, and read a flat diagnostic row after each step (advance_batch).
+A_TIME, A_VALVE, A_DUCTS, A_DIVERGED = 0, 1, 2, 3
+N_AUX = 4
+
+(
+    D_X,
+    D_Z,
+    D_VX,
+    D_VZ,
+    D_Q,
+    D_WIND,
+    D_NET_LIFT,
+    D_CABLE_MASS,
+    D_RATIO_MAX,
+    D_PEAK,
+    D_SLACK,
+    D_BROKEN,
+    D_NSUB,
+    D_ACCEL,
+    D_VENT_RATE,
+) = range(15)
+D_HINGE = 15
+"""Diagnostic row: the scalars above, then the N+1 tensions and the N+1 strengths (N)."""
+
+
+def diag_size(n: int) -> int:
+    """Length of a diagnostic row for N links."""
+    return D_HINGE + 2 * (n + 1)
+
+
+@njit(cache=True)
+def diagnose_one(prm, out, psi, peak_in, drow):
+    """Fill a diagnostic row from a full evaluation ``out`` of the state with angles ``psi``.
+
+    The same quantities as :meth:`Simulator.diagnostics` (net lift, tension ratios, the slack
+    and broken flags), computed in the same order.
+    """
+    n = int(prm[P_N])
+    k = n + (1 if prm[P_PITCH] > 0.5 else 0)
+    sigma = prm[P_SIGMA]
+    i_area = k + 2 * (n + 1) + 2
+    off = i_area + (n + 1) + 2 * (n + 1)
+    ratio_max = 0.0
+    slack = False
+    for i in range(n + 1):
+        tx = out[k + 2 * i]
+        tz = out[k + 2 * i + 1]
+        t = np.sqrt(tx**2 + tz**2)
+        st = sigma * out[i_area + i]
+        r = t / st
+        if i == 0 or r > ratio_max:
+            ratio_max = r
+        drow[D_HINGE + i] = t
+        drow[D_HINGE + n + 1 + i] = st
+        j = i if i < n else n - 1
+        if tx * math.cos(psi[j]) + tz * math.sin(psi[j]) > 0.0:
+            slack = True
+    peak = max(peak_in, ratio_max)
+    he = out[off + 4]
+    g = prm[P_G]
+    mass = 0.0
+    for i in range(n):
+        mass += out[off + 11 + i]
+    drow[D_X] = out[off]
+    drow[D_Z] = out[off + 1]
+    drow[D_VX] = out[off + 2]
+    drow[D_VZ] = out[off + 3]
+    drow[D_Q] = out[off + 7]
+    drow[D_WIND] = out[off + 8]
+    drow[D_NET_LIFT] = out[off + 6] - (prm[P_MS] + he) * g
+    drow[D_CABLE_MASS] = mass
+    drow[D_RATIO_MAX] = ratio_max
+    drow[D_PEAK] = peak
+    drow[D_SLACK] = 1.0 if slack else 0.0
+    drow[D_BROKEN] = 1.0 if (peak >= 1.0 and not slack) else 0.0
+
+
+@njit(cache=True)
+def advance_one(prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow):
+    """Simulator.step for one packed system, in place, then its diagnostic row.
+
+    A diverged system stays frozen; a system whose integration fails keeps the state it had
+    at the start of the step and is flagged diverged (as Simulator.step does).
+    """
+    n = int(prm[P_N])
+    k = n + (1 if prm[P_PITCH] > 0.5 else 0)
+    cmd = min(max(cmd, -prm[P_RIN]), prm[P_ROUT])
+    vent = min(max(vent, 0.0), prm[P_VMAX])
+    res = np.zeros(6)
+    alive = aux[A_DIVERGED] < 0.5
+    ybk = y.copy()
+    if alive:
+        step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, 0.0, res)
+    failed = res[4] > 0.5
+    accel = 0.0
+    vent_rate = 0.0
+    if failed:
+        for i in range(y.size):
+            y[i] = ybk[i]
+        aux[A_DIVERGED] = 1.0
+    elif alive:
+        aux[A_TIME] += dt
+        aux[A_VALVE] += res[3]
+        aux[A_DUCTS] += res[5]
+        accel = res[2]
+        vent_rate = res[3] / dt
+    out = np.empty(full_size(n, k))
+    wk = workspace(k)
+    _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, accel, True, out, wk)
+    diagnose_one(prm, out, y[:k], res[1], drow)
+    drow[D_NSUB] = res[0] if alive else 0.0
+    drow[D_ACCEL] = accel
+    drow[D_VENT_RATE] = vent_rate
+
+
+@njit(cache=True)
+def _advance_serial(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag):
+    for b in range(ys.shape[0]):
+        advance_one(
+            prm,
+            nodes,
+            area,
+            cum,
+            wtables[widx[b]],
+            gustf[b],
+            ys[b],
+            aux[b],
+            cmd[b],
+            vent[b],
+            dt,
+            diag[b],
+        )
+
+
+@njit(cache=True, parallel=True)
+def _advance_parallel(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag):
+    for b in prange(ys.shape[0]):
+        advance_one(
+            prm,
+            nodes,
+            area,
+            cum,
+            wtables[widx[b]],
+            gustf[b],
+            ys[b],
+            aux[b],
+            cmd[b],
+            vent[b],
+            dt,
+            diag[b],
+        )
+
+
+def advance_batch(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag):
+    """advance_one over the batch (threads for large batches; results independent of B)."""
+    run = _advance_parallel if ys.shape[0] >= PARALLEL_MIN_BATCH else _advance_serial
+    run(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag)
+
+
+@njit(cache=True)
+def diagnose_batch(prm, nodes, area, cum, wtables, widx, gustf, ys, accel, peak, diag):
+    """Diagnostic rows of packed states (after a reset; winch acceleration ``accel``)."""
+    n = int(prm[P_N])
+    k = n + (1 if prm[P_PITCH] > 0.5 else 0)
+    out = np.empty(full_size(n, k))
+    wk = workspace(k)
+    for b in range(ys.shape[0]):
+        _evaluate_y(
+            prm, nodes, area, cum, wtables[widx[b]], gustf[b], ys[b], k, accel[b], True, out, wk
+        )
+        diagnose_one(prm, out, ys[b, :k], peak[b], diag[b])
+        diag[b, D_NSUB] = 0.0
+        diag[b, D_ACCEL] = accel[b]
+        diag[b, D_VENT_RATE] = 0.0
+
+
 def pack_params(p, cfg) -> np.ndarray:
     """The kernel's parameter vector from ChainParams ``p`` and a SystemConfig ``cfg``."""
     out = np.zeros(N_PARAMS)
@@ -662,4 +863,5 @@ def pack_params(p, cfg) -> np.ndarray:
     out[P_RIN] = w.max_reel_in_rate_mps
     out[P_ROUT] = w.max_payout_rate_mps
     out[P_VMAX] = cfg.balloon.max_vent_rate_kg_s
+    out[P_HWINCH] = cfg.max_substep_winch_s
     return out

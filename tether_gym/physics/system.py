@@ -12,12 +12,16 @@ commands always give the same result, whatever else is in the batch.
 Integration: classic fourth-order Runge-Kutta (the paper's method) with a fixed sub-step inside
 each call to ``step``, chosen per system from the state at the start of the call:
 
-    h = min(max_substep_s, courant * l / c_max, drag_step_factor / r_drag)
+    h = min(h_max, courant * l / c_max, drag_step_factor / r_drag)
 
 where l = L/N is the link length, c_max = sqrt(sigma_ult / rho_c) bounds the transverse wave
 speed sqrt(T/m') of any cable that is not broken (so the fastest chain mode, about 2 c/l, stays
 inside RK4's stability region), and r_drag is the largest linearised drag damping rate of a
-link or of the balloon. With the pitch degree of freedom the harness mode, about
+link or of the balloon (RK4 is stable for h r < 2.78; the default factor 2 keeps h r <= 2).
+h_max is ``max_substep_s`` (2.5 s) while the winch runs steadily and ``max_substep_winch_s``
+(1 s) in a step where it may change its rate (a ramp toward a new command, or a braking curve
+at an end of the drum within reach): the winch's rate is set once per sub-step, so its
+transitions are resolved on the finer grid. With the pitch degree of freedom the harness mode, about
 c sqrt(3 / (l l_h)), bounds the step too. Short cables at launch therefore take short
 sub-steps and the full cable at float long ones; the number of sub-steps of a whole launch
 grows only with log(L).
@@ -93,7 +97,9 @@ class SystemConfig:
         pitch_dof: include the balloon's pitch degree of freedom (the paper holds it fixed).
         float_altitude_m: the design float altitude (balloon centre), m.
         gravity: gravitational acceleration, m/s^2 (constant; flat earth).
-        max_substep_s: longest RK4 sub-step, s.
+        max_substep_s: longest RK4 sub-step while the winch runs at a steady rate, s.
+        max_substep_winch_s: longest RK4 sub-step in a step where the winch may change its
+            rate (ramps, braking at the drum's ends), s.
         courant: sub-step as a fraction of the link's wave-crossing time l / c_max.
         drag_step_factor: sub-step times the largest drag damping rate, at most.
     """
@@ -107,15 +113,19 @@ class SystemConfig:
     pitch_dof: bool = False
     float_altitude_m: float = PAPER_FLOAT_ALTITUDE_M
     gravity: float = G0
-    max_substep_s: float = 1.0
+    max_substep_s: float = 2.5
+    max_substep_winch_s: float = 1.0
     courant: float = 0.5
-    drag_step_factor: float = 1.0
+    drag_step_factor: float = 2.0
 
     def __post_init__(self) -> None:
         check_int_range("n_links", self.n_links, 1, 200)
         check_range("float_altitude_m", self.float_altitude_m, 0.0, 50_000.0, low_open=True)
         check_range("gravity", self.gravity, 0.0, 100.0, low_open=True, unit="m/s^2")
         check_range("max_substep_s", self.max_substep_s, 0.0, 100.0, low_open=True, unit="s")
+        check_range(
+            "max_substep_winch_s", self.max_substep_winch_s, 0.0, 100.0, low_open=True, unit="s"
+        )
         check_range("courant", self.courant, 0.0, 1.4, low_open=True)
         check_range("drag_step_factor", self.drag_step_factor, 0.0, 2.5, low_open=True)
         if self.winch.drum_capacity_m is not None and (
@@ -301,6 +311,7 @@ class Diagnostics(_BatchOps):
     cable_length: np.ndarray  # m
     winch_rate: np.ndarray  # applied, m/s
     vent_rate: np.ndarray  # applied, kg/s
+    winch_acceleration: np.ndarray  # applied over the last sub-step, m/s^2
     link_angles: np.ndarray  # (B, N) rad from horizontal
     link_rates: np.ndarray  # (B, N) rad/s
     pitch: np.ndarray  # balloon pitch theta, rad (0 when held)
@@ -643,8 +654,24 @@ class Simulator:
         )
 
     # ------------------------------------------------------------------ stepping
-    def substep_size(self, state: SimState, ev: chain.ChainEval | None = None) -> np.ndarray:
-        """The RK4 sub-step each system would take from ``state``, s (see the module doc)."""
+    def substep_size(
+        self,
+        state: SimState,
+        ev: chain.ChainEval | None = None,
+        *,
+        winch_rate=None,
+        dt: float = 10.0,
+    ) -> np.ndarray:
+        """The RK4 sub-step each system would take from ``state``, s (see the module doc).
+
+        With ``winch_rate`` (the commanded rate, m/s) the sub-step of a ``step`` of ``dt``
+        seconds under that command; without it, that of a winch holding its present rate.
+        """
+        cmd = (
+            state.winch_rate
+            if winch_rate is None
+            else self._batch("winch_rate", winch_rate, size=state.batch_size)
+        )
         if ev is None:
             zero = np.zeros(state.batch_size)
             ev = self._evaluate(
@@ -657,9 +684,26 @@ class Simulator:
                 state.wind_index,
                 state.gust,
             )
-        return self._substep_from(state.cable_length, ev)
+        return self._substep_from(state.cable_length, ev, state.winch_rate, cmd, dt)
 
-    def _substep_from(self, length: np.ndarray, ev: chain.ChainEval) -> np.ndarray:
+    def _winch_transient(self, length, rate, cmd, dt: float) -> np.ndarray:
+        """Whether each winch may change its rate within dt (mirrors the kernel's test)."""
+        w = self.cfg.winch
+        a_max = w.max_acceleration_mps2
+        lo = -np.sqrt(2.0 * a_max * np.maximum(length - w.min_length_m, 0.0))
+        hi = np.sqrt(2.0 * a_max * np.maximum(self.cfg.drum_capacity_m - length, 0.0))
+        target = np.clip(cmd, lo, hi)
+        v_out = np.maximum(np.maximum(rate, target), 0.0)
+        v_in = np.maximum(np.maximum(-rate, -target), 0.0)
+        reach_out = v_out * v_out / (2.0 * a_max) + v_out * dt
+        reach_in = v_in * v_in / (2.0 * a_max) + v_in * dt
+        return (
+            (np.abs(target - rate) > 1e-12)
+            | ((v_out > 0.0) & (self.cfg.drum_capacity_m - length <= reach_out))
+            | ((v_in > 0.0) & (length - w.min_length_m <= reach_in))
+        )
+
+    def _substep_from(self, length, ev: chain.ChainEval, rate, cmd, dt: float) -> np.ndarray:
         cfg = self.cfg
         link = length / cfg.n_links
         c_max = cfg.tether.wave_speed_bound_mps
@@ -670,7 +714,12 @@ class Simulator:
             lh = max(cfg.balloon.harness_length_m, 1e-3)
             h_wave = np.minimum(h_wave, cfg.courant * 2.0 * np.sqrt(link * lh / 3.0) / c_max)
         h_drag = cfg.drag_step_factor / np.maximum(ev.drag_rate, 1e-12)
-        return np.minimum(np.minimum(h_wave, h_drag), cfg.max_substep_s)
+        h_max = np.where(
+            self._winch_transient(length, rate, cmd, dt),
+            min(cfg.max_substep_s, cfg.max_substep_winch_s),
+            cfg.max_substep_s,
+        )
+        return np.minimum(np.minimum(h_wave, h_drag), h_max)
 
     def step(
         self,
@@ -720,11 +769,25 @@ class Simulator:
         if cfg.gusts is not None:
             if rng is None:
                 raise ValueError("step: rng is required when gusts are enabled")
-            gens = [rng] if isinstance(rng, np.random.Generator) else list(rng)
-            if len(gens) != bsz:
-                raise ValueError(f"rng must hold {bsz} generators, got {len(gens)}")
-            gust = np.array([cfg.gusts.step(gust[i : i + 1], dt, g)[0] for i, g in enumerate(gens)])
+            gust = self.advance_gusts(gust, dt, rng)
+        return self._advance_state(state, cmd, vent, dt, substep, gust)
 
+    def advance_gusts(
+        self, gust: np.ndarray, dt: float, rng: np.random.Generator | Sequence[np.random.Generator]
+    ) -> np.ndarray:
+        """The gust states after dt seconds, one generator per system (unchanged without
+        gusts)."""
+        if self.cfg.gusts is None:
+            return gust
+        gens = [rng] if isinstance(rng, np.random.Generator) else list(rng)
+        if len(gens) != gust.shape[0]:
+            raise ValueError(f"rng must hold {gust.shape[0]} generators, got {len(gens)}")
+        return np.array(
+            [self.cfg.gusts.step(gust[i : i + 1], dt, g)[0] for i, g in enumerate(gens)]
+        )
+
+    def _advance_state(self, state, cmd, vent, dt, substep, gust) -> tuple[SimState, Diagnostics]:
+        """step() after validation, with the commands clipped and the gusts advanced."""
         alive = ~state.diverged
         advance = self._advance_compiled if self.backend == "numba" else self._advance_numpy
         y = np.concatenate(
@@ -787,8 +850,13 @@ class Simulator:
 
         ev0 = self._evaluate(psi, psi_dot, length, rate, zero, helium, wind_index, gust)
         if substep is None:
-            h_auto = self._substep_from(length, ev0)
-            h_auto = np.where(np.isfinite(h_auto) & (h_auto > 0), h_auto, cfg.max_substep_s)
+            h_auto = self._substep_from(length, ev0, rate, cmd, dt)
+            h_fallback = np.where(
+                self._winch_transient(length, rate, cmd, dt),
+                min(cfg.max_substep_s, cfg.max_substep_winch_s),
+                cfg.max_substep_s,
+            )
+            h_auto = np.where(np.isfinite(h_auto) & (h_auto > 0), h_auto, h_fallback)
             n_sub = np.maximum(np.ceil(dt / h_auto - 1e-9), 1).astype(np.int64)
         else:
             n_sub = np.full(y.shape[0], max(1, round(dt / substep)), dtype=np.int64)
@@ -876,6 +944,144 @@ class Simulator:
         failed = res[:, 4] > 0.5
         return ys, n_sub, res[:, 1], res[:, 2], res[:, 3], failed, res[:, 5]
 
+    # ------------------------------------------------------------------ packed hot loop
+    def pack(self, state: SimState) -> tuple[np.ndarray, np.ndarray]:
+        """A state as the packed arrays of :meth:`step_packed`: y (B, 2K + 3) =
+        (psi, psi_dot, L, L_dot, helium) and aux (B, 4) = (time, helium vented by the valve,
+        by the ducts, diverged)."""
+        y = np.concatenate(
+            (
+                state.psi,
+                state.psi_dot,
+                np.stack((state.cable_length, state.winch_rate, state.helium_mass), axis=1),
+            ),
+            axis=1,
+        )
+        aux = np.stack(
+            (
+                state.time,
+                state.helium_vented_valve,
+                state.helium_vented_ducts,
+                state.diverged.astype(float),
+            ),
+            axis=1,
+        )
+        return np.ascontiguousarray(y, dtype=np.float64), np.ascontiguousarray(aux)
+
+    def unpack(self, y, aux, wind_index, gust) -> SimState:
+        """The :class:`SimState` of packed arrays (copies)."""
+        k = self.params.n_segments
+        return SimState(
+            psi=y[:, :k].copy(),
+            psi_dot=y[:, k : 2 * k].copy(),
+            cable_length=y[:, 2 * k].copy(),
+            winch_rate=y[:, 2 * k + 1].copy(),
+            helium_mass=y[:, 2 * k + 2].copy(),
+            time=aux[:, _compiled.A_TIME].copy(),
+            gust=np.asarray(gust, dtype=float).copy(),
+            wind_index=np.asarray(wind_index, dtype=np.intp).copy(),
+            helium_vented_valve=aux[:, _compiled.A_VALVE].copy(),
+            helium_vented_ducts=aux[:, _compiled.A_DUCTS].copy(),
+            diverged=aux[:, _compiled.A_DIVERGED] > 0.5,
+        )
+
+    def diag_size(self) -> int:
+        """Length of a packed diagnostic row (see ``_compiled.D_*``)."""
+        return _compiled.diag_size(self.cfg.n_links)
+
+    def step_packed(self, y, aux, wind_index, gust, winch_rate, vent_rate, dt, diag) -> None:
+        """:meth:`step` on packed arrays, in place: the environments' hot loop.
+
+        ``y`` and ``aux`` (from :meth:`pack`) advance by ``dt`` under the commands (m/s, kg/s;
+        clipped to the winch's and the valve's limits); ``gust`` holds the gust states for
+        this step (already advanced, see :meth:`advance_gusts`); ``diag`` (B, diag_size())
+        receives the diagnostic rows. No validation (the callers validate); the results equal
+        :meth:`step`'s, bit for bit with the numba backend.
+        """
+        if self.backend == "numba":
+            p = self.params
+            _compiled.advance_batch(
+                self._packed,
+                p.cable_nodes,
+                p.cable_area,
+                p.cable_cum_mass,
+                p.wind_tables,
+                wind_index,
+                self._gust_factor(gust),
+                y,
+                aux,
+                winch_rate,
+                vent_rate,
+                float(dt),
+                diag,
+            )
+            return
+        w = self.cfg.winch
+        cmd = np.minimum(np.maximum(winch_rate, -w.max_reel_in_rate_mps), w.max_payout_rate_mps)
+        vent = np.minimum(np.maximum(vent_rate, 0.0), self.cfg.balloon.max_vent_rate_kg_s)
+        state = self.unpack(y, aux, wind_index, gust)
+        new, d = self._advance_state(state, cmd, vent, dt, None, state.gust)
+        y[:], aux[:] = self.pack(new)
+        diag[:] = self.diag_rows(d)
+
+    def diagnose_packed(self, y, wind_index, gust, accel, diag) -> None:
+        """Diagnostic rows of packed states with winch acceleration ``accel`` (after a reset)."""
+        if self.backend == "numba":
+            p = self.params
+            _compiled.diagnose_batch(
+                self._packed,
+                p.cable_nodes,
+                p.cable_area,
+                p.cable_cum_mass,
+                p.wind_tables,
+                wind_index,
+                self._gust_factor(gust),
+                y,
+                accel,
+                np.zeros(y.shape[0]),
+                diag,
+            )
+            return
+        aux = np.zeros((y.shape[0], _compiled.N_AUX))
+        d = self.diagnostics(self.unpack(y, aux, wind_index, gust), accel=accel)
+        diag[:] = self.diag_rows(d)
+
+    def diag_rows(self, d: Diagnostics) -> np.ndarray:
+        """Packed diagnostic rows (B, diag_size()) of a :class:`Diagnostics`."""
+        c = _compiled
+        n = self.cfg.n_links
+        rows = np.zeros((d.time.shape[0], c.diag_size(n)))
+        rows[:, c.D_X] = d.balloon_position[:, 0]
+        rows[:, c.D_Z] = d.balloon_position[:, 1]
+        rows[:, c.D_VX] = d.balloon_velocity[:, 0]
+        rows[:, c.D_VZ] = d.balloon_velocity[:, 1]
+        rows[:, c.D_Q] = d.dynamic_pressure
+        rows[:, c.D_WIND] = d.wind_speed
+        rows[:, c.D_NET_LIFT] = d.net_lift
+        rows[:, c.D_CABLE_MASS] = d.cable_mass_deployed
+        rows[:, c.D_RATIO_MAX] = d.tension_ratio_max
+        rows[:, c.D_PEAK] = d.tension_ratio_peak
+        rows[:, c.D_SLACK] = d.slack
+        rows[:, c.D_BROKEN] = d.broken
+        rows[:, c.D_NSUB] = d.substeps
+        rows[:, c.D_ACCEL] = d.winch_acceleration
+        rows[:, c.D_VENT_RATE] = d.vent_rate
+        rows[:, c.D_HINGE : c.D_HINGE + n + 1] = d.tensions
+        rows[:, c.D_HINGE + n + 1 :] = d.strengths
+        return rows
+
+    def diagnostics_packed(self, y, aux, wind_index, gust, diag) -> Diagnostics:
+        """The full :class:`Diagnostics` that :meth:`step` would have returned for packed
+        arrays and their diagnostic rows (for rendering and analysis; not the hot loop)."""
+        c = _compiled
+        return self.diagnostics(
+            self.unpack(y, aux, wind_index, gust),
+            accel=diag[:, c.D_ACCEL].copy(),
+            vent_rate=diag[:, c.D_VENT_RATE].copy(),
+            substeps=diag[:, c.D_NSUB].astype(np.int64),
+            peak_ratio=diag[:, c.D_PEAK].copy(),
+        )
+
     # ------------------------------------------------------------------ diagnostics
     def diagnostics(
         self,
@@ -937,6 +1143,7 @@ class Simulator:
             cable_length=state.cable_length.copy(),
             winch_rate=state.winch_rate.copy(),
             vent_rate=zero if vent_rate is None else vent_rate,
+            winch_acceleration=np.asarray(accel, dtype=float).copy(),
             link_angles=state.psi[:, :n].copy(),
             link_rates=state.psi_dot[:, :n].copy(),
             pitch=pitch,

@@ -1,0 +1,252 @@
+"""Compiled task logic: actions to commands, rewards, flags, observations and info rows.
+
+One implementation for every environment face, run over the batch on packed arrays (see
+:meth:`tether_gym.physics.Simulator.step_packed`), so a single environment costs a few numba
+calls per step instead of some hundred small numpy operations. The formulas are documented in
+the environments' docstrings; :mod:`tether_gym.envs.core` builds the parameter vector.
+No Gymnasium import here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from tether_gym.physics import _compiled as pc
+from tether_gym.physics._compiled import njit
+
+# Task parameter vector (floats), built by TetherTask.
+(
+    T_DEPLOY,
+    T_TARGET,
+    T_BAND,
+    T_SETTLE,
+    T_SUCCESS_L,
+    T_W_PROGRESS,
+    T_W_TENSION,
+    T_W_Q,
+    T_W_HELIUM,
+    T_W_BREAK,
+    T_W_SUCCESS,
+    T_TENSION_THR,
+    T_COST_THR,
+    T_QLIM,
+    T_EPISODE_S,
+    T_DT,
+    T_ZT,
+    T_FULL_L,
+    T_RATE_OUT,
+    T_RATE_IN,
+    T_VENT_MAX,
+    T_OBS_PCT,
+    T_G,
+    T_N,
+    T_K,
+) = range(25)
+N_TASK_PARAMS = 25
+
+# Episode bookkeeping (B, 7): wind percentile, initial helium (kg), initial length (m),
+# potential, elapsed time (s), episode peak tension ratio, valve total before the step (kg).
+E_PCT, E_HE0, E_L0, E_POT, E_ELAPSED, E_PEAK, E_VALVE0 = range(7)
+N_EPISODE = 7
+
+INFO_RESET = (
+    "altitude_m",
+    "downrange_m",
+    "cable_length_m",
+    "tension_winch_n",
+    "tension_balloon_n",
+    "tension_ratio_max",
+    "dynamic_pressure_pa",
+    "helium_mass_kg",
+    "wind_speed_mps",
+    "broken",
+    "wind_percentile",
+)
+"""Scalar info entries after a reset (plus the arrays tensions_n and strengths_n)."""
+
+INFO_STEP_ONLY = (
+    "reward_progress",
+    "reward_tension",
+    "reward_dynamic_pressure",
+    "reward_helium",
+    "reward_break",
+    "reward_ground",
+    "reward_success",
+    "cost",
+    "is_success",
+    "diverged",
+    "ground_contact",
+    "winch_rate_mps",
+    "vent_rate_kgps",
+    "tension_ratio_peak",
+    "episode_peak_tension_ratio",
+    "helium_vented_kg",
+    "time_s",
+)
+"""Scalar info entries that only a step reports."""
+
+INFO_SCALARS = INFO_RESET + INFO_STEP_ONLY
+INFO_BOOL = frozenset(("broken", "is_success", "diverged", "ground_contact"))
+_I = {key: i for i, key in enumerate(INFO_SCALARS)}
+I_REWARD0 = _I["reward_progress"]
+I_COST, I_SUCCESS, I_DIVERGED, I_GROUND = (
+    _I["cost"],
+    _I["is_success"],
+    _I["diverged"],
+    _I["ground_contact"],
+)
+I_WINCH, I_VENT, I_PEAK_STEP = _I["winch_rate_mps"], _I["vent_rate_kgps"], _I["tension_ratio_peak"]
+I_PEAK_EP, I_VENTED, I_TIME = _I["episode_peak_tension_ratio"], _I["helium_vented_kg"], _I["time_s"]
+N_INFO = len(INFO_SCALARS)
+
+
+@njit(cache=True)
+def commands(tp, actions, aux, ep, cmd, vent):
+    """Actions in [-1, 1]^2 (clipped) to winch rate (m/s) and vent rate (kg/s); remembers the
+    valve's total before the step (for the helium term)."""
+    for b in range(actions.shape[0]):
+        a0 = min(max(actions[b, 0], -1.0), 1.0)
+        a1 = min(max(actions[b, 1], -1.0), 1.0)
+        cmd[b] = a0 * tp[T_RATE_OUT] if a0 >= 0.0 else a0 * tp[T_RATE_IN]
+        vent[b] = max(a1, 0.0) * tp[T_VENT_MAX]
+        ep[b, E_VALVE0] = aux[b, pc.A_VALVE]
+
+
+@njit(cache=True, inline="always")
+def _potential(tp, drow, y, k, l0):
+    if tp[T_DEPLOY] > 0.5:
+        return 1.0 - abs(drow[pc.D_Z] - tp[T_TARGET]) / tp[T_TARGET]
+    return 1.0 - y[2 * k] / max(l0, 1.0)
+
+
+@njit(cache=True)
+def _diag_info(tp, drow, y, k, n, pct, info):
+    info[0] = drow[pc.D_Z]
+    info[1] = drow[pc.D_X]
+    info[2] = y[2 * k]
+    info[3] = drow[pc.D_HINGE]
+    info[4] = drow[pc.D_HINGE + n]
+    info[5] = drow[pc.D_RATIO_MAX]
+    info[6] = drow[pc.D_Q]
+    info[7] = y[2 * k + 2]
+    info[8] = drow[pc.D_WIND]
+    info[9] = drow[pc.D_BROKEN]
+    info[10] = pct
+
+
+@njit(cache=True)
+def _observe(tp, drow, y, aux, ep, obs):
+    n = int(tp[T_N])
+    k = int(tp[T_K])
+    zt = tp[T_ZT]
+    o = np.empty(obs.size)
+    o[0] = drow[pc.D_Z] / zt
+    o[1] = drow[pc.D_X] / zt
+    o[2] = drow[pc.D_VX] / 20.0
+    o[3] = drow[pc.D_VZ] / 20.0
+    for j in range(n):
+        o[4 + j] = math.sin(y[j])
+        o[4 + n + j] = math.cos(y[j])
+        o[4 + 2 * n + j] = y[k + j] / 0.01
+    i = 4 + 3 * n
+    net = drow[pc.D_NET_LIFT]
+    o[i] = y[2 * k] / tp[T_FULL_L]
+    o[i + 1] = y[2 * k + 1] / tp[T_RATE_OUT]
+    o[i + 2] = drow[pc.D_HINGE] / drow[pc.D_HINGE + n + 1]
+    o[i + 3] = drow[pc.D_RATIO_MAX]
+    o[i + 4] = drow[pc.D_Q] / tp[T_QLIM]
+    o[i + 5] = y[2 * k + 2] / ep[E_HE0]
+    o[i + 6] = (net - drow[pc.D_CABLE_MASS] * tp[T_G]) / max(abs(net), 1.0)
+    o[i + 7] = drow[pc.D_WIND] / 50.0
+    o[i + 8] = 1.0 - ep[E_ELAPSED] / tp[T_EPISODE_S]
+    o[i + 9] = n / 10.0
+    if tp[T_OBS_PCT] > 0.5:
+        o[i + 10] = (ep[E_PCT] - 50.0) / 49.0
+    for j in range(o.size):  # never hand a NaN to the agent
+        v = o[j]
+        if math.isnan(v):
+            v = 0.0
+        elif v == math.inf:
+            v = 1e6
+        elif v == -math.inf:
+            v = -1e6
+        obs[j] = v
+
+
+@njit(cache=True)
+def reset_rows(tp, index, diag, ys, aux, ep, info, obs):
+    """After a reset of the systems at ``index``: potential, info (step-only entries zero) and
+    observation rows."""
+    n = int(tp[T_N])
+    k = int(tp[T_K])
+    for b in index:
+        ep[b, E_POT] = _potential(tp, diag[b], ys[b], k, ep[b, E_L0])
+        for j in range(info.shape[1]):
+            info[b, j] = 0.0
+        _diag_info(tp, diag[b], ys[b], k, n, ep[b, E_PCT], info[b])
+        _observe(tp, diag[b], ys[b], aux[b], ep[b], obs[b])
+
+
+@njit(cache=True)
+def update(tp, diag, ys, aux, ep, info, obs, reward, terminated, truncated):
+    """Rewards, flags, info and observations after the physics step (see the envs' docs)."""
+    n = int(tp[T_N])
+    k = int(tp[T_K])
+    dt = tp[T_DT]
+    thr = tp[T_TENSION_THR]
+    for b in range(ys.shape[0]):
+        d = diag[b]
+        y = ys[b]
+        e = ep[b]
+        e[E_ELAPSED] += dt
+        ratio = d[pc.D_PEAK]
+        e[E_PEAK] = max(e[E_PEAK], ratio)
+        pot = _potential(tp, d, y, k, e[E_L0])
+        r_progress = tp[T_W_PROGRESS] * (pot - e[E_POT])
+        e[E_POT] = pot
+        excess = max(ratio - thr, 0.0) / (1.0 - thr)
+        r_tension = -tp[T_W_TENSION] * excess**2
+        r_q = -tp[T_W_Q] * max(d[pc.D_Q] / tp[T_QLIM] - 1.0, 0.0)
+        r_helium = -tp[T_W_HELIUM] * (aux[b, pc.A_VALVE] - e[E_VALVE0]) / e[E_HE0]
+        broken = d[pc.D_BROKEN] > 0.5
+        diverged = aux[b, pc.A_DIVERGED] > 0.5
+        # A balloon that has lost its lift comes down: a slack cable (which the rigid-link
+        # model cannot represent) or the balloon at the ground ends the episode.
+        grounded = (d[pc.D_SLACK] > 0.5 or d[pc.D_Z] <= 0.0) and not broken
+        if tp[T_DEPLOY] > 0.5:
+            goal = (
+                abs(d[pc.D_Z] - tp[T_TARGET]) <= tp[T_BAND]
+                and math.hypot(d[pc.D_VX], d[pc.D_VZ]) <= tp[T_SETTLE]
+            )
+        else:
+            goal = y[2 * k] <= tp[T_SUCCESS_L]
+        success = goal and not broken and not diverged and not grounded
+        r_break = -tp[T_W_BREAK] if broken else 0.0
+        r_ground = -tp[T_W_BREAK] if grounded else 0.0
+        r_success = tp[T_W_SUCCESS] if success else 0.0
+        reward[b] = r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success
+        term = broken or diverged or success or grounded
+        terminated[b] = term
+        truncated[b] = (not term) and e[E_ELAPSED] >= tp[T_EPISODE_S] - 1e-9
+        row = info[b]
+        _diag_info(tp, d, y, k, n, e[E_PCT], row)
+        row[I_REWARD0] = r_progress
+        row[I_REWARD0 + 1] = r_tension
+        row[I_REWARD0 + 2] = r_q
+        row[I_REWARD0 + 3] = r_helium
+        row[I_REWARD0 + 4] = r_break
+        row[I_REWARD0 + 5] = r_ground
+        row[I_REWARD0 + 6] = r_success
+        row[I_COST] = 1.0 if ratio >= tp[T_COST_THR] else 0.0
+        row[I_SUCCESS] = 1.0 if success else 0.0
+        row[I_DIVERGED] = 1.0 if diverged else 0.0
+        row[I_GROUND] = 1.0 if grounded else 0.0
+        row[I_WINCH] = y[2 * k + 1]
+        row[I_VENT] = d[pc.D_VENT_RATE]
+        row[I_PEAK_STEP] = ratio
+        row[I_PEAK_EP] = e[E_PEAK]
+        row[I_VENTED] = aux[b, pc.A_VALVE]
+        row[I_TIME] = e[E_ELAPSED]
+        _observe(tp, d, y, aux[b], e, obs[b])
