@@ -6,6 +6,7 @@ batched physics simulator; they only turn its diagnostics into observations, rew
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -152,8 +153,11 @@ class TetherEnv(gym.Env):
     def step(self, action):
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = check_actions(np.reshape(_as_action(action), (1, -1)), 1)
-        reward, terminated, truncated = self.task.step(a, [self.np_random])
+        a = _as_action(action)
+        w, v = a.tolist()
+        if not (math.isfinite(w) and math.isfinite(v)):
+            check_actions(a[None, :], 1)  # raises the batch path's error
+        reward, terminated, truncated = self.task.step(a[None, :], [self.np_random])
         obs = self.task.observe()[0]
         if self.render_mode == "human":
             self.render()
@@ -264,5 +268,3 @@ def _as_action(action) -> np.ndarray:
             f"action must have shape (2,) ([winch, vent] in [-1, 1]), got shape {a.shape}"
         )
     return a
-
-

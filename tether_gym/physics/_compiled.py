@@ -486,16 +486,16 @@ def _deriv(prm, nodes, area, cum, wrow, gustf, y, k, acc, va, out, dy, wk):
 
 
 @njit(cache=True)
-def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res):
+def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, out):
     """Advance one system by dt in place (y = psi, psi_dot, L, L_dot, helium).
 
     ``res`` receives: [n_sub, peak ratio, last winch acceleration, helium vented, failed,
-    duct excess]. ``forced_h`` > 0 forces the sub-step.
+    duct excess]. ``forced_h`` > 0 forces the sub-step. ``out`` (full_size) is scratch space
+    and, unless the step failed, ends holding the full evaluation of the final state (with the
+    last winch acceleration; the duct venting leaves it unchanged).
     """
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
-    nout = k + 2 * (n + 1) + 2 + (n + 1) + 2 * (n + 1) + 11 + n
-    out = np.empty(nout)
     wk = workspace(k)
     nv = y.size
     # Sub-step from the start state.
@@ -582,7 +582,7 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
     excess = 0.0
     if failed == 0.0:
         he, _dr, _qx, _qz = _evaluate_y(
-            prm, nodes, area, cum, wrow, gustf, y, k, acc, False, out, wk
+            prm, nodes, area, cum, wrow, gustf, y, k, acc, True, out, wk
         )
         excess = max(y[2 * k + 2] - he, 0.0)
         y[2 * k + 2] -= excess
@@ -613,6 +613,9 @@ def _step_serial(
                 dt,
                 forced_h,
                 res[b],
+                np.empty(
+                    full_size(int(prm[P_N]), int(prm[P_N]) + (1 if prm[P_PITCH] > 0.5 else 0))
+                ),
             )
 
 
@@ -637,6 +640,9 @@ def _step_parallel(
                 dt,
                 forced_h,
                 res[b],
+                np.empty(
+                    full_size(int(prm[P_N]), int(prm[P_N]) + (1 if prm[P_PITCH] > 0.5 else 0))
+                ),
             )
 
 
@@ -749,8 +755,9 @@ def advance_one(prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow)
     res = np.zeros(6)
     alive = aux[A_DIVERGED] < 0.5
     ybk = y.copy()
+    out = np.empty(full_size(n, k))
     if alive:
-        step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, 0.0, res)
+        step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, 0.0, res, out)
     failed = res[4] > 0.5
     accel = 0.0
     vent_rate = 0.0
@@ -764,9 +771,8 @@ def advance_one(prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow)
         aux[A_DUCTS] += res[5]
         accel = res[2]
         vent_rate = res[3] / dt
-    out = np.empty(full_size(n, k))
-    wk = workspace(k)
-    _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, accel, True, out, wk)
+    if failed or not alive:  # otherwise step_one left the final state's evaluation in out
+        _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, accel, True, out, workspace(k))
     diagnose_one(prm, out, y[:k], res[1], drow)
     drow[D_NSUB] = res[0] if alive else 0.0
     drow[D_ACCEL] = accel
