@@ -72,8 +72,24 @@ def workspace(k):
 P_N, P_PITCH, P_G, P_RHOC, P_SIGMA, P_CDN, P_CFT = 0, 1, 2, 3, 4, 5, 6
 P_VD, P_MS, P_LH, P_MH, P_CD, P_SMOOTH, P_CA, P_WDZ = 7, 8, 9, 10, 11, 12, 13, 14
 P_COURANT, P_CMAX, P_DRAGF, P_HMAX = 15, 16, 17, 18
-P_AMAX, P_LMIN, P_LMAX, P_RIN, P_ROUT, P_VMAX, P_HWINCH = 19, 20, 21, 22, 23, 24, 25
-N_PARAMS = 26
+P_AMAX, P_LMIN, P_LMAX, P_RIN, P_ROUT, P_VMAX, P_HWINCH, P_RFLOOR = 19, 20, 21, 22, 23, 24, 25, 26
+N_PARAMS = 27
+
+
+@njit(cache=True, inline="always")
+def start_ratio(prm, out):
+    """Largest tension/strength ratio at the hinges of a full evaluation ``out``."""
+    n = int(prm[P_N])
+    k = n + (1 if prm[P_PITCH] > 0.5 else 0)
+    i_area = k + 2 * (n + 1) + 2
+    r = 0.0
+    for i in range(n + 1):
+        tx = out[k + 2 * i]
+        tz = out[k + 2 * i + 1]
+        ri = math.sqrt(tx * tx + tz * tz) / (prm[P_SIGMA] * out[i_area + i])
+        if ri > r:
+            r = ri
+    return r
 
 
 @njit(cache=True, inline="always")
@@ -455,23 +471,25 @@ def full_size(n: int, k: int) -> int:
 
 
 @njit(cache=True)
-def _evaluate_full_all(prm, nodes, area, cum, wtables, widx, gustf, y, accel, outs):
+def _evaluate_full_all(prm, nodes, area, cum, wtables, widx, gustf, y, accel, outs, rates):
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
     wk = workspace(k)
     for b in range(y.shape[0]):
-        _evaluate_y(
+        _he, rates[b], _qx, _qz = _evaluate_y(
             prm, nodes, area, cum, wtables[widx[b]], gustf[b], y[b], k, accel[b], True, outs[b], wk
         )
 
 
 def evaluate_full(prm, nodes, area, cum, wtables, widx, gustf, y, accel):
-    """Full evaluation (psi_ddot, hinge forces, energies, geometry) of every system: (B, size)."""
+    """Full evaluation (psi_ddot, hinge forces, energies, geometry) of every system: (B, size),
+    and the drag damping rates (B,)."""
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
     outs = np.empty((y.shape[0], full_size(n, k)))
-    _evaluate_full_all(prm, nodes, area, cum, wtables, widx, gustf, y, accel, outs)
-    return outs
+    rates = np.empty(y.shape[0])
+    _evaluate_full_all(prm, nodes, area, cum, wtables, widx, gustf, y, accel, outs, rates)
+    return outs, rates
 
 
 @njit(cache=True)
@@ -500,16 +518,17 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
     nv = y.size
     # Sub-step from the start state.
     he, drag_rate, _qx, _qz = _evaluate_y(
-        prm, nodes, area, cum, wrow, gustf, y, k, 0.0, False, out, wk
+        prm, nodes, area, cum, wrow, gustf, y, k, 0.0, True, out, wk
     )
     if forced_h > 0.0:
         n_sub = max(1, round(dt / forced_h))
     else:
         link = y[2 * k] / n
-        h_wave = prm[P_COURANT] * link / prm[P_CMAX]
+        c_wave = prm[P_CMAX] * math.sqrt(max(start_ratio(prm, out), prm[P_RFLOOR]))
+        h_wave = prm[P_COURANT] * link / c_wave
         if k > n:
             lh = max(prm[P_LH], 1e-3)
-            h_wave = min(h_wave, prm[P_COURANT] * 2.0 * math.sqrt(link * lh / 3.0) / prm[P_CMAX])
+            h_wave = min(h_wave, prm[P_COURANT] * 2.0 * math.sqrt(link * lh / 3.0) / c_wave)
         h_drag = prm[P_DRAGF] / max(drag_rate, 1e-12)
         h_max = prm[P_HMAX]
         if winch_transient(y[2 * k], y[2 * k + 1], cmd, dt, prm[P_AMAX], prm[P_LMIN], prm[P_LMAX]):
@@ -870,4 +889,5 @@ def pack_params(p, cfg) -> np.ndarray:
     out[P_ROUT] = w.max_payout_rate_mps
     out[P_VMAX] = cfg.balloon.max_vent_rate_kg_s
     out[P_HWINCH] = cfg.max_substep_winch_s
+    out[P_RFLOOR] = cfg.wave_tension_floor
     return out

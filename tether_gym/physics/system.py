@@ -14,9 +14,12 @@ each call to ``step``, chosen per system from the state at the start of the call
 
     h = min(h_max, courant * l / c_max, drag_step_factor / r_drag)
 
-where l = L/N is the link length, c_max = sqrt(sigma_ult / rho_c) bounds the transverse wave
-speed sqrt(T/m') of any cable that is not broken (so the fastest chain mode, about 2 c/l, stays
-inside RK4's stability region), and r_drag is the largest linearised drag damping rate of a
+where l = L/N is the link length, c = sqrt(max(r, r_floor)) c_max is the cable's transverse
+wave speed sqrt(T/m') at the start of the step (r the largest tension/strength ratio at the
+hinges, r_floor = ``wave_tension_floor``, c_max = sqrt(sigma_ult / rho_c)), so the fastest
+chain mode, about 2 c/l, stays well inside RK4's stability region (measured: the chain goes
+unstable at h ~ 1.3 l/c; the default courant 0.5 leaves room for the tension to grow some
+sixfold within a step), and r_drag is the largest linearised drag damping rate of a
 link or of the balloon (RK4 is stable for h r < 2.78; the default factor 2 keeps h r <= 2).
 h_max is ``max_substep_s`` (2.5 s) while the winch runs steadily and ``max_substep_winch_s``
 (1 s) in a step where it may change its rate (a ramp toward a new command, or a braking curve
@@ -100,7 +103,8 @@ class SystemConfig:
         max_substep_s: longest RK4 sub-step while the winch runs at a steady rate, s.
         max_substep_winch_s: longest RK4 sub-step in a step where the winch may change its
             rate (ramps, braking at the drum's ends), s.
-        courant: sub-step as a fraction of the link's wave-crossing time l / c_max.
+        courant: sub-step as a fraction of the link's wave-crossing time l / c.
+        wave_tension_floor: smallest tension/strength ratio assumed for the wave speed c.
         drag_step_factor: sub-step times the largest drag damping rate, at most.
     """
 
@@ -116,6 +120,7 @@ class SystemConfig:
     max_substep_s: float = 2.5
     max_substep_winch_s: float = 1.0
     courant: float = 0.5
+    wave_tension_floor: float = 0.1
     drag_step_factor: float = 2.0
 
     def __post_init__(self) -> None:
@@ -127,6 +132,7 @@ class SystemConfig:
             "max_substep_winch_s", self.max_substep_winch_s, 0.0, 100.0, low_open=True, unit="s"
         )
         check_range("courant", self.courant, 0.0, 1.4, low_open=True)
+        check_range("wave_tension_floor", self.wave_tension_floor, 0.0, 1.0, low_open=True)
         check_range("drag_step_factor", self.drag_step_factor, 0.0, 2.5, low_open=True)
         if self.winch.drum_capacity_m is not None and (
             self.winch.drum_capacity_m <= self.winch.min_length_m
@@ -472,7 +478,7 @@ class Simulator:
         p = self.params
         n, k = p.n_links, p.n_segments
         y = np.concatenate((psi, psi_dot, np.stack((length, rate, helium), axis=1)), axis=1)
-        o = _compiled.evaluate_full(
+        o, drag_rate = _compiled.evaluate_full(
             self._packed,
             p.cable_nodes,
             p.cable_area,
@@ -512,6 +518,7 @@ class Simulator:
             tension_vec=tension_vec,
             kinetic_energy=ke,
             potential_energy_grav=pe,
+            drag_rate=drag_rate,
         )
 
     def _gust_factor(self, gust: np.ndarray) -> np.ndarray:
@@ -666,6 +673,7 @@ class Simulator:
 
         With ``winch_rate`` (the commanded rate, m/s) the sub-step of a ``step`` of ``dt``
         seconds under that command; without it, that of a winch holding its present rate.
+        ``ev``, if given, must be a full evaluation of the state (its tensions set c).
         """
         cmd = (
             state.winch_rate
@@ -683,6 +691,7 @@ class Simulator:
                 state.helium_mass,
                 state.wind_index,
                 state.gust,
+                full=True,
             )
         return self._substep_from(state.cable_length, ev, state.winch_rate, cmd, dt)
 
@@ -706,13 +715,20 @@ class Simulator:
     def _substep_from(self, length, ev: chain.ChainEval, rate, cmd, dt: float) -> np.ndarray:
         cfg = self.cfg
         link = length / cfg.n_links
-        c_max = cfg.tether.wave_speed_bound_mps
-        h_wave = cfg.courant * link / c_max
+        tv = ev.tension_vec
+        ratio = np.sqrt(tv[..., 0] * tv[..., 0] + tv[..., 1] * tv[..., 1]) / (
+            self.params.cable_strength_per_area * ev.hinge_area
+        )
+        ratio = np.max(np.where(np.isfinite(ratio), ratio, 0.0), axis=1)
+        c_wave = cfg.tether.wave_speed_bound_mps * np.sqrt(
+            np.maximum(ratio, cfg.wave_tension_floor)
+        )
+        h_wave = cfg.courant * link / c_wave
         if cfg.pitch_dof:
             # The short harness makes the top hinge a light mass on a stiff lever:
             # omega ~ c sqrt(3 / (l l_h)).
             lh = max(cfg.balloon.harness_length_m, 1e-3)
-            h_wave = np.minimum(h_wave, cfg.courant * 2.0 * np.sqrt(link * lh / 3.0) / c_max)
+            h_wave = np.minimum(h_wave, cfg.courant * 2.0 * np.sqrt(link * lh / 3.0) / c_wave)
         h_drag = cfg.drag_step_factor / np.maximum(ev.drag_rate, 1e-12)
         h_max = np.where(
             self._winch_transient(length, rate, cmd, dt),
@@ -848,7 +864,7 @@ class Simulator:
         helium = y[:, 2 * k + 2].copy()
         zero = np.zeros(y.shape[0])
 
-        ev0 = self._evaluate(psi, psi_dot, length, rate, zero, helium, wind_index, gust)
+        ev0 = self._evaluate(psi, psi_dot, length, rate, zero, helium, wind_index, gust, full=True)
         if substep is None:
             h_auto = self._substep_from(length, ev0, rate, cmd, dt)
             h_fallback = np.where(
