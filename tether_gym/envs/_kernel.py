@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from tether_gym.physics import _compiled as pc
-from tether_gym.physics._compiled import njit
+from tether_gym.physics._compiled import njit, prange
 
 # Task parameter vector (floats), built by TetherTask.
 (
@@ -102,16 +102,21 @@ I_PEAK_EP, I_VENTED, I_TIME = _I["episode_peak_tension_ratio"], _I["helium_vente
 N_INFO = len(INFO_SCALARS)
 
 
+@njit(cache=True, inline="always")
+def _command_row(tp, actions, aux, e, cmd, vent, b):
+    a0 = min(max(actions[b, 0], -1.0), 1.0)
+    a1 = min(max(actions[b, 1], -1.0), 1.0)
+    cmd[b] = a0 * tp[T_RATE_OUT] if a0 >= 0.0 else a0 * tp[T_RATE_IN]
+    vent[b] = max(a1, 0.0) * tp[T_VENT_MAX]
+    e[E_VALVE0] = aux[pc.A_VALVE]
+
+
 @njit(cache=True)
 def commands(tp, actions, aux, ep, cmd, vent):
     """Actions in [-1, 1]^2 (clipped) to winch rate (m/s) and vent rate (kg/s); remembers the
     valve's total before the step (for the helium term)."""
     for b in range(actions.shape[0]):
-        a0 = min(max(actions[b, 0], -1.0), 1.0)
-        a1 = min(max(actions[b, 1], -1.0), 1.0)
-        cmd[b] = a0 * tp[T_RATE_OUT] if a0 >= 0.0 else a0 * tp[T_RATE_IN]
-        vent[b] = max(a1, 0.0) * tp[T_VENT_MAX]
-        ep[b, E_VALVE0] = aux[b, pc.A_VALVE]
+        _command_row(tp, actions, aux[b], ep[b], cmd, vent, b)
 
 
 @njit(cache=True, inline="always")
@@ -190,63 +195,165 @@ def reset_rows(tp, index, diag, ys, aux, ep, info, obs):
 
 
 @njit(cache=True)
-def update(tp, diag, ys, aux, ep, info, obs, reward, terminated, truncated):
-    """Rewards, flags, info and observations after the physics step (see the envs' docs)."""
+def _update_row(tp, d, y, auxb, e, row, obsb, reward, terminated, truncated, b):
+    """One system's reward, flags, info row and observation after its physics step."""
     n = int(tp[T_N])
     k = int(tp[T_K])
     dt = tp[T_DT]
     thr = tp[T_TENSION_THR]
+    e[E_ELAPSED] += dt
+    ratio = d[pc.D_PEAK]
+    e[E_PEAK] = max(e[E_PEAK], ratio)
+    pot = _potential(tp, d, y, k, e[E_L0])
+    r_progress = tp[T_W_PROGRESS] * (pot - e[E_POT])
+    e[E_POT] = pot
+    excess = max(ratio - thr, 0.0) / (1.0 - thr)
+    r_tension = -tp[T_W_TENSION] * excess**2
+    r_q = -tp[T_W_Q] * max(d[pc.D_Q] / tp[T_QLIM] - 1.0, 0.0)
+    r_helium = -tp[T_W_HELIUM] * (auxb[pc.A_VALVE] - e[E_VALVE0]) / e[E_HE0]
+    broken = d[pc.D_BROKEN] > 0.5
+    diverged = auxb[pc.A_DIVERGED] > 0.5
+    # A balloon that has lost its lift comes down: a slack cable (which the rigid-link
+    # model cannot represent) or the balloon at the ground ends the episode.
+    grounded = (d[pc.D_SLACK] > 0.5 or d[pc.D_Z] <= 0.0) and not broken
+    if tp[T_DEPLOY] > 0.5:
+        goal = (
+            abs(d[pc.D_Z] - tp[T_TARGET]) <= tp[T_BAND]
+            and math.hypot(d[pc.D_VX], d[pc.D_VZ]) <= tp[T_SETTLE]
+        )
+    else:
+        goal = y[2 * k] <= tp[T_SUCCESS_L]
+    success = goal and not broken and not diverged and not grounded
+    r_break = -tp[T_W_BREAK] if broken else 0.0
+    r_ground = -tp[T_W_BREAK] if grounded else 0.0
+    r_success = tp[T_W_SUCCESS] if success else 0.0
+    reward[b] = r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success
+    term = broken or diverged or success or grounded
+    terminated[b] = term
+    truncated[b] = (not term) and e[E_ELAPSED] >= tp[T_EPISODE_S] - 1e-9
+    _diag_info(tp, d, y, k, n, e[E_PCT], row)
+    row[I_REWARD0] = r_progress
+    row[I_REWARD0 + 1] = r_tension
+    row[I_REWARD0 + 2] = r_q
+    row[I_REWARD0 + 3] = r_helium
+    row[I_REWARD0 + 4] = r_break
+    row[I_REWARD0 + 5] = r_ground
+    row[I_REWARD0 + 6] = r_success
+    row[I_COST] = 1.0 if ratio >= tp[T_COST_THR] else 0.0
+    row[I_SUCCESS] = 1.0 if success else 0.0
+    row[I_DIVERGED] = 1.0 if diverged else 0.0
+    row[I_GROUND] = 1.0 if grounded else 0.0
+    row[I_WINCH] = y[2 * k + 1]
+    row[I_VENT] = d[pc.D_VENT_RATE]
+    row[I_PEAK_STEP] = ratio
+    row[I_PEAK_EP] = e[E_PEAK]
+    row[I_VENTED] = auxb[pc.A_VALVE]
+    row[I_TIME] = e[E_ELAPSED]
+    _observe(tp, d, y, auxb, e, obsb)
+
+
+@njit(cache=True)
+def update(tp, diag, ys, aux, ep, info, obs, reward, terminated, truncated):
+    """Rewards, flags, info and observations after the physics step (see the envs' docs)."""
     for b in range(ys.shape[0]):
-        d = diag[b]
-        y = ys[b]
-        e = ep[b]
-        e[E_ELAPSED] += dt
-        ratio = d[pc.D_PEAK]
-        e[E_PEAK] = max(e[E_PEAK], ratio)
-        pot = _potential(tp, d, y, k, e[E_L0])
-        r_progress = tp[T_W_PROGRESS] * (pot - e[E_POT])
-        e[E_POT] = pot
-        excess = max(ratio - thr, 0.0) / (1.0 - thr)
-        r_tension = -tp[T_W_TENSION] * excess**2
-        r_q = -tp[T_W_Q] * max(d[pc.D_Q] / tp[T_QLIM] - 1.0, 0.0)
-        r_helium = -tp[T_W_HELIUM] * (aux[b, pc.A_VALVE] - e[E_VALVE0]) / e[E_HE0]
-        broken = d[pc.D_BROKEN] > 0.5
-        diverged = aux[b, pc.A_DIVERGED] > 0.5
-        # A balloon that has lost its lift comes down: a slack cable (which the rigid-link
-        # model cannot represent) or the balloon at the ground ends the episode.
-        grounded = (d[pc.D_SLACK] > 0.5 or d[pc.D_Z] <= 0.0) and not broken
-        if tp[T_DEPLOY] > 0.5:
-            goal = (
-                abs(d[pc.D_Z] - tp[T_TARGET]) <= tp[T_BAND]
-                and math.hypot(d[pc.D_VX], d[pc.D_VZ]) <= tp[T_SETTLE]
-            )
-        else:
-            goal = y[2 * k] <= tp[T_SUCCESS_L]
-        success = goal and not broken and not diverged and not grounded
-        r_break = -tp[T_W_BREAK] if broken else 0.0
-        r_ground = -tp[T_W_BREAK] if grounded else 0.0
-        r_success = tp[T_W_SUCCESS] if success else 0.0
-        reward[b] = r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success
-        term = broken or diverged or success or grounded
-        terminated[b] = term
-        truncated[b] = (not term) and e[E_ELAPSED] >= tp[T_EPISODE_S] - 1e-9
-        row = info[b]
-        _diag_info(tp, d, y, k, n, e[E_PCT], row)
-        row[I_REWARD0] = r_progress
-        row[I_REWARD0 + 1] = r_tension
-        row[I_REWARD0 + 2] = r_q
-        row[I_REWARD0 + 3] = r_helium
-        row[I_REWARD0 + 4] = r_break
-        row[I_REWARD0 + 5] = r_ground
-        row[I_REWARD0 + 6] = r_success
-        row[I_COST] = 1.0 if ratio >= tp[T_COST_THR] else 0.0
-        row[I_SUCCESS] = 1.0 if success else 0.0
-        row[I_DIVERGED] = 1.0 if diverged else 0.0
-        row[I_GROUND] = 1.0 if grounded else 0.0
-        row[I_WINCH] = y[2 * k + 1]
-        row[I_VENT] = d[pc.D_VENT_RATE]
-        row[I_PEAK_STEP] = ratio
-        row[I_PEAK_EP] = e[E_PEAK]
-        row[I_VENTED] = aux[b, pc.A_VALVE]
-        row[I_TIME] = e[E_ELAPSED]
-        _observe(tp, d, y, aux[b], e, obs[b])
+        _update_row(
+            tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
+        )
+
+
+# The whole step in one call (numba backend): commands, physics, task logic, row by row.
+@njit(cache=True)
+def _step_serial(
+    tp,
+    prm,
+    nodes,
+    area,
+    cum,
+    wtables,
+    widx,
+    gustf,
+    actions,
+    ys,
+    aux,
+    ep,
+    diag,
+    info,
+    obs,
+    cmd,
+    vent,
+    reward,
+    terminated,
+    truncated,
+):
+    dt = tp[T_DT]
+    for b in range(ys.shape[0]):
+        _command_row(tp, actions, aux[b], ep[b], cmd, vent, b)
+        pc.advance_one(
+            prm,
+            nodes,
+            area,
+            cum,
+            wtables[widx[b]],
+            gustf[b],
+            ys[b],
+            aux[b],
+            cmd[b],
+            vent[b],
+            dt,
+            diag[b],
+        )
+        _update_row(
+            tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
+        )
+
+
+@njit(cache=True, parallel=True)
+def _step_parallel(
+    tp,
+    prm,
+    nodes,
+    area,
+    cum,
+    wtables,
+    widx,
+    gustf,
+    actions,
+    ys,
+    aux,
+    ep,
+    diag,
+    info,
+    obs,
+    cmd,
+    vent,
+    reward,
+    terminated,
+    truncated,
+):
+    dt = tp[T_DT]
+    for b in prange(ys.shape[0]):
+        _command_row(tp, actions, aux[b], ep[b], cmd, vent, b)
+        pc.advance_one(
+            prm,
+            nodes,
+            area,
+            cum,
+            wtables[widx[b]],
+            gustf[b],
+            ys[b],
+            aux[b],
+            cmd[b],
+            vent[b],
+            dt,
+            diag[b],
+        )
+        _update_row(
+            tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
+        )
+
+
+def step_fused(*args) -> None:
+    """commands + Simulator.step_packed (numba) + update in one compiled call per batch
+    (threads for large batches, as the physics kernel); the same arithmetic as the three."""
+    run = _step_parallel if args[9].shape[0] >= pc.PARALLEL_MIN_BATCH else _step_serial
+    run(*args)

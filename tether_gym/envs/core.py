@@ -152,6 +152,12 @@ def _config_for(tc: TaskConfig) -> SystemConfig:
     return dataclasses.replace(base, gusts=gusts)
 
 
+_BOOL_COLUMNS = tuple(
+    (key, j) for j, key in enumerate(_kernel.INFO_SCALARS) if key in _kernel.INFO_BOOL
+)
+_BOOL_COLUMNS_RESET = tuple((key, j) for key, j in _BOOL_COLUMNS if key in _kernel.INFO_RESET)
+
+
 class TetherTask:
     """B deployment or retrieval episodes stepped together (the environments' engine).
 
@@ -162,15 +168,17 @@ class TetherTask:
 
     Args:
         batch_size: number of systems B.
+        backend: the simulator's backend ("auto", "numba" or "numpy"); with numba a step is
+            one compiled call, with numpy the physics runs on the numpy reference path.
         **options: fields of :class:`TaskConfig` (``task="deploy"`` or ``"retrieve"``).
     """
 
-    def __init__(self, batch_size: int = 1, **options: Any) -> None:
+    def __init__(self, batch_size: int = 1, backend: str = "auto", **options: Any) -> None:
         if "reward_weights" in options and isinstance(options["reward_weights"], dict):
             options["reward_weights"] = RewardWeights(**options["reward_weights"])
         self.config = TaskConfig(**options)
         self.sys_config = _config_for(self.config)
-        self.sim = Simulator(self.sys_config, batch_size=batch_size)
+        self.sim = Simulator(self.sys_config, batch_size=batch_size, backend=backend)
         self.batch_size = batch_size
         cfg = self.sys_config
         self._fixed_profile: WindProfile | None = None
@@ -386,16 +394,43 @@ class TetherTask:
         _kernel.commands(self._tp, a, scratch_aux, scratch_ep, cmd, vent)
         return cmd, vent
 
-    def step(self, actions: np.ndarray, rngs: Sequence[np.random.Generator]):
-        """Step every system; returns (reward, terminated, truncated) arrays (copies).
+    def step(self, actions: np.ndarray, rngs: Sequence[np.random.Generator], copy: bool = True):
+        """Step every system; returns (reward, terminated, truncated) arrays (copies, or with
+        ``copy=False`` the task's buffers, valid until the next step).
 
         :meth:`info_arrays` and :meth:`info_row` then hold the step's info, :meth:`observe`
         its observations.
         """
         dt = self.config.control_interval_s
-        _kernel.commands(self._tp, actions, self._aux, self._ep, self._cmd, self._vent)
         if self.sys_config.gusts is not None:
             self._gust = self.sim.advance_gusts(self._gust, dt, rngs)
+        sim = self.sim
+        if sim.backend == "numba":
+            p = sim.params
+            _kernel.step_fused(
+                self._tp,
+                sim._packed,
+                p.cable_nodes,
+                p.cable_area,
+                p.cable_cum_mass,
+                p.wind_tables,
+                self._widx,
+                sim._gust_factor(self._gust),
+                actions,
+                self._y,
+                self._aux,
+                self._ep,
+                self._diag,
+                self._info,
+                self._obs,
+                self._cmd,
+                self._vent,
+                self._reward,
+                self._terminated,
+                self._truncated,
+            )
+            return self._outputs(copy)
+        _kernel.commands(self._tp, actions, self._aux, self._ep, self._cmd, self._vent)
         self.sim.step_packed(
             self._y, self._aux, self._widx, self._gust, self._cmd, self._vent, dt, self._diag
         )
@@ -411,6 +446,11 @@ class TetherTask:
             self._terminated,
             self._truncated,
         )
+        return self._outputs(copy)
+
+    def _outputs(self, copy: bool):
+        if not copy:
+            return self._reward, self._terminated, self._truncated
         return self._reward.copy(), self._terminated.copy(), self._truncated.copy()
 
     # ------------------------------------------------------------------ info and observation
@@ -432,12 +472,14 @@ class TetherTask:
 
     def info_row(self, i: int, step: bool = True) -> dict[str, Any]:
         """System ``i``'s info as a dict of Python numbers (and the two hinge arrays)."""
-        keys = _kernel.INFO_SCALARS if step else _kernel.INFO_RESET
-        info = dict(zip(keys, self._info[i].tolist(), strict=False))
-        for key in _kernel.INFO_BOOL:
-            if key in info:
-                info[key] = info[key] > 0.5
-        info["tensions_n"], info["strengths_n"] = self._hinge(i)
+        vals = self._info[i].tolist()
+        info = dict(zip(_kernel.INFO_SCALARS if step else _kernel.INFO_RESET, vals, strict=False))
+        for key, j in _BOOL_COLUMNS if step else _BOOL_COLUMNS_RESET:
+            info[key] = vals[j] > 0.5
+        row = self._diag[i]
+        h, n1 = _compiled.D_HINGE, self.n_links + 1
+        info["tensions_n"] = row[h : h + n1].copy()
+        info["strengths_n"] = row[h + n1 : h + 2 * n1].copy()
         return info
 
     def observe(self) -> np.ndarray:

@@ -157,8 +157,8 @@ class TetherEnv(gym.Env):
         w, v = a.tolist()
         if not (math.isfinite(w) and math.isfinite(v)):
             check_actions(a[None, :], 1)  # raises the batch path's error
-        reward, terminated, truncated = self.task.step(a[None, :], [self.np_random])
-        obs = self.task.observe()[0]
+        reward, terminated, truncated = self.task.step(a[None, :], [self.np_random], copy=False)
+        obs = self.task._obs[0].copy()
         if self.render_mode == "human":
             self.render()
         info = self.task.info_row(0)

@@ -558,8 +558,10 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
         target = min(max(cmd, lo), hi)
         a_new = min(max((target - rt) / h, -a_max), a_max)
         va = min(vent, y[2 * k + 2] / h)
-        # Stage 1 with the tension check at the start of the sub-step.
-        _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, a_new, True, out, wk)
+        # Stage 1 with the tension check at the start of the sub-step. (The first sub-step of
+        # a steady winch starts from the evaluation that chose h: the same inputs.)
+        if not (_j == 0 and a_new == 0.0):
+            _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, a_new, True, out, wk)
         for i in range(n + 1):
             tx = out[k + 2 * i]
             tz = out[k + 2 * i + 1]

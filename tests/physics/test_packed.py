@@ -1,0 +1,196 @@
+"""The packed hot-loop API of Simulator equals Simulator.step bit for bit, and the sub-step rule.
+
+``step_packed`` / ``diag_rows`` / ``diagnostics_packed`` must reproduce ``pack(step(...))`` and
+the step's :class:`Diagnostics` exactly, on both backends, with and without gusts, including a
+system frozen by an earlier divergence. The sub-step cap is ``max_substep_s`` while the winch runs
+steadily and ``max_substep_winch_s`` in a step where it may change rate.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from tether_gym.physics import GustModel, Simulator, SystemConfig, _compiled
+
+BACKENDS = [
+    pytest.param(
+        "numba",
+        marks=pytest.mark.skipif(not _compiled.AVAILABLE, reason="numba not installed"),
+    ),
+    "numpy",
+]
+LENGTHS = np.array([200.0, 1000.0, 30000.0])
+DT = 10.0
+
+
+@pytest.fixture(scope="module")
+def base_cfg() -> SystemConfig:
+    return SystemConfig.paper(wind_percentile=75.0)
+
+
+def _assert_diagnostics_equal(a, b, where: str) -> None:
+    for f in dataclasses.fields(a):
+        va, vb = getattr(a, f.name), getattr(b, f.name)
+        assert va.shape == vb.shape, f"{where}: {f.name} shapes {va.shape} vs {vb.shape}"
+        assert va.dtype == vb.dtype, f"{where}: {f.name} dtypes {va.dtype} vs {vb.dtype}"
+        assert np.array_equal(va, vb), f"{where}: Diagnostics.{f.name} differs: {va} vs {vb}"
+
+
+def _assert_packed_equal(sim, y, aux, state, where: str) -> None:
+    y_ref, aux_ref = sim.pack(state)
+    assert np.array_equal(y, y_ref), f"{where}: y differs at {np.argwhere(y != y_ref).tolist()}"
+    assert np.array_equal(aux, aux_ref), (
+        f"{where}: aux differs at {np.argwhere(aux != aux_ref).tolist()}"
+    )
+
+
+@pytest.mark.parametrize("gusts", [False, True], ids=["steady", "gusts"])
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_step_packed_matches_step(base_cfg, backend, gusts):
+    cfg = dataclasses.replace(base_cfg, gusts=GustModel()) if gusts else base_cfg
+    sim = Simulator(cfg, batch_size=3, backend=backend)
+    state = sim.equilibrium(LENGTHS)
+    rng_step = [np.random.default_rng(i) for i in range(3)]
+    rng_packed = [np.random.default_rng(i) for i in range(3)]
+    commands = np.random.default_rng(1234)
+
+    y, aux = sim.pack(state)
+    widx = np.ascontiguousarray(state.wind_index, dtype=np.int64)
+    gust = state.gust.copy()
+    diag = np.zeros((3, sim.diag_size()))
+    _assert_packed_equal(sim, y, aux, state, "after pack")
+
+    for i in range(40):
+        winch = commands.uniform(-5.0, 15.0, 3)
+        vent = commands.uniform(-0.5, 2.0, 3)
+        state, d = sim.step(state, winch, vent, DT, rng=rng_step if gusts else None)
+        gust = sim.advance_gusts(gust, DT, rng_packed)
+        sim.step_packed(y, aux, widx, gust, winch.copy(), vent.copy(), DT, diag)
+        where = f"{backend}, gusts={gusts}, step {i}"
+        assert np.array_equal(gust, state.gust), f"{where}: gust states differ"
+        _assert_packed_equal(sim, y, aux, state, where)
+        rows = sim.diag_rows(d)
+        assert np.array_equal(diag, rows), (
+            f"{where}: diag rows differ at {np.argwhere(diag != rows).tolist()}"
+        )
+        _assert_diagnostics_equal(sim.diagnostics_packed(y, aux, widx, gust, diag), d, where)
+        back = sim.unpack(y, aux, widx, gust)
+        for f in dataclasses.fields(back):
+            assert np.array_equal(getattr(back, f.name), getattr(state, f.name)), (
+                f"{where}: unpack(...).{f.name} differs from the stepped state"
+            )
+    # The run did move every system (not a trivially frozen comparison), gusts included.
+    assert bool(np.any(gust != 0.0)) == gusts
+    assert np.all(state.time[~state.diverged] == 40 * DT)
+    assert not np.array_equal(state.cable_length, LENGTHS)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_diverged_system_stays_frozen(base_cfg, backend):
+    sim = Simulator(base_cfg, batch_size=3, backend=backend)
+    state = sim.equilibrium(LENGTHS)
+    state = dataclasses.replace(state, diverged=np.array([False, True, False]))
+    y, aux = sim.pack(state)
+    assert aux[1, _compiled.A_DIVERGED] == 1.0
+    assert np.array_equal(aux[:, _compiled.A_DIVERGED], [0.0, 1.0, 0.0])
+    y0, aux0 = y.copy(), aux.copy()
+    widx = np.ascontiguousarray(state.wind_index, dtype=np.int64)
+    diag = np.zeros((3, sim.diag_size()))
+    winch = np.array([5.0, 5.0, -2.0])
+    vent = np.array([0.1, 0.5, 0.0])
+    for i in range(3):
+        state, d = sim.step(state, winch, vent, DT)
+        sim.step_packed(y, aux, widx, state.gust, winch.copy(), vent.copy(), DT, diag)
+        where = f"{backend}, step {i}"
+        _assert_packed_equal(sim, y, aux, state, where)
+        assert np.array_equal(diag, sim.diag_rows(d)), f"{where}: diag rows differ"
+        _assert_diagnostics_equal(sim.diagnostics_packed(y, aux, widx, state.gust, diag), d, where)
+        # The flagged row is frozen and reports no sub-steps, the others advance.
+        assert np.array_equal(y[1], y0[1]), f"{where}: the diverged row's y changed"
+        assert np.array_equal(aux[1], aux0[1]), f"{where}: the diverged row's aux changed"
+        assert diag[1, _compiled.D_NSUB] == 0.0
+        assert diag[1, _compiled.D_ACCEL] == 0.0 and diag[1, _compiled.D_VENT_RATE] == 0.0
+        assert d.substeps[1] == 0 and bool(d.diverged[1])
+        assert np.all(diag[[0, 2], _compiled.D_NSUB] >= 1.0)
+        assert np.array_equal(aux[[0, 2], _compiled.A_TIME], [DT * (i + 1)] * 2)
+        assert not np.any(d.diverged[[0, 2]])
+        assert not np.array_equal(y[[0, 2]], y0[[0, 2]])
+
+
+def _state_at(sim, length, rate):
+    s = sim.equilibrium(np.array([length]))
+    return dataclasses.replace(s, winch_rate=np.array([float(rate)]))
+
+
+@pytest.fixture(scope="module")
+def substep_sims(base_cfg):
+    sims = {"numpy": Simulator(base_cfg, batch_size=1, backend="numpy")}
+    if _compiled.AVAILABLE:
+        sims["numba"] = Simulator(base_cfg, batch_size=1, backend="numba")
+    return sims
+
+
+def _n_sub(substep_sims, state, cmd):
+    """Sub-steps of one step from ``state`` under ``cmd`` (the same on every backend)."""
+    counts = {}
+    for name, sim in substep_sims.items():
+        _s, d = sim.step(state, cmd, 0.0, DT)
+        counts[name] = int(d.substeps[0])
+        # The packed path chooses the same sub-steps.
+        y, aux = sim.pack(state)
+        diag = np.zeros((1, sim.diag_size()))
+        widx = np.ascontiguousarray(state.wind_index, dtype=np.int64)
+        sim.step_packed(y, aux, widx, state.gust, np.array([cmd]), np.zeros(1), DT, diag)
+        assert int(diag[0, _compiled.D_NSUB]) == counts[name]
+        # substep_size predicts the count.
+        h = float(sim.substep_size(state, winch_rate=cmd, dt=DT)[0])
+        assert counts[name] == max(int(np.ceil(DT / h - 1e-9)), 1)
+    assert len(set(counts.values())) == 1, f"backends chose different sub-steps: {counts}"
+    return counts["numpy"]
+
+
+def test_substep_steady_winch_at_long_cable(base_cfg, substep_sims):
+    sim = substep_sims["numpy"]
+    for rate in (2.0, -2.0, 0.0):
+        state = _state_at(sim, 30000.0, rate)
+        n = _n_sub(substep_sims, state, rate)
+        h = DT / n
+        assert base_cfg.max_substep_winch_s < h <= base_cfg.max_substep_s, (rate, n)
+
+
+def test_substep_ramp_uses_the_winch_cap(base_cfg, substep_sims):
+    sim = substep_sims["numpy"]
+    for rate, cmd in ((2.0, 3.0), (0.0, 1.0), (2.0, -2.0), (-1.0, 0.0)):
+        state = _state_at(sim, 30000.0, rate)
+        n = _n_sub(substep_sims, state, cmd)
+        assert DT / n <= base_cfg.max_substep_winch_s, (rate, cmd, n)
+
+
+def test_substep_near_drum_end_uses_the_winch_cap(base_cfg, substep_sims):
+    sim = substep_sims["numpy"]
+    cap = base_cfg.drum_capacity_m
+    a_max = base_cfg.winch.max_acceleration_mps2
+    for rate in (1.0, 3.0):
+        # Paying out steadily: the braking curve is within reach of this step when the distance
+        # to the drum's end is at most rate^2 / (2 a_max) + rate dt.
+        reach = rate * rate / (2.0 * a_max) + rate * DT
+        for gap in (0.5, 0.95 * reach, reach - 0.5):
+            n = _n_sub(substep_sims, _state_at(sim, cap - gap, rate), rate)
+            assert DT / n <= base_cfg.max_substep_winch_s, (rate, gap, n)
+        # Just out of reach, the same steady rate takes the long sub-step.
+        for gap in (reach + 0.5, 200.0):
+            n = _n_sub(substep_sims, _state_at(sim, cap - gap, rate), rate)
+            assert DT / n > base_cfg.max_substep_winch_s, (rate, gap, n)
+
+
+def test_winch_at_rest_at_drum_end_is_not_a_transient(base_cfg, substep_sims):
+    sim = substep_sims["numpy"]
+    state = _state_at(sim, base_cfg.drum_capacity_m, 0.0)
+    n = _n_sub(substep_sims, state, 5.0)
+    assert base_cfg.max_substep_winch_s < DT / n <= base_cfg.max_substep_s
+    # Commanded back in, it is a ramp.
+    n = _n_sub(substep_sims, state, -1.0)
+    assert DT / n <= base_cfg.max_substep_winch_s
