@@ -36,19 +36,24 @@ TARGETS = {
 }
 
 
-def _cartpole_steps_per_s(seconds: float) -> float:
+def _cartpole_steps_per_s(seconds: float, repeats: int = 3) -> float:
+    """CartPole-v1's steps/s through gym.make: the best of ``repeats`` windows (a conservative
+    reference: a momentarily busy machine slows CartPole, which would flatter the ratios)."""
     import gymnasium as gym
 
     env = gym.make("CartPole-v1")
     env.reset(seed=0)
     rng = np.random.default_rng(0)
-    n, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        _o, _r, term, trunc, _i = env.step(int(rng.integers(2)))
-        n += 1
-        if term or trunc:
-            env.reset()
-    return n / (time.perf_counter() - t0)
+    best = 0.0
+    for _ in range(repeats):
+        n, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds / repeats:
+            _o, _r, term, trunc, _i = env.step(int(rng.integers(2)))
+            n += 1
+            if term or trunc:
+                env.reset()
+        best = max(best, n / (time.perf_counter() - t0))
+    return best
 
 
 def _tether_single_steps_per_s(episodes: int, max_retrieve_s: float | None) -> dict:

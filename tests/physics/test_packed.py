@@ -145,11 +145,20 @@ def _n_sub(substep_sims, state, cmd):
         widx = np.ascontiguousarray(state.wind_index, dtype=np.int64)
         sim.step_packed(y, aux, widx, state.gust, np.array([cmd]), np.zeros(1), DT, diag)
         assert int(diag[0, _compiled.D_NSUB]) == counts[name]
-        # substep_size predicts the count.
+        # substep_size predicts the planned count (a ramp ending inside a sub-step adds one).
         h = float(sim.substep_size(state, winch_rate=cmd, dt=DT)[0])
-        assert counts[name] == max(int(np.ceil(DT / h - 1e-9)), 1)
+        planned = max(int(np.ceil(DT / h - 1e-9)), 1)
+        assert counts[name] in (planned, planned + 1), (counts[name], planned)
     assert len(set(counts.values())) == 1, f"backends chose different sub-steps: {counts}"
     return counts["numpy"]
+
+
+def _planned_h(substep_sims, state, cmd):
+    hs = {
+        n: float(s.substep_size(state, winch_rate=cmd, dt=DT)[0]) for n, s in substep_sims.items()
+    }
+    assert max(hs.values()) - min(hs.values()) <= 1e-12 * max(hs.values()), hs
+    return hs["numpy"]
 
 
 def test_substep_steady_winch_at_long_cable(base_cfg, substep_sims):
@@ -161,12 +170,28 @@ def test_substep_steady_winch_at_long_cable(base_cfg, substep_sims):
         assert base_cfg.max_substep_winch_s < h <= base_cfg.max_substep_s, (rate, n)
 
 
-def test_substep_ramp_uses_the_winch_cap(base_cfg, substep_sims):
+def _ramp_length(length0, rate0, cmd, a_max, dt):
+    """Cable length after dt of a winch ramping from rate0 to cmd at a_max, then holding."""
+    t_r = min(abs(cmd - rate0) / a_max, dt)
+    a = np.sign(cmd - rate0) * a_max
+    return length0 + rate0 * t_r + 0.5 * a * t_r**2 + (rate0 + a * t_r) * (dt - t_r)
+
+
+def test_substep_ramp_is_exact_and_not_capped(base_cfg, substep_sims):
+    """A ramp toward a new command no longer caps the sub-step: the sub-step that the ramp
+    ends in is cut at the ramp's end, so the winch keeps exactly to its acceleration limit."""
     sim = substep_sims["numpy"]
-    for rate, cmd in ((2.0, 3.0), (0.0, 1.0), (2.0, -2.0), (-1.0, 0.0)):
+    a_max = base_cfg.winch.max_acceleration_mps2
+    for rate, cmd in ((2.0, 3.0), (0.0, 1.0), (2.0, -2.0), (-1.0, 0.0), (0.0, 3.3)):
         state = _state_at(sim, 30000.0, rate)
-        n = _n_sub(substep_sims, state, cmd)
-        assert DT / n <= base_cfg.max_substep_winch_s, (rate, cmd, n)
+        _n_sub(substep_sims, state, cmd)
+        assert _planned_h(substep_sims, state, cmd) > base_cfg.max_substep_winch_s, (rate, cmd)
+        expected = _ramp_length(30000.0, rate, cmd, a_max, DT)
+        for name, s in substep_sims.items():
+            for forced in (None, 0.5, 2.5):
+                new, _d = s.step(state, cmd, 0.0, DT, substep=forced)
+                assert abs(new.cable_length[0] - expected) < 1e-9, (name, rate, cmd, forced)
+                assert abs(new.winch_rate[0] - cmd) < 1e-12, (name, rate, cmd, forced)
 
 
 def test_substep_near_drum_end_uses_the_winch_cap(base_cfg, substep_sims):
@@ -191,6 +216,6 @@ def test_winch_at_rest_at_drum_end_is_not_a_transient(base_cfg, substep_sims):
     state = _state_at(sim, base_cfg.drum_capacity_m, 0.0)
     n = _n_sub(substep_sims, state, 5.0)
     assert base_cfg.max_substep_winch_s < DT / n <= base_cfg.max_substep_s
-    # Commanded back in, it is a ramp.
-    n = _n_sub(substep_sims, state, -1.0)
-    assert DT / n <= base_cfg.max_substep_winch_s
+    # Commanded back in, it is a ramp (exact at any sub-step, so not capped).
+    _n_sub(substep_sims, state, -1.0)
+    assert _planned_h(substep_sims, state, -1.0) > base_cfg.max_substep_winch_s

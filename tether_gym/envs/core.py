@@ -190,6 +190,7 @@ class TetherTask:
                 tc.wind_profile, float(np.atleast_1d(tc.wind_percentile)[0])
             )
         self._wind_cache: dict[float, int] = {}
+        self._start_cache: dict[tuple[float, int, float], tuple] = {}
         self.n_links = cfg.n_links
         self.obs_dim = 4 + 3 * cfg.n_links + 10 + (1 if tc.observe_wind_percentile else 0)
         self.obs_altitude_scale = cfg.float_altitude_m
@@ -343,45 +344,69 @@ class TetherTask:
         if options and "initial_cable_length_m" in options:
             start = float(options["initial_cable_length_m"])
             self._check_start_length(start)
-        new = self.sim.equilibrium(
-            np.full(index.size, start), wind_index=widx, helium_mass=np.full(index.size, helium)
-        )
+        y, aux, gust, rows = self._initial_rows(start, widx, helium)
+        k = self.sim.params.n_segments
         if not self._started:  # every row gets a valid state before the first step
-            y0, aux0 = self.sim.pack(new.select(np.zeros(self.batch_size, dtype=np.intp)))
-            self._y[:], self._aux[:] = y0, aux0
-            self._widx[:] = new.wind_index[0]
-            self._gust[:] = new.gust[0]
-        y, aux = self.sim.pack(new)
-        self._y[index], self._aux[index] = y, aux
-        self._widx[index] = new.wind_index
-        self._gust[index] = new.gust
-        if not self._started:
+            self._y[:], self._aux[:], self._gust[:], self._diag[:] = y[0], aux[0], gust[0], rows[0]
+            self._widx[:] = widx[0]
             self._ep[:, _kernel.E_PCT] = pcts[0]
-            self._ep[:, _kernel.E_HE0] = new.helium_mass[0]
-            self._ep[:, _kernel.E_L0] = new.cable_length[0]
+            self._ep[:, _kernel.E_HE0] = y[0, 2 * k + 2]
+            self._ep[:, _kernel.E_L0] = y[0, 2 * k]
+            self._started = True
+            _kernel.reset_rows(
+                self._tp,
+                np.arange(self.batch_size),
+                self._diag,
+                self._y,
+                self._aux,
+                self._ep,
+                self._info,
+                self._obs,
+            )
+        self._y[index], self._aux[index], self._gust[index] = y, aux, gust
+        self._widx[index] = widx
+        self._diag[index] = rows
         self._ep[index, _kernel.E_PCT] = pcts
-        self._ep[index, _kernel.E_HE0] = new.helium_mass
-        self._ep[index, _kernel.E_L0] = new.cable_length
+        self._ep[index, _kernel.E_HE0] = y[:, 2 * k + 2]
+        self._ep[index, _kernel.E_L0] = y[:, 2 * k]
         self._ep[index, _kernel.E_ELAPSED] = 0.0
         self._ep[index, _kernel.E_PEAK] = 0.0
-        rows = np.zeros((index.size, self._diag.shape[1]))
-        self.sim.diagnose_packed(
-            np.ascontiguousarray(self._y[index]),
-            self._widx[index],
-            self._gust[index],
-            np.zeros(index.size),
-            rows,
-        )
-        if not self._started:
-            self._diag[:] = rows[0]
-            self._started = True
-            everyone = np.arange(self.batch_size)
-            _kernel.reset_rows(
-                self._tp, everyone, self._diag, self._y, self._aux, self._ep, self._info, self._obs
-            )
-        self._diag[index] = rows
         _kernel.reset_rows(
             self._tp, index, self._diag, self._y, self._aux, self._ep, self._info, self._obs
+        )
+
+    _START_CACHE_SIZE = 4096
+
+    def _initial_rows(self, start: float, widx: np.ndarray, helium: float):
+        """Packed equilibrium states and their diagnostic rows at the start length.
+
+        The equilibrium depends only on (length, wind, helium), so it is solved once per
+        distinct triple and cached: resets are then copies, bit for bit the same state.
+        """
+        keys = [(start, int(w), helium) for w in widx]
+        missing = sorted({key for key in keys if key not in self._start_cache})
+        if missing:
+            if len(self._start_cache) + len(missing) > self._START_CACHE_SIZE:
+                self._start_cache.clear()
+            m = len(missing)
+            new = self.sim.equilibrium(
+                np.full(m, start),
+                wind_index=np.array([key[1] for key in missing], dtype=np.intp),
+                helium_mass=np.full(m, helium),
+            )
+            y, aux = self.sim.pack(new)
+            rows = np.zeros((m, self._diag.shape[1]))
+            self.sim.diagnose_packed(
+                y, new.wind_index.astype(np.int64), new.gust, np.zeros(m), rows
+            )
+            for i, key in enumerate(missing):
+                self._start_cache[key] = (y[i], aux[i], float(new.gust[i]), rows[i])
+        got = [self._start_cache[key] for key in keys]
+        return (
+            np.array([g[0] for g in got]),
+            np.array([g[1] for g in got]),
+            np.array([g[2] for g in got]),
+            np.array([g[3] for g in got]),
         )
 
     # ------------------------------------------------------------------ step

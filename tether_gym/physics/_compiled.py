@@ -31,6 +31,10 @@ try:  # pragma: no cover - exercised by whichever environment runs the tests
     from numba import njit, prange
 
     AVAILABLE = True
+    # Cache every kernel under a stamp of all the kernel files (see tether_gym._numba_cache).
+    from tether_gym import _numba_cache
+
+    _numba_cache.install()
     # Large batches run on numba's threads. GNU OpenMP (numba's usual layer here) kills a
     # fork()ed child that starts threads again, which breaks SubprocVecEnv and Gymnasium's
     # AsyncVectorEnv after the parent has stepped a batch; the workqueue layer survives fork.
@@ -93,15 +97,13 @@ def start_ratio(prm, out):
 
 
 @njit(cache=True, inline="always")
-def winch_transient(length, rate, cmd, dt, a_max, lmin, lmax):
-    """Whether the winch may change its rate within the next dt: a ramp toward the command,
-    or a braking curve at either end of the drum coming within reach. (A winch at rest against
-    an end of the drum, commanded further, stays at rest: no transient.)"""
+def braking_within_reach(length, rate, cmd, dt, a_max, lmin, lmax):
+    """Whether a braking curve at an end of the drum may act within the next dt (the winch
+    then follows a curve that depends on L, resolved on the finer sub-step grid). A winch at
+    rest against an end of the drum, commanded further, stays at rest: no braking."""
     lo = -math.sqrt(2.0 * a_max * max(length - lmin, 0.0))
     hi = math.sqrt(2.0 * a_max * max(lmax - length, 0.0))
     target = min(max(cmd, lo), hi)
-    if abs(target - rate) > 1e-12:
-        return True
     v_out = max(rate, target, 0.0)
     v_in = max(-rate, -target, 0.0)
     reach_out = v_out * v_out / (2.0 * a_max) + v_out * dt
@@ -520,6 +522,9 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
     he, drag_rate, _qx, _qz = _evaluate_y(
         prm, nodes, area, cum, wrow, gustf, y, k, 0.0, True, out, wk
     )
+    a_max = prm[P_AMAX]
+    lmin, lmax = prm[P_LMIN], prm[P_LMAX]
+    braking = braking_within_reach(y[2 * k], y[2 * k + 1], cmd, dt, a_max, lmin, lmax)
     if forced_h > 0.0:
         n_sub = max(1, round(dt / forced_h))
     else:
@@ -531,36 +536,49 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
             h_wave = min(h_wave, prm[P_COURANT] * 2.0 * math.sqrt(link * lh / 3.0) / c_wave)
         h_drag = prm[P_DRAGF] / max(drag_rate, 1e-12)
         h_max = prm[P_HMAX]
-        if winch_transient(y[2 * k], y[2 * k + 1], cmd, dt, prm[P_AMAX], prm[P_LMIN], prm[P_LMAX]):
+        if braking:
             h_max = min(h_max, prm[P_HWINCH])
         h_auto = min(min(h_wave, h_drag), h_max)
         if not (h_auto > 0.0 and math.isfinite(h_auto)):
             h_auto = h_max
         n_sub = max(math.ceil(dt / h_auto - 1e-9), 1)
-    h = dt / n_sub
+    h_base = dt / n_sub
+    t = 0.0
+    count = 0
     peak = 0.0
     acc = 0.0
     vented = 0.0
     failed = 0.0
-    a_max = prm[P_AMAX]
-    lmin, lmax = prm[P_LMIN], prm[P_LMAX]
     k1 = np.empty(nv)
     k2 = np.empty(nv)
     k3 = np.empty(nv)
     k4 = np.empty(nv)
     yt = np.empty(nv)
     sigma = prm[P_SIGMA]
-    for _j in range(n_sub):
+    while dt - t > 1e-9 * dt:
+        h = h_base
+        if dt - t < h_base * (1.0 + 1e-9):  # the last sub-step lands on dt
+            h = dt - t
         ln = y[2 * k]
         rt = y[2 * k + 1]
         lo = -math.sqrt(2.0 * a_max * max(ln - lmin, 0.0))
         hi = math.sqrt(2.0 * a_max * max(lmax - ln, 0.0))
         target = min(max(cmd, lo), hi)
-        a_new = min(max((target - rt) / h, -a_max), a_max)
+        diff = target - rt
+        split = False
+        if not braking and diff != 0.0:
+            # A ramp that ends inside this sub-step: end the sub-step with it (so the winch
+            # follows its acceleration limit exactly, whatever the sub-step) and re-grid the
+            # rest of the step.
+            t_ramp = abs(diff) / a_max
+            if 1e-3 * h < t_ramp < h:
+                h = t_ramp
+                split = True
+        a_new = min(max(diff / h, -a_max), a_max)
         va = min(vent, y[2 * k + 2] / h)
         # Stage 1 with the tension check at the start of the sub-step. (The first sub-step of
         # a steady winch starts from the evaluation that chose h: the same inputs.)
-        if not (_j == 0 and a_new == 0.0):
+        if not (count == 0 and a_new == 0.0):
             _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, a_new, True, out, wk)
         for i in range(n + 1):
             tx = out[k + 2 * i]
@@ -600,6 +618,10 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
         y[2 * k + 2] = max(y[2 * k + 2], 0.0)
         vented += va * h
         acc = a_new
+        t += h
+        count += 1
+        if split and dt - t > 1e-9 * dt:
+            h_base = (dt - t) / max(math.ceil((dt - t) / h_base - 1e-9), 1)
     excess = 0.0
     if failed == 0.0:
         he, _dr, _qx, _qz = _evaluate_y(
@@ -607,7 +629,7 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
         )
         excess = max(y[2 * k + 2] - he, 0.0)
         y[2 * k + 2] -= excess
-    res[0] = n_sub
+    res[0] = count
     res[1] = peak
     res[2] = acc
     res[3] = vented

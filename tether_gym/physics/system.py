@@ -21,13 +21,14 @@ chain mode, about 2 c/l, stays well inside RK4's stability region (measured: the
 unstable at h ~ 1.3 l/c; the default courant 0.5 leaves room for the tension to grow some
 sixfold within a step), and r_drag is the largest linearised drag damping rate of a
 link or of the balloon (RK4 is stable for h r < 2.78; the default factor 2 keeps h r <= 2).
-h_max is ``max_substep_s`` (2.5 s) while the winch runs steadily and ``max_substep_winch_s``
-(1 s) in a step where it may change its rate (a ramp toward a new command, or a braking curve
-at an end of the drum within reach): the winch's rate is set once per sub-step, so its
-transitions are resolved on the finer grid. With the pitch degree of freedom the harness mode, about
-c sqrt(3 / (l l_h)), bounds the step too. Short cables at launch therefore take short
-sub-steps and the full cable at float long ones; the number of sub-steps of a whole launch
-grows only with log(L).
+h_max is ``max_substep_s`` (2.5 s), or ``max_substep_winch_s`` (1 s) in a step where a
+braking curve at an end of the drum may act (the winch then follows a curve in L, resolved on
+the finer grid). The winch's acceleration is constant within a sub-step; a ramp toward a new
+command that ends inside a sub-step ends that sub-step (the rest of the step is re-gridded),
+so the winch keeps exactly to its acceleration limit whatever the sub-step. With the pitch
+degree of freedom the harness mode, about c sqrt(3 / (l l_h)), bounds the step too. Short
+cables at launch therefore take short sub-steps and the full cable at float long ones; the
+number of sub-steps of a whole launch grows only with log(L).
 """
 
 from __future__ import annotations
@@ -100,9 +101,9 @@ class SystemConfig:
         pitch_dof: include the balloon's pitch degree of freedom (the paper holds it fixed).
         float_altitude_m: the design float altitude (balloon centre), m.
         gravity: gravitational acceleration, m/s^2 (constant; flat earth).
-        max_substep_s: longest RK4 sub-step while the winch runs at a steady rate, s.
-        max_substep_winch_s: longest RK4 sub-step in a step where the winch may change its
-            rate (ramps, braking at the drum's ends), s.
+        max_substep_s: longest RK4 sub-step, s.
+        max_substep_winch_s: longest RK4 sub-step in a step where a braking curve at an end
+            of the drum may act, s.
         courant: sub-step as a fraction of the link's wave-crossing time l / c.
         wave_tension_floor: smallest tension/strength ratio assumed for the wave speed c.
         drag_step_factor: sub-step times the largest drag damping rate, at most.
@@ -673,6 +674,7 @@ class Simulator:
 
         With ``winch_rate`` (the commanded rate, m/s) the sub-step of a ``step`` of ``dt``
         seconds under that command; without it, that of a winch holding its present rate.
+        (A ramp that ends inside a sub-step adds one shorter sub-step; see the module doc.)
         ``ev``, if given, must be a full evaluation of the state (its tensions set c).
         """
         cmd = (
@@ -695,8 +697,9 @@ class Simulator:
             )
         return self._substep_from(state.cable_length, ev, state.winch_rate, cmd, dt)
 
-    def _winch_transient(self, length, rate, cmd, dt: float) -> np.ndarray:
-        """Whether each winch may change its rate within dt (mirrors the kernel's test)."""
+    def _braking_within_reach(self, length, rate, cmd, dt: float) -> np.ndarray:
+        """Whether a braking curve at an end of the drum may act within dt (mirrors the
+        kernel's test)."""
         w = self.cfg.winch
         a_max = w.max_acceleration_mps2
         lo = -np.sqrt(2.0 * a_max * np.maximum(length - w.min_length_m, 0.0))
@@ -706,10 +709,8 @@ class Simulator:
         v_in = np.maximum(np.maximum(-rate, -target), 0.0)
         reach_out = v_out * v_out / (2.0 * a_max) + v_out * dt
         reach_in = v_in * v_in / (2.0 * a_max) + v_in * dt
-        return (
-            (np.abs(target - rate) > 1e-12)
-            | ((v_out > 0.0) & (self.cfg.drum_capacity_m - length <= reach_out))
-            | ((v_in > 0.0) & (length - w.min_length_m <= reach_in))
+        return ((v_out > 0.0) & (self.cfg.drum_capacity_m - length <= reach_out)) | (
+            (v_in > 0.0) & (length - w.min_length_m <= reach_in)
         )
 
     def _substep_from(self, length, ev: chain.ChainEval, rate, cmd, dt: float) -> np.ndarray:
@@ -731,7 +732,7 @@ class Simulator:
             h_wave = np.minimum(h_wave, cfg.courant * 2.0 * np.sqrt(link * lh / 3.0) / c_wave)
         h_drag = cfg.drag_step_factor / np.maximum(ev.drag_rate, 1e-12)
         h_max = np.where(
-            self._winch_transient(length, rate, cmd, dt),
+            self._braking_within_reach(length, rate, cmd, dt),
             min(cfg.max_substep_s, cfg.max_substep_winch_s),
             cfg.max_substep_s,
         )
@@ -865,37 +866,44 @@ class Simulator:
         zero = np.zeros(y.shape[0])
 
         ev0 = self._evaluate(psi, psi_dot, length, rate, zero, helium, wind_index, gust, full=True)
+        braking = self._braking_within_reach(length, rate, cmd, dt)
         if substep is None:
             h_auto = self._substep_from(length, ev0, rate, cmd, dt)
             h_fallback = np.where(
-                self._winch_transient(length, rate, cmd, dt),
-                min(cfg.max_substep_s, cfg.max_substep_winch_s),
-                cfg.max_substep_s,
+                braking, min(cfg.max_substep_s, cfg.max_substep_winch_s), cfg.max_substep_s
             )
             h_auto = np.where(np.isfinite(h_auto) & (h_auto > 0), h_auto, h_fallback)
-            n_sub = np.maximum(np.ceil(dt / h_auto - 1e-9), 1).astype(np.int64)
+            n_plan = np.maximum(np.ceil(dt / h_auto - 1e-9), 1).astype(np.int64)
         else:
-            n_sub = np.full(y.shape[0], max(1, round(dt / substep)), dtype=np.int64)
-        n_sub = np.where(alive, n_sub, 0)
-        h = dt / np.maximum(n_sub, 1)
+            n_plan = np.full(y.shape[0], max(1, round(dt / substep)), dtype=np.int64)
+        h_base = dt / n_plan
+        t = np.where(alive, 0.0, dt)  # time reached in the step; frozen systems are done
+        n_sub = np.zeros(y.shape[0], dtype=np.int64)
         peak = np.zeros(y.shape[0])
         vent_applied = np.zeros(y.shape[0])
         accel = np.zeros(y.shape[0])
         failed = np.zeros(y.shape[0], dtype=bool)
         strength_per_area = self.params.cable_strength_per_area
+        a_max = w.max_acceleration_mps2
 
-        for j in range(int(n_sub.max(initial=0))):
-            act = np.flatnonzero((n_sub > j) & ~failed)
+        while True:
+            act = np.flatnonzero((dt - t > 1e-9 * dt) & ~failed)
             if act.size == 0:
                 break
-            ha = h[act]
+            rem = dt - t[act]
+            ha = np.where(rem < h_base[act] * (1.0 + 1e-9), rem, h_base[act])
             la, ra = length[act], rate[act]
             # Winch: braking curves keep L inside [min, capacity]; then the acceleration limit.
-            a_max = w.max_acceleration_mps2
             lo = -np.sqrt(2.0 * a_max * np.maximum(la - w.min_length_m, 0.0))
             hi = np.sqrt(2.0 * a_max * np.maximum(cfg.drum_capacity_m - la, 0.0))
             target = np.clip(cmd[act], lo, hi)
-            acc = np.clip((target - ra) / ha, -a_max, a_max)
+            diff = target - ra
+            # A ramp that ends inside the sub-step ends the sub-step (exact acceleration limit
+            # whatever the sub-step); the rest of the step is re-gridded below.
+            t_ramp = np.abs(diff) / a_max
+            split = ~braking[act] & (diff != 0.0) & (t_ramp > 1e-3 * ha) & (t_ramp < ha)
+            ha = np.where(split, t_ramp, ha)
+            acc = np.clip(diff / ha, -a_max, a_max)
             # Valve: no more than the helium left.
             va = np.minimum(vent[act], helium[act] / ha)
             widx, ga = wind_index[act], gust[act]
@@ -919,7 +927,7 @@ class Simulator:
             y1 = integrate.rk4_step(deriv, y0, ha, k1)
             ok = np.all(np.isfinite(y1), axis=1) & np.all(np.abs(y1[:, k : 2 * k]) < 100.0, axis=1)
             failed[act[~ok]] = True
-            act_ok, y1, ha, va = act[ok], y1[ok], ha[ok], va[ok]
+            act_ok, y1, ha, va, split = act[ok], y1[ok], ha[ok], va[ok], split[ok]
             psi[act_ok] = y1[:, :k]
             psi_dot[act_ok] = y1[:, k : 2 * k]
             length[act_ok] = np.clip(y1[:, -3], w.min_length_m, cfg.drum_capacity_m)
@@ -927,6 +935,11 @@ class Simulator:
             helium[act_ok] = np.maximum(y1[:, -1], 0.0)
             vent_applied[act_ok] += va * ha
             accel[act_ok] = acc[ok]
+            t[act_ok] += ha
+            n_sub[act_ok] += 1
+            regrid = act_ok[split & (dt - t[act_ok] > 1e-9 * dt)]
+            left = dt - t[regrid]
+            h_base[regrid] = left / np.maximum(np.ceil(left / h_base[regrid] - 1e-9), 1)
 
         # Duct venting at full volume (irreversible).
         ev_end = self._evaluate(psi, psi_dot, length, rate, accel, helium, wind_index, gust)
