@@ -22,7 +22,9 @@ def _run(task: TetherTask, actions: np.ndarray, seeds, *, fused: bool):
             if t.sys_config.gusts is not None:
                 t._gust = t.sim.advance_gusts(t._gust, dt, rngs)
             _kernel.commands(t._tp, a, t._aux, t._ep, t._cmd, t._vent)
-            t.sim.step_packed(t._y, t._aux, t._widx, t._gust, t._cmd, t._vent, dt, t._diag)
+            t.sim.step_packed(
+                t._y, t._aux, t._widx, t._gust, t._cmd, t._vent, dt, t._diag, t._carry
+            )
             _kernel.update(
                 t._tp,
                 t._diag,

@@ -61,14 +61,17 @@ def test_step_packed_matches_step(base_cfg, backend, gusts):
     widx = np.ascontiguousarray(state.wind_index, dtype=np.int64)
     gust = state.gust.copy()
     diag = np.zeros((3, sim.diag_size()))
+    carry = np.zeros((3, sim.carry_size()))  # kept across steps: reuse must not change a bit
     _assert_packed_equal(sim, y, aux, state, "after pack")
 
     for i in range(40):
         winch = commands.uniform(-5.0, 15.0, 3)
         vent = commands.uniform(-0.5, 2.0, 3)
+        if i % 4:  # every other step holds the previous command: steady winches reuse
+            winch, vent = np.where(i % 2, winch, state.winch_rate), np.zeros(3)
         state, d = sim.step(state, winch, vent, DT, rng=rng_step if gusts else None)
         gust = sim.advance_gusts(gust, DT, rng_packed)
-        sim.step_packed(y, aux, widx, gust, winch.copy(), vent.copy(), DT, diag)
+        sim.step_packed(y, aux, widx, gust, winch.copy(), vent.copy(), DT, diag, carry)
         where = f"{backend}, gusts={gusts}, step {i}"
         assert np.array_equal(gust, state.gust), f"{where}: gust states differ"
         _assert_packed_equal(sim, y, aux, state, where)

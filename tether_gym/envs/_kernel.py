@@ -284,6 +284,7 @@ def _step_serial(
     reward,
     terminated,
     truncated,
+    carry,
 ):
     dt = tp[T_DT]
     for b in range(ys.shape[0]):
@@ -301,6 +302,7 @@ def _step_serial(
             vent[b],
             dt,
             diag[b],
+            carry[b],
         )
         _update_row(
             tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
@@ -329,6 +331,7 @@ def _step_parallel(
     reward,
     terminated,
     truncated,
+    carry,
 ):
     dt = tp[T_DT]
     for b in prange(ys.shape[0]):
@@ -346,14 +349,8 @@ def _step_parallel(
             vent[b],
             dt,
             diag[b],
+            carry[b],
         )
         _update_row(
             tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
         )
-
-
-def step_fused(*args) -> None:
-    """commands + Simulator.step_packed (numba) + update in one compiled call per batch
-    (threads for large batches, as the physics kernel); the same arithmetic as the three."""
-    run = _step_parallel if args[9].shape[0] >= pc.PARALLEL_MIN_BATCH else _step_serial
-    run(*args)

@@ -207,6 +207,7 @@ class TetherTask:
         if tc.initial_cable_length_m is not None:
             self._check_start_length(tc.initial_cable_length_m)
         self._tp = self._task_params()
+        self._parallel = batch_size >= _compiled.PARALLEL_MIN_BATCH  # as the physics kernel
         # Packed state and per-step buffers (filled by the first reset).
         b = batch_size
         k = self.sim.params.n_segments
@@ -216,6 +217,7 @@ class TetherTask:
         self._widx = np.zeros(b, dtype=np.int64)
         self._gust = np.zeros(b)
         self._diag = np.zeros((b, self.sim.diag_size()))
+        self._carry = np.zeros((b, self.sim.carry_size()))  # see Simulator.step_packed
         self._ep = np.zeros((b, _kernel.N_EPISODE))
         self._info = np.zeros((b, _kernel.N_INFO))
         self._obs = np.zeros((b, self.obs_dim), dtype=np.float32)
@@ -364,6 +366,7 @@ class TetherTask:
                 self._obs,
             )
         self._y[index], self._aux[index], self._gust[index] = y, aux, gust
+        self._carry[index] = 0.0
         self._widx[index] = widx
         self._diag[index] = rows
         self._ep[index, _kernel.E_PCT] = pcts
@@ -432,7 +435,8 @@ class TetherTask:
         sim = self.sim
         if sim.backend == "numba":
             p = sim.params
-            _kernel.step_fused(
+            step = _kernel._step_parallel if self._parallel else _kernel._step_serial
+            step(
                 self._tp,
                 sim._packed,
                 p.cable_nodes,
@@ -453,11 +457,20 @@ class TetherTask:
                 self._reward,
                 self._terminated,
                 self._truncated,
+                self._carry,
             )
             return self._outputs(copy)
         _kernel.commands(self._tp, actions, self._aux, self._ep, self._cmd, self._vent)
         self.sim.step_packed(
-            self._y, self._aux, self._widx, self._gust, self._cmd, self._vent, dt, self._diag
+            self._y,
+            self._aux,
+            self._widx,
+            self._gust,
+            self._cmd,
+            self._vent,
+            dt,
+            self._diag,
+            self._carry,
         )
         _kernel.update(
             self._tp,
@@ -501,10 +514,9 @@ class TetherTask:
         info = dict(zip(_kernel.INFO_SCALARS if step else _kernel.INFO_RESET, vals, strict=False))
         for key, j in _BOOL_COLUMNS if step else _BOOL_COLUMNS_RESET:
             info[key] = vals[j] > 0.5
-        row = self._diag[i]
         h, n1 = _compiled.D_HINGE, self.n_links + 1
-        info["tensions_n"] = row[h : h + n1].copy()
-        info["strengths_n"] = row[h + n1 : h + 2 * n1].copy()
+        hinge = self._diag[i, h : h + 2 * n1].copy()
+        info["tensions_n"], info["strengths_n"] = hinge[:n1], hinge[n1:]
         return info
 
     def observe(self) -> np.ndarray:

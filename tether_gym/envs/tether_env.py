@@ -153,7 +153,10 @@ class TetherEnv(gym.Env):
     def step(self, action):
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = _as_action(action)
+        if isinstance(action, np.ndarray) and action.shape == (2,) and action.dtype.kind in "fiu":
+            a = action.astype(np.float64)
+        else:
+            a = _as_action(action)
         w, v = a.tolist()
         if not (math.isfinite(w) and math.isfinite(v)):
             check_actions(a[None, :], 1)  # raises the batch path's error

@@ -506,22 +506,30 @@ def _deriv(prm, nodes, area, cum, wrow, gustf, y, k, acc, va, out, dy, wk):
 
 
 @njit(cache=True)
-def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, out):
+def step_one(
+    prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, out, start_drag=-1.0
+):
     """Advance one system by dt in place (y = psi, psi_dot, L, L_dot, helium).
 
     ``res`` receives: [n_sub, peak ratio, last winch acceleration, helium vented, failed,
-    duct excess]. ``forced_h`` > 0 forces the sub-step. ``out`` (full_size) is scratch space
-    and, unless the step failed, ends holding the full evaluation of the final state (with the
-    last winch acceleration; the duct venting leaves it unchanged).
+    duct excess, drag rate of the final state]. ``forced_h`` > 0 forces the sub-step. ``out``
+    (full_size) is scratch space and, unless the step failed, ends holding the full evaluation
+    of the final state (with the last winch acceleration; the duct venting leaves it
+    unchanged). With ``start_drag`` >= 0, ``out`` already holds the full evaluation of ``y``
+    with zero winch acceleration and this gust factor, whose drag rate is ``start_drag`` (the
+    previous step's final evaluation, when that step ended steady): it is not repeated.
     """
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
     wk = workspace(k)
     nv = y.size
     # Sub-step from the start state.
-    he, drag_rate, _qx, _qz = _evaluate_y(
-        prm, nodes, area, cum, wrow, gustf, y, k, 0.0, True, out, wk
-    )
+    if start_drag >= 0.0:
+        drag_rate = start_drag
+    else:
+        _he, drag_rate, _qx, _qz = _evaluate_y(
+            prm, nodes, area, cum, wrow, gustf, y, k, 0.0, True, out, wk
+        )
     a_max = prm[P_AMAX]
     lmin, lmax = prm[P_LMIN], prm[P_LMAX]
     braking = braking_within_reach(y[2 * k], y[2 * k + 1], cmd, dt, a_max, lmin, lmax)
@@ -614,6 +622,8 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
             break
         for i in range(nv):
             y[i] = yt[i]
+        if abs(diff) <= a_max * h:  # the winch reached its target: exactly, not to an ulp
+            y[2 * k + 1] = target
         y[2 * k] = min(max(y[2 * k], lmin), lmax)
         y[2 * k + 2] = max(y[2 * k + 2], 0.0)
         vented += va * h
@@ -623,8 +633,9 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
         if split and dt - t > 1e-9 * dt:
             h_base = (dt - t) / max(math.ceil((dt - t) / h_base - 1e-9), 1)
     excess = 0.0
+    end_drag = -1.0
     if failed == 0.0:
-        he, _dr, _qx, _qz = _evaluate_y(
+        he, end_drag, _qx, _qz = _evaluate_y(
             prm, nodes, area, cum, wrow, gustf, y, k, acc, True, out, wk
         )
         excess = max(y[2 * k + 2] - he, 0.0)
@@ -635,6 +646,7 @@ def step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res
     res[3] = vented
     res[4] = failed
     res[5] = excess
+    res[6] = end_drag
 
 
 @njit(cache=True)
@@ -784,23 +796,41 @@ def diagnose_one(prm, out, psi, peak_in, drow):
     drow[D_BROKEN] = 1.0 if (peak >= 1.0 and not slack) else 0.0
 
 
+C_VALID, C_GUSTF, C_DRAG, C_OUT = 0, 1, 2, 3
+"""Carry row of advance_one: whether the evaluation kept at C_OUT (full_size) is that of the
+system's present state with zero winch acceleration under gust factor C_GUSTF (drag rate
+C_DRAG), so that the next step need not repeat it."""
+
+
+def carry_size(n: int, k: int) -> int:
+    """Length of advance_one's carry row."""
+    return C_OUT + full_size(n, k)
+
+
 @njit(cache=True)
-def advance_one(prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow):
+def advance_one(prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow, carry):
     """Simulator.step for one packed system, in place, then its diagnostic row.
 
     A diverged system stays frozen; a system whose integration fails keeps the state it had
-    at the start of the step and is flagged diverged (as Simulator.step does).
+    at the start of the step and is flagged diverged (as Simulator.step does). ``carry``
+    (carry_size; zeros at first and after any change of y from outside) passes the final
+    evaluation on to the next step: the results are the same bit for bit, one evaluation
+    fewer after a step that ends with the winch steady.
     """
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
     cmd = min(max(cmd, -prm[P_RIN]), prm[P_ROUT])
     vent = min(max(vent, 0.0), prm[P_VMAX])
-    res = np.zeros(6)
+    res = np.zeros(7)
     alive = aux[A_DIVERGED] < 0.5
     ybk = y.copy()
-    out = np.empty(full_size(n, k))
+    out = carry[C_OUT:]
+    start_drag = -1.0
+    if carry[C_VALID] > 0.5 and carry[C_GUSTF] == gustf:
+        start_drag = carry[C_DRAG]
+    carry[C_VALID] = 0.0
     if alive:
-        step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, 0.0, res, out)
+        step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, 0.0, res, out, start_drag)
     failed = res[4] > 0.5
     accel = 0.0
     vent_rate = 0.0
@@ -814,6 +844,10 @@ def advance_one(prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow)
         aux[A_DUCTS] += res[5]
         accel = res[2]
         vent_rate = res[3] / dt
+        if accel == 0.0:
+            carry[C_VALID] = 1.0
+            carry[C_GUSTF] = gustf
+            carry[C_DRAG] = res[6]
     if failed or not alive:  # otherwise step_one left the final state's evaluation in out
         _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, accel, True, out, workspace(k))
     diagnose_one(prm, out, y[:k], res[1], drow)
@@ -823,7 +857,9 @@ def advance_one(prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow)
 
 
 @njit(cache=True)
-def _advance_serial(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag):
+def _advance_serial(
+    prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry
+):
     for b in range(ys.shape[0]):
         advance_one(
             prm,
@@ -838,11 +874,14 @@ def _advance_serial(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, v
             vent[b],
             dt,
             diag[b],
+            carry[b],
         )
 
 
 @njit(cache=True, parallel=True)
-def _advance_parallel(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag):
+def _advance_parallel(
+    prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry
+):
     for b in prange(ys.shape[0]):
         advance_one(
             prm,
@@ -857,13 +896,14 @@ def _advance_parallel(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd,
             vent[b],
             dt,
             diag[b],
+            carry[b],
         )
 
 
-def advance_batch(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag):
+def advance_batch(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry):
     """advance_one over the batch (threads for large batches; results independent of B)."""
     run = _advance_parallel if ys.shape[0] >= PARALLEL_MIN_BATCH else _advance_serial
-    run(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag)
+    run(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry)
 
 
 @njit(cache=True)

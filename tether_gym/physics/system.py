@@ -903,6 +903,7 @@ class Simulator:
             t_ramp = np.abs(diff) / a_max
             split = ~braking[act] & (diff != 0.0) & (t_ramp > 1e-3 * ha) & (t_ramp < ha)
             ha = np.where(split, t_ramp, ha)
+            ha_all = ha
             acc = np.clip(diff / ha, -a_max, a_max)
             # Valve: no more than the helium left.
             va = np.minimum(vent[act], helium[act] / ha)
@@ -931,7 +932,9 @@ class Simulator:
             psi[act_ok] = y1[:, :k]
             psi_dot[act_ok] = y1[:, k : 2 * k]
             length[act_ok] = np.clip(y1[:, -3], w.min_length_m, cfg.drum_capacity_m)
-            rate[act_ok] = y1[:, -2]
+            # A winch that reached its target holds it exactly (not to an ulp).
+            reached = (np.abs(diff) <= a_max * ha_all)[ok]
+            rate[act_ok] = np.where(reached, target[ok], y1[:, -2])
             helium[act_ok] = np.maximum(y1[:, -1], 0.0)
             vent_applied[act_ok] += va * ha
             accel[act_ok] = acc[ok]
@@ -952,7 +955,7 @@ class Simulator:
         """The same sub-stepping as ``_advance_numpy`` in the compiled kernel."""
         p = self.params
         ys = np.ascontiguousarray(y, dtype=np.float64).copy()
-        res = np.zeros((y.shape[0], 6))
+        res = np.zeros((y.shape[0], 7))
         _compiled.step_batch(
             self._packed,
             p.cable_nodes,
@@ -1014,18 +1017,26 @@ class Simulator:
             diverged=aux[:, _compiled.A_DIVERGED] > 0.5,
         )
 
+    def carry_size(self) -> int:
+        """Length of a carry row of :meth:`step_packed`."""
+        return _compiled.carry_size(self.cfg.n_links, self.params.n_segments)
+
     def diag_size(self) -> int:
         """Length of a packed diagnostic row (see ``_compiled.D_*``)."""
         return _compiled.diag_size(self.cfg.n_links)
 
-    def step_packed(self, y, aux, wind_index, gust, winch_rate, vent_rate, dt, diag) -> None:
+    def step_packed(
+        self, y, aux, wind_index, gust, winch_rate, vent_rate, dt, diag, carry=None
+    ) -> None:
         """:meth:`step` on packed arrays, in place: the environments' hot loop.
 
         ``y`` and ``aux`` (from :meth:`pack`) advance by ``dt`` under the commands (m/s, kg/s;
         clipped to the winch's and the valve's limits); ``gust`` holds the gust states for
         this step (already advanced, see :meth:`advance_gusts`); ``diag`` (B, diag_size())
         receives the diagnostic rows. No validation (the callers validate); the results equal
-        :meth:`step`'s, bit for bit with the numba backend.
+        :meth:`step`'s, bit for bit with the numba backend. ``carry`` (B, carry_size(), zeros
+        at first and in any row whose y is changed from outside) lets a step reuse the last
+        one's final evaluation (numba backend; ignored by numpy).
         """
         if self.backend == "numba":
             p = self.params
@@ -1043,6 +1054,7 @@ class Simulator:
                 vent_rate,
                 float(dt),
                 diag,
+                np.zeros((y.shape[0], self.carry_size())) if carry is None else carry,
             )
             return
         w = self.cfg.winch
