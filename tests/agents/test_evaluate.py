@@ -1,7 +1,7 @@
 """scripts/evaluate.py: the tiny suite for every agent on both tasks; the JSON is complete.
 
 The test runs pass ``--max-episode-s`` to keep them short (deployment 4,000 s, retrieval
-3,000 s of simulated time instead of the defaults 20,000 s and 50,000 s); the benchmark's
+3,000 s of simulated time instead of the defaults 20,000 s and 150,000 s); the benchmark's
 numbers use the defaults.
 """
 

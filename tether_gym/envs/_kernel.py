@@ -208,8 +208,9 @@ def _update_row(tp, d, y, auxb, e, row, obsb, reward, terminated, truncated, b):
     r_progress = tp[T_W_PROGRESS] * (pot - e[E_POT])
     e[E_POT] = pot
     excess = max(ratio - thr, 0.0) / (1.0 - thr)
-    r_tension = -tp[T_W_TENSION] * excess**2
-    r_q = -tp[T_W_Q] * max(d[pc.D_Q] / tp[T_QLIM] - 1.0, 0.0)
+    per10 = dt / 10.0  # the penalties are rates per 10 s of simulated time
+    r_tension = -tp[T_W_TENSION] * excess**2 * per10
+    r_q = -tp[T_W_Q] * max(d[pc.D_Q] / tp[T_QLIM] - 1.0, 0.0) * per10
     r_helium = -tp[T_W_HELIUM] * (auxb[pc.A_VALVE] - e[E_VALVE0]) / e[E_HE0]
     broken = d[pc.D_BROKEN] > 0.5
     diverged = auxb[pc.A_DIVERGED] > 0.5

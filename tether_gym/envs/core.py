@@ -52,8 +52,9 @@ class RewardWeights:
 
     Attributes:
         progress: weight of the potential-based progress term (a whole task is worth this much).
-        tension: weight of the overload penalty ((ratio - threshold) / (1 - threshold))^2 per step.
-        dynamic_pressure: weight of the penalty (q / q_limit - 1) per step above the limit.
+        tension: weight of the overload penalty ((ratio - threshold) / (1 - threshold))^2 per
+            10 s of simulated time (per step at the default control interval).
+        dynamic_pressure: weight of the penalty (q / q_limit - 1) above the limit, per 10 s.
         helium: cost per fraction of the initial helium vented.
         cable_break: penalty when the cable breaks, or when the balloon comes down to the ground
             (either ends the episode).
@@ -132,10 +133,11 @@ class TaskConfig:
     @property
     def episode_seconds(self) -> float:
         """The time limit, s (default 20,000 s for deployment, long enough for a launch at
-        2 m/s, and 50,000 s for retrieval)."""
+        2 m/s, and 150,000 s for retrieval, long enough for the paper's slowest retrieval at
+        0.25 m/s from the full 32.7 km)."""
         if self.max_episode_s is not None:
             return self.max_episode_s
-        return 20_000.0 if self.task == "deploy" else 50_000.0
+        return 20_000.0 if self.task == "deploy" else 150_000.0
 
 
 def _config_for(tc: TaskConfig) -> SystemConfig:

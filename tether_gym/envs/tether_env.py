@@ -57,10 +57,16 @@ _DOC_COMMON = """
       1 - |altitude - target| / target, target 30,480 m by default; retrieve: 1 - L / L_start),
       so a whole task is worth
       ``progress`` (default 100).
-    - ``reward_tension``: -``tension`` x ((r - t) / (1 - t))^2 when the peak tension/strength
-      ratio r over the step exceeds the threshold t (``tension_threshold``, default 0.7).
-    - ``reward_dynamic_pressure``: -``dynamic_pressure`` x (q / q_limit - 1) above the balloon's
-      design limit q_limit (``dynamic_pressure_limit_pa``, default 100 Pa, about 2.1 lb/ft^2).
+    - ``reward_tension``: -``tension`` x ((r - t) / (1 - t))^2 x (dt / 10 s) when the peak
+      tension/strength ratio r over the step exceeds the threshold t (``tension_threshold``,
+      default 0.7); dt is ``control_interval_s``.
+    - ``reward_dynamic_pressure``: -``dynamic_pressure`` x (q / q_limit - 1) x (dt / 10 s)
+      above the balloon's design limit q_limit (``dynamic_pressure_limit_pa``, default 100 Pa,
+      about 2.1 lb/ft^2).
+
+    The two penalties are rates per 10 s of simulated time (per step at the default interval),
+    so a return does not depend on ``control_interval_s``; the other terms are per event or per
+    kg vented, independent of it too.
     - ``reward_helium``: -``helium`` x the fraction of the starting helium vented this step.
     - ``reward_break``: -``cable_break`` (default 100) when the cable breaks.
     - ``reward_ground``: -``cable_break`` when the balloon, out of lift, comes down: the cable
@@ -84,8 +90,9 @@ _DOC_COMMON = """
     - the balloon loses its lift: the cable goes slack or the balloon reaches the ground
       (``info["ground_contact"]``).
     ### Truncation
-    The time limit ``max_episode_s`` (default 20,000 s for deployment, 50,000 s for retrieval)
-    of simulated time; ``time left`` in the observation makes it observable.
+    The time limit ``max_episode_s`` (default 20,000 s for deployment, long enough for a launch
+    at 2 m/s, and 150,000 s for retrieval, long enough for the paper's slowest retrieval at
+    0.25 m/s) of simulated time; ``time left`` in the observation makes it observable.
 
     ## Arguments
     | Parameter | Type | Default | Description |
@@ -114,7 +121,9 @@ _DOC_COMMON = """
     ``initial_cable_length_m`` for that episode.
 
     ## Version History
-    - v0: initial release (tether_gym 0.1).
+    - v0: initial release (tether_gym 0.1). 2026-12-15, before any tagged release: the
+      retrieval time limit rose from 50,000 s to 150,000 s, and the tension and dynamic
+      pressure penalties became rates per 10 s (unchanged at the default interval).
 """
 
 
