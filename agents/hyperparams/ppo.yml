@@ -5,19 +5,22 @@
 # agents/policies/ppo-deploy and ppo-retrieve were trained with these blocks (seed 0).
 tether_gym/Deploy-v0:
   n_envs: 16
-  n_timesteps: !!float 1.5e6
+  n_timesteps: !!float 1e6
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
-  # Train across the three Summer I winds with 10 % gusts; a 6,000 s limit (the default is
-  # 20,000 s) cuts the idle tail of the 90/95-percentile episodes, and time_left is dropped
+  # A residual policy on the tension-limited controller (its action + the policy's, clipped),
+  # as for retrieval: plain PPO (1.5 M steps from the paper's fast launch) matched the
+  # controller at the 75th percentile but broke the cable in one 95-percentile episode in ten;
+  # the residual keeps the controller's safety and learns to launch faster and load the cable
+  # less. Train across the three Summer I winds with 10 % gusts; a 6,000 s limit (the default
+  # is 20,000 s) cuts the idle tail of the 90/95-percentile episodes, and time_left is dropped
   # so the policy reads the same at the default limit.
+  residual_agent: tension-limited
   env_kwargs:
     wind_percentile: [75, 90, 95]
     gusts: true
     max_episode_s: 6000
   drop_observations: [time_left]
-  # start exploring around the paper's fast launch (10 m/s pay-out, valve closed)
-  initial_action: [0.667, -1.0]
   n_steps: 256
   batch_size: 256
   n_epochs: 10
@@ -27,7 +30,7 @@ tether_gym/Deploy-v0:
   clip_range: 0.2
   ent_coef: 0.0
   max_grad_norm: 0.5
-  policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
 tether_gym/Retrieve-v0:
   n_envs: 16

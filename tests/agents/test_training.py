@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+import yaml
 
 import agents
 from agents.training import algo_kwargs, checkpoint_files, load_hyperparams, main, train
@@ -88,11 +89,19 @@ def test_cli_writes_a_model_card_with_an_evaluation(tmp_path, small_config):
 
 
 def test_initial_action_sets_the_untrained_mean(tmp_path, small_config):
-    """The committed initial_action makes the untrained PPO policy pay out near 10 m/s."""
-    hp = load_hyperparams("ppo", "deploy")
-    assert hp["initial_action"][0] == pytest.approx(10 / 15, abs=1e-3)
+    """initial_action (here the paper's fast launch, 10 m/s with the valve closed, on a plain
+    policy) makes the untrained PPO policy act near it."""
+    path = small_config("ppo")
+    doc = yaml.safe_load(path.read_text())
+    block = doc["tether_gym/Deploy-v0"]
+    block.pop("residual_agent", None)
+    block["initial_action"] = [0.667, -1.0]
+    path.write_text(yaml.safe_dump(doc))
+    assert load_hyperparams("ppo", "deploy", path)["initial_action"][0] == pytest.approx(
+        10 / 15, abs=1e-3
+    )
     out = tmp_path / "init"
-    train("ppo", "deploy", config=small_config("ppo"), timesteps=1, n_envs=1, out=out,
+    train("ppo", "deploy", config=path, timesteps=1, n_envs=1, out=out,
           eval_freq=0, checkpoint_freq=0, env_overrides=SHORT["deploy"], card_suite=None,
           verbose=0)  # fmt: skip
     # One rollout of 32 steps is trained; the mean action stays near the initial one.

@@ -165,8 +165,9 @@ class TetherTask:
 
     The systems' state lives in packed arrays (see :meth:`Simulator.step_packed`) and the
     rewards, flags, observations and info rows come from :mod:`tether_gym.envs._kernel`: a
-    step is three compiled calls whatever B is. ``state`` and ``last_diag`` rebuild the full
-    :class:`SimState` and :class:`Diagnostics` on demand (rendering, analysis).
+    step is one compiled call whatever B is (three on the numpy physics backend). ``state``
+    and ``last_diag`` rebuild the full :class:`SimState` and :class:`Diagnostics` on demand
+    (rendering, analysis).
 
     Args:
         batch_size: number of systems B.
