@@ -4,7 +4,8 @@ Measures (see issue "Speed"):
   1. single environment through ``gymnasium.make`` (default wrappers), steps/s averaged over
      whole episodes of both tasks, against CartPole-v1 made the same way;
   2. the native vector environment at 1,024 environments, environment steps/s, against
-     CartPole-v1's single-env steps/s;
+     CartPole-v1's single-env steps/s: the first 150 steps of launches at random rates (the
+     stiff short-cable phase), and whole episodes of both tasks as in 1;
   3. SB3 PPO training frames/s on Deploy-v0 against CartPole-v1 with the same settings;
   4. the default integration against a reference (scipy solve_ivp, DOP853, rtol 1e-10) over a
      launch: peak winch tension and final altitude, and the speed-up;
@@ -28,6 +29,7 @@ import numpy as np
 TARGETS = {
     "single_env_vs_cartpole": 0.2,
     "vector_1024_vs_cartpole": 2.0,
+    "vector_episodes_vs_cartpole": 2.0,
     "ppo_fps_vs_cartpole": 0.8,
     "reference_peak_tension_rel_err": 1e-3,
     "reference_final_altitude_rel_err": 1e-3,
@@ -119,6 +121,43 @@ def _vector_steps_per_s(num_envs: int, steps: int) -> float:
     for _ in range(steps):
         env.step(act)
     return num_envs * steps / (time.perf_counter() - t0)
+
+
+def _vector_episodes_steps_per_s(num_envs: int, max_retrieve_s: float | None) -> dict:
+    """Whole episodes of both tasks in the native vector env, under the single-env measure's
+    rules (deploy 10 m/s; retrieve 1 m/s with 20 % of the helium valved first): env-steps/s
+    over as many steps as one episode of each task takes."""
+    import gymnasium as gym
+
+    import tether_gym  # noqa: F401
+
+    out = {}
+    for task, steps, kwargs in (
+        ("tether_gym/Deploy-v0", 330, {}),
+        (
+            "tether_gym/Retrieve-v0",
+            3250 if max_retrieve_s is None else round(max_retrieve_s / 10.0),
+            {} if max_retrieve_s is None else {"max_episode_s": max_retrieve_s},
+        ),
+    ):
+        env = gym.make_vec(
+            task, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs
+        )
+        obs, _ = env.reset(seed=0)
+        act = np.empty((num_envs, 2), np.float32)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            if task.endswith("Deploy-v0"):
+                act[:] = (10.0 / 15.0, -1.0)
+            else:
+                act[:, 0] = -1.0 / 5.0
+                act[:, 1] = np.where(obs[:, -5] > 0.8, 1.0, -1.0)
+            obs, _r, _te, _tr, _i = env.step(act)
+        wall = time.perf_counter() - t0
+        out[task] = {"env_steps": num_envs * steps, "seconds": wall}
+    total = sum(v["env_steps"] for v in out.values())
+    out["both"] = {"env_steps_per_s": total / sum(v["seconds"] for v in out.values())}
+    return out
 
 
 def _ppo_fps(env_id: str, timesteps: int) -> float:
@@ -270,6 +309,9 @@ def main(argv: list[str] | None = None) -> int:
     res["vector_num_envs"] = n_vec
     res["vector_steps_per_s"] = vec
     res["vector_1024_vs_cartpole"] = vec / cart
+    vep = _vector_episodes_steps_per_s(n_vec, 300.0 if q else None)
+    res["vector_episodes"] = vep
+    res["vector_episodes_vs_cartpole"] = vep["both"]["env_steps_per_s"] / cart
     ts = 512 if q else 4096
     cp_fps = _ppo_fps("CartPole-v1", ts)
     tg_fps = _ppo_fps("tether_gym/Deploy-v0", ts)
@@ -285,6 +327,12 @@ def main(argv: list[str] | None = None) -> int:
     rows = [
         ("single env (gym.make) vs CartPole-v1", "single_env_vs_cartpole", ">=", "{:.3f}x"),
         (f"vector env ({n_vec} envs) vs CartPole-v1", "vector_1024_vs_cartpole", ">=", "{:.2f}x"),
+        (
+            f"vector env ({n_vec} envs), whole episodes",
+            "vector_episodes_vs_cartpole",
+            ">=",
+            "{:.2f}x",
+        ),
         ("SB3 PPO fps, Deploy vs CartPole", "ppo_fps_vs_cartpole", ">=", "{:.2f}x"),
         ("peak winch tension vs DOP853", "reference_peak_tension_rel_err", "<=", "{:.1e}"),
         ("final altitude vs DOP853", "reference_final_altitude_rel_err", "<=", "{:.1e}"),
@@ -313,7 +361,9 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"CartPole {cart:,.0f} steps/s; tether single "
         f"{single['both']['steps_per_s']:,.0f} steps/s; "
-        f"vector {vec:,.0f} env-steps/s; PPO fps CartPole {cp_fps:,.0f}, Deploy {tg_fps:,.0f}"
+        f"vector {vec:,.0f} env-steps/s from launch, "
+        f"{vep['both']['env_steps_per_s']:,.0f} over whole episodes; "
+        f"PPO fps CartPole {cp_fps:,.0f}, Deploy {tg_fps:,.0f}"
     )
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
