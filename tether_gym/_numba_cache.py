@@ -2,9 +2,10 @@
 
 Numba keys a cached function on its own source file only, so a compiled function that calls
 kernels from another file (the environments' fused step calls the physics step) would keep
-stale machine code after that other file changes. This module registers cache locators that
-stamp every kernel of the package with a hash of all the kernel files together. It touches
-only functions defined in those files, and does nothing if numba's internals differ.
+stale machine code after that other file changes (and constants imported from other modules
+are compiled in too). This module registers cache locators that stamp every kernel of the
+package with a hash of all those files together. It touches only functions defined in those
+files, and does nothing if numba's internals differ.
 """
 
 from __future__ import annotations
@@ -14,8 +15,17 @@ import os
 
 _ROOT = os.path.dirname(os.path.abspath(__file__))
 KERNEL_FILES = tuple(
-    os.path.join(_ROOT, *parts) for parts in (("physics", "_compiled.py"), ("envs", "_kernel.py"))
+    os.path.join(_ROOT, *parts)
+    for parts in (
+        ("physics", "_compiled.py"),
+        ("envs", "_kernel.py"),
+        # Their constants are compiled into the kernels (atmosphere layers, helium's gas
+        # constant, the smooth-sphere drag table).
+        ("physics", "atmosphere.py"),
+        ("physics", "balloon.py"),
+    )
 )
+"""The files whose code or constants the compiled kernels contain."""
 
 
 def _combined_stamp() -> bytes:

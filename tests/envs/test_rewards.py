@@ -78,3 +78,22 @@ def test_retrieval_limit_fits_the_papers_slowest_retrieval():
             break
     assert info["is_success"] and not trunc, info["time_s"]
     assert 100_000.0 < info["time_s"] < 150_000.0
+
+
+def test_time_limit_counts_steps_without_drift():
+    """0.1 s steps: the episode truncates after exactly limit / dt steps (time = steps x dt)."""
+    env = gym.make(
+        "tether_gym/Deploy-v0",
+        control_interval_s=0.1,
+        max_episode_s=2000.0,
+        initial_cable_length_m=30000.0,
+    )
+    env.reset(seed=0)
+    steps = 0
+    while True:
+        _o, _r, term, trunc, info = env.step(np.array([0.0, -1.0], np.float32))
+        steps += 1
+        if term or trunc:
+            break
+    assert trunc and not term and steps == 20_000, (steps, info["time_s"])
+    assert info["time_s"] == pytest.approx(2000.0, abs=1e-9)

@@ -313,3 +313,16 @@ def test_retrieve_vector_env_with_staggered_resets_matches_single_envs():
             np.testing.assert_array_equal(v_obs[i], o, err_msg=f"after reset, step {step} env {i}")
             assert v_rew[i] == r, (step, i, v_rew[i], r)
     vec.close()
+
+
+def test_empty_reset_mask_is_a_no_op_and_step_before_reset_is_an_error():
+    from tether_gym.envs.vector import DeployVectorEnv
+
+    env = DeployVectorEnv(3)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros((3, 2), np.float32))
+    env.reset(seed=0)
+    obs, _r, _te, _tr, _info = env.step(np.zeros((3, 2), np.float32))
+    obs2, info = env.reset(options={"reset_mask": np.zeros(3, bool)})
+    np.testing.assert_array_equal(obs, obs2)
+    assert info["altitude_m"].shape == (3,)

@@ -2,8 +2,9 @@
 
 ``step_packed`` / ``diag_rows`` / ``diagnostics_packed`` must reproduce ``pack(step(...))`` and
 the step's :class:`Diagnostics` exactly, on both backends, with and without gusts, including a
-system frozen by an earlier divergence. The sub-step cap is ``max_substep_s`` while the winch runs
-steadily and ``max_substep_winch_s`` in a step where it may change rate.
+system frozen by an earlier divergence. The sub-step cap is ``max_substep_s``, and
+``max_substep_winch_s`` in a step where a braking curve at a drum end may act; a ramp toward a
+new command ends its sub-step exactly instead of capping it.
 """
 
 from __future__ import annotations
@@ -212,6 +213,15 @@ def test_substep_near_drum_end_uses_the_winch_cap(base_cfg, substep_sims):
         for gap in (reach + 0.5, 200.0):
             n = _n_sub(substep_sims, _state_at(sim, cap - gap, rate), rate)
             assert DT / n > base_cfg.max_substep_winch_s, (rate, gap, n)
+
+
+def test_substep_size_clips_the_command_as_step_does(base_cfg, substep_sims):
+    """A command beyond the winch's rate limit predicts the sub-step of the clipped command."""
+    for sim in substep_sims.values():
+        state = _state_at(sim, base_cfg.drum_capacity_m - 5000.0, 15.0)
+        h_over = sim.substep_size(state, winch_rate=1000.0, dt=DT)
+        h_max = sim.substep_size(state, winch_rate=base_cfg.winch.max_payout_rate_mps, dt=DT)
+        np.testing.assert_array_equal(h_over, h_max)
 
 
 def test_winch_at_rest_at_drum_end_is_not_a_transient(base_cfg, substep_sims):

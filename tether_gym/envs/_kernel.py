@@ -46,10 +46,11 @@ from tether_gym.physics._compiled import njit, prange
 ) = range(25)
 N_TASK_PARAMS = 25
 
-# Episode bookkeeping (B, 7): wind percentile, initial helium (kg), initial length (m),
-# potential, elapsed time (s), episode peak tension ratio, valve total before the step (kg).
-E_PCT, E_HE0, E_L0, E_POT, E_ELAPSED, E_PEAK, E_VALVE0 = range(7)
-N_EPISODE = 7
+# Episode bookkeeping (B, 8): wind percentile, initial helium (kg), initial length (m),
+# potential, elapsed time (s, = steps x dt: no drift from summing dt), episode peak tension
+# ratio, valve total before the step (kg), steps taken.
+E_PCT, E_HE0, E_L0, E_POT, E_ELAPSED, E_PEAK, E_VALVE0, E_STEPS = range(8)
+N_EPISODE = 8
 
 INFO_RESET = (
     "altitude_m",
@@ -201,7 +202,8 @@ def _update_row(tp, d, y, auxb, e, row, obsb, reward, terminated, truncated, b):
     k = int(tp[T_K])
     dt = tp[T_DT]
     thr = tp[T_TENSION_THR]
-    e[E_ELAPSED] += dt
+    e[E_STEPS] += 1.0
+    e[E_ELAPSED] = e[E_STEPS] * dt
     ratio = d[pc.D_PEAK]
     e[E_PEAK] = max(e[E_PEAK], ratio)
     pot = _potential(tp, d, y, k, e[E_L0])

@@ -337,6 +337,8 @@ class TetherTask:
     ) -> None:
         """Start new episodes for the systems at ``index`` (each with its own generator)."""
         index = np.asarray(index, dtype=np.intp)
+        if index.size == 0:  # e.g. an all-False reset_mask: nothing to start
+            return
         tc = self.config
         pcts = np.array([self._draw_percentile(r, options) for r in rngs])
         widx = np.array([self._wind_index(p) for p in pcts], dtype=np.intp)
@@ -376,6 +378,7 @@ class TetherTask:
         self._ep[index, _kernel.E_HE0] = y[:, 2 * k + 2]
         self._ep[index, _kernel.E_L0] = y[:, 2 * k]
         self._ep[index, _kernel.E_ELAPSED] = 0.0
+        self._ep[index, _kernel.E_STEPS] = 0.0
         self._ep[index, _kernel.E_PEAK] = 0.0
         _kernel.reset_rows(
             self._tp, index, self._diag, self._y, self._aux, self._ep, self._info, self._obs
@@ -432,6 +435,8 @@ class TetherTask:
         :meth:`info_arrays` and :meth:`info_row` then hold the step's info, :meth:`observe`
         its observations.
         """
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
         dt = self.config.control_interval_s
         if self.sys_config.gusts is not None:
             self._gust = self.sim.advance_gusts(self._gust, dt, rngs)
@@ -552,7 +557,7 @@ def observation_names(n_links: int = 3, observe_wind_percentile: bool = False) -
 
 def check_actions(actions, batch_size: int) -> np.ndarray:
     """Validate a batch of actions: shape (B, 2), finite. Raises ValueError saying what's wrong."""
-    a = np.asarray(actions, dtype=np.float64)
+    a = np.ascontiguousarray(actions, dtype=np.float64)  # one compiled layout for the kernel
     if a.shape != (batch_size, 2):
         raise ValueError(
             f"action must have shape ({2},) per environment (batch shape ({batch_size}, 2)), "

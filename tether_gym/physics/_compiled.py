@@ -91,7 +91,7 @@ def start_ratio(prm, out):
         tx = out[k + 2 * i]
         tz = out[k + 2 * i + 1]
         ri = math.sqrt(tx * tx + tz * tz) / (prm[P_SIGMA] * out[i_area + i])
-        if ri > r:
+        if ri > r and math.isfinite(ri):  # as the numpy path: a non-finite ratio is ignored
             r = ri
     return r
 

@@ -682,6 +682,8 @@ class Simulator:
             if winch_rate is None
             else self._batch("winch_rate", winch_rate, size=state.batch_size)
         )
+        w = self.cfg.winch  # as step(): the command within the winch's rate limits
+        cmd = np.minimum(np.maximum(cmd, -w.max_reel_in_rate_mps), w.max_payout_rate_mps)
         if ev is None:
             zero = np.zeros(state.batch_size)
             ev = self._evaluate(
