@@ -58,7 +58,7 @@ def _cartpole_steps_per_s(seconds: float, repeats: int = 3) -> float:
     return best
 
 
-def _tether_single_steps_per_s(episodes: int, max_retrieve_s: float | None) -> dict:
+def _tether_single_steps_per_s(episodes: int, max_retrieve_s: float | None, seed: int = 0) -> dict:
     """Whole episodes of both tasks under a constant-rate rule (deploy 10 m/s; retrieve 1 m/s
     with 20 % of the helium valved first)."""
     import gymnasium as gym
@@ -76,7 +76,7 @@ def _tether_single_steps_per_s(episodes: int, max_retrieve_s: float | None) -> d
         env = gym.make(task, **kwargs)
         steps, wall = 0, 0.0
         for ep in range(episodes):
-            obs, _ = env.reset(seed=ep)
+            obs, _ = env.reset(seed=seed + ep)
             he0 = None
             t0 = time.perf_counter()
             while True:
@@ -301,8 +301,15 @@ def main(argv: list[str] | None = None) -> int:
     res["first_step_s"] = _first_step_latency()
     cart = _cartpole_steps_per_s(0.5 if q else 3.0)
     res["cartpole_steps_per_s"] = cart
-    single = _tether_single_steps_per_s(1 if q else 3, 3000.0 if q else None)
+    # Best of three rounds (three whole episodes of each task per round, seeds 0-8), as
+    # CartPole's best of three windows: the same treatment on both sides of the ratio.
+    rounds = [
+        _tether_single_steps_per_s(1 if q else 3, 3000.0 if q else None, seed=3 * r)
+        for r in range(1 if q else 3)
+    ]
+    single = max(rounds, key=lambda r: r["both"]["steps_per_s"])
     res["single_env"] = single
+    res["single_env_rounds_steps_per_s"] = [r["both"]["steps_per_s"] for r in rounds]
     res["single_env_vs_cartpole"] = single["both"]["steps_per_s"] / cart
     n_vec = 64 if q else 1024
     vec = _vector_steps_per_s(n_vec, 5 if q else 150)
