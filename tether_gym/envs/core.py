@@ -442,15 +442,10 @@ class TetherTask:
             self._gust = self.sim.advance_gusts(self._gust, dt, rngs)
         sim = self.sim
         if sim.backend == "numba":
-            p = sim.params
             step = _kernel._step_parallel if self._parallel else _kernel._step_serial
             step(
                 self._tp,
-                sim._packed,
-                p.cable_nodes,
-                p.cable_area,
-                p.cable_cum_mass,
-                p.wind_tables,
+                *sim.kernel_tables(),
                 self._widx,
                 sim._gust_factor(self._gust),
                 actions,

@@ -1019,6 +1019,12 @@ class Simulator:
             diverged=aux[:, _compiled.A_DIVERGED] > 0.5,
         )
 
+    def kernel_tables(self) -> tuple[np.ndarray, ...]:
+        """The compiled kernels' leading arguments: packed parameters, the cable's tables
+        (nodes, area, cumulative mass) and the wind bank."""
+        p = self.params
+        return (self._packed, p.cable_nodes, p.cable_area, p.cable_cum_mass, p.wind_tables)
+
     def carry_size(self) -> int:
         """Length of a carry row of :meth:`step_packed`."""
         return _compiled.carry_size(self.cfg.n_links, self.params.n_segments)
@@ -1041,13 +1047,8 @@ class Simulator:
         one's final evaluation (numba backend; ignored by numpy).
         """
         if self.backend == "numba":
-            p = self.params
             _compiled.advance_batch(
-                self._packed,
-                p.cable_nodes,
-                p.cable_area,
-                p.cable_cum_mass,
-                p.wind_tables,
+                *self.kernel_tables(),
                 wind_index,
                 self._gust_factor(gust),
                 y,
@@ -1070,13 +1071,8 @@ class Simulator:
     def diagnose_packed(self, y, wind_index, gust, accel, diag) -> None:
         """Diagnostic rows of packed states with winch acceleration ``accel`` (after a reset)."""
         if self.backend == "numba":
-            p = self.params
             _compiled.diagnose_batch(
-                self._packed,
-                p.cable_nodes,
-                p.cable_area,
-                p.cable_cum_mass,
-                p.wind_tables,
+                *self.kernel_tables(),
                 wind_index,
                 self._gust_factor(gust),
                 y,
