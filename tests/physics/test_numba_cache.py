@@ -16,7 +16,7 @@ def test_every_kernel_uses_the_package_locator():
     kernels = [
         _compiled.step_one,
         _compiled.advance_one,
-        _compiled._step_serial,
+        _compiled._advance_serial,
         _compiled._advance_parallel,
         _kernel._step_serial,
         _kernel._step_parallel,

@@ -649,72 +649,8 @@ def step_one(
     res[6] = end_drag
 
 
-@njit(cache=True)
-def _step_serial(
-    prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res
-):
-    for b in range(ys.shape[0]):
-        if alive[b]:
-            step_one(
-                prm,
-                nodes,
-                area,
-                cum,
-                wtables[widx[b]],
-                gustf[b],
-                ys[b],
-                cmd[b],
-                vent[b],
-                dt,
-                forced_h,
-                res[b],
-                np.empty(
-                    full_size(int(prm[P_N]), int(prm[P_N]) + (1 if prm[P_PITCH] > 0.5 else 0))
-                ),
-            )
-
-
-# A separate function (not a second njit of the same one): numba's on-disk cache is keyed by
-# the function, so two dispatchers of one function would share one (serial) compilation.
-@njit(cache=True, parallel=True)
-def _step_parallel(
-    prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res
-):
-    for b in prange(ys.shape[0]):
-        if alive[b]:
-            step_one(
-                prm,
-                nodes,
-                area,
-                cum,
-                wtables[widx[b]],
-                gustf[b],
-                ys[b],
-                cmd[b],
-                vent[b],
-                dt,
-                forced_h,
-                res[b],
-                np.empty(
-                    full_size(int(prm[P_N]), int(prm[P_N]) + (1 if prm[P_PITCH] > 0.5 else 0))
-                ),
-            )
-
-
 PARALLEL_MIN_BATCH = 32
 """Smallest batch stepped with threads: below it, thread start-up costs more than it saves."""
-
-
-def step_batch(
-    prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res
-):
-    """step_one over every live system of the batch, on all cores for large batches.
-
-    Each system runs the same scalar code either way, so its result never depends on the
-    batch size or on the number of threads.
-    """
-    run = _step_parallel if ys.shape[0] >= PARALLEL_MIN_BATCH else _step_serial
-    run(prm, nodes, area, cum, wtables, widx, gustf, ys, cmd, vent, dt, forced_h, alive, res)
 
 
 # ---------------------------------------------------------------- packed hot loop
@@ -808,14 +744,17 @@ def carry_size(n: int, k: int) -> int:
 
 
 @njit(cache=True)
-def advance_one(prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow, carry):
+def advance_one(
+    prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow, carry, forced_h=0.0
+):
     """Simulator.step for one packed system, in place, then its diagnostic row.
 
     A diverged system stays frozen; a system whose integration fails keeps the state it had
     at the start of the step and is flagged diverged (as Simulator.step does). ``carry``
     (carry_size; zeros at first and after any change of y from outside) passes the final
     evaluation on to the next step: the results are the same bit for bit, one evaluation
-    fewer after a step that ends with the winch steady.
+    fewer after a step that ends with the winch steady. ``forced_h`` > 0 forces the sub-step
+    (tests).
     """
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
@@ -830,7 +769,9 @@ def advance_one(prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow,
         start_drag = carry[C_DRAG]
     carry[C_VALID] = 0.0
     if alive:
-        step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, 0.0, res, out, start_drag)
+        step_one(
+            prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, out, start_drag
+        )
     failed = res[4] > 0.5
     accel = 0.0
     vent_rate = 0.0
@@ -858,7 +799,7 @@ def advance_one(prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow,
 
 @njit(cache=True)
 def _advance_serial(
-    prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry
+    prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry, forced_h
 ):
     for b in range(ys.shape[0]):
         advance_one(
@@ -875,12 +816,15 @@ def _advance_serial(
             dt,
             diag[b],
             carry[b],
+            forced_h,
         )
 
 
+# A separate function (not a second njit of the same one): numba's on-disk cache is keyed by
+# the function, so two dispatchers of one function would share one (serial) compilation.
 @njit(cache=True, parallel=True)
 def _advance_parallel(
-    prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry
+    prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry, forced_h
 ):
     for b in prange(ys.shape[0]):
         advance_one(
@@ -897,13 +841,16 @@ def _advance_parallel(
             dt,
             diag[b],
             carry[b],
+            forced_h,
         )
 
 
-def advance_batch(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry):
+def advance_batch(
+    prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry, forced_h=0.0
+):
     """advance_one over the batch (threads for large batches; results independent of B)."""
     run = _advance_parallel if ys.shape[0] >= PARALLEL_MIN_BATCH else _advance_serial
-    run(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry)
+    run(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry, forced_h)
 
 
 @njit(cache=True)

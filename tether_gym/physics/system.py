@@ -807,8 +807,26 @@ class Simulator:
 
     def _advance_state(self, state, cmd, vent, dt, substep, gust) -> tuple[SimState, Diagnostics]:
         """step() after validation, with the commands clipped and the gusts advanced."""
+        if self.backend == "numba":  # the environments' packed kernel (one implementation)
+            y, aux = self.pack(state)
+            widx = np.ascontiguousarray(state.wind_index, dtype=np.int64)
+            diag = np.empty((state.batch_size, self.diag_size()))
+            _compiled.advance_batch(
+                *self.kernel_tables(),
+                widx,
+                self._gust_factor(gust),
+                y,
+                aux,
+                np.ascontiguousarray(cmd, dtype=np.float64),
+                np.ascontiguousarray(vent, dtype=np.float64),
+                float(dt),
+                diag,
+                np.zeros((state.batch_size, self.carry_size())),
+                0.0 if substep is None else float(substep),
+            )
+            new_state = self.unpack(y, aux, state.wind_index, gust)
+            return new_state, self.diagnostics_packed(y, aux, state.wind_index, gust, diag)
         alive = ~state.diverged
-        advance = self._advance_compiled if self.backend == "numba" else self._advance_numpy
         y = np.concatenate(
             (
                 state.psi,
@@ -817,7 +835,7 @@ class Simulator:
             ),
             axis=1,
         )
-        y, n_sub, peak, accel, vent_applied, failed, excess = advance(
+        y, n_sub, peak, accel, vent_applied, failed, excess = self._advance_numpy(
             y, cmd, vent, dt, substep, state.wind_index, gust, alive
         )
         k = self.params.n_segments
@@ -856,7 +874,8 @@ class Simulator:
         return new_state, diag
 
     def _advance_numpy(self, y, cmd, vent, dt, substep, wind_index, gust, alive):
-        """The readable reference: RK4 sub-steps over the batch with numpy (see ``step``)."""
+        """The readable reference: RK4 sub-steps over the batch with numpy (see ``step``); the
+        compiled path is ``_compiled.advance_one``, the same algorithm per system."""
         cfg = self.cfg
         w = cfg.winch
         k = self.params.n_segments
@@ -952,31 +971,6 @@ class Simulator:
         helium = helium - excess
         y = np.concatenate((psi, psi_dot, np.stack((length, rate, helium), axis=1)), axis=1)
         return y, n_sub, peak, accel, vent_applied, failed, excess
-
-    def _advance_compiled(self, y, cmd, vent, dt, substep, wind_index, gust, alive):
-        """The same sub-stepping as ``_advance_numpy`` in the compiled kernel."""
-        p = self.params
-        ys = np.ascontiguousarray(y, dtype=np.float64).copy()
-        res = np.zeros((y.shape[0], 7))
-        _compiled.step_batch(
-            self._packed,
-            p.cable_nodes,
-            p.cable_area,
-            p.cable_cum_mass,
-            np.ascontiguousarray(p.wind_tables),
-            np.ascontiguousarray(wind_index, dtype=np.int64),
-            np.ascontiguousarray(self._gust_factor(gust), dtype=np.float64),
-            ys,
-            np.ascontiguousarray(cmd, dtype=np.float64),
-            np.ascontiguousarray(vent, dtype=np.float64),
-            float(dt),
-            0.0 if substep is None else float(substep),
-            np.ascontiguousarray(alive),
-            res,
-        )
-        n_sub = np.where(alive, res[:, 0], 0).astype(np.int64)
-        failed = res[:, 4] > 0.5
-        return ys, n_sub, res[:, 1], res[:, 2], res[:, 3], failed, res[:, 5]
 
     # ------------------------------------------------------------------ packed hot loop
     def pack(self, state: SimState) -> tuple[np.ndarray, np.ndarray]:
