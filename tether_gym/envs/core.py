@@ -419,15 +419,6 @@ class TetherTask:
         )
 
     # ------------------------------------------------------------------ step
-    def actions_to_commands(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Map actions in [-1, 1]^2 (clipped) to (winch rate m/s, vent rate kg/s)."""
-        a = np.ascontiguousarray(actions, dtype=np.float64)
-        b = a.shape[0]
-        cmd, vent = np.zeros(b), np.zeros(b)
-        scratch_aux, scratch_ep = np.zeros((b, 4)), np.zeros((b, _kernel.N_EPISODE))
-        _kernel.commands(self._tp, a, scratch_aux, scratch_ep, cmd, vent)
-        return cmd, vent
-
     def step(self, actions: np.ndarray, rngs: Sequence[np.random.Generator], copy: bool = True):
         """Step every system; returns (reward, terminated, truncated) arrays (copies, or with
         ``copy=False`` the task's buffers, valid until the next step).
