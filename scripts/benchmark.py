@@ -5,10 +5,12 @@ Measures (see issue "Speed"):
      whole episodes of both tasks, against CartPole-v1 made the same way;
   2. the native vector environment at 1,024 environments, environment steps/s, against
      CartPole-v1's single-env steps/s: the first 150 steps of launches at random rates (the
-     stiff short-cable phase), and whole episodes of both tasks as in 1;
+     stiff short-cable phase), whole episodes of both tasks as in 1, and launches under a
+     command that changes every step;
   3. SB3 PPO training frames/s on Deploy-v0 against CartPole-v1 with the same settings;
   4. the default integration against a reference (scipy solve_ivp, DOP853, rtol 1e-10) over a
-     launch: peak winch tension and final altitude, and the speed-up;
+     full launch, a full retrieval and a random-command episode: peak winch tension, final
+     altitude, every 10 s tension sample, the speed-up; evaluations per step by phase;
   5. ``import tether_gym`` time and the first step's latency (compilation included).
 
     python scripts/benchmark.py [--quick] [--json PATH]
@@ -27,12 +29,14 @@ from datetime import date
 import numpy as np
 
 TARGETS = {
-    "single_env_vs_cartpole": 0.2,
+    "single_env_vs_cartpole": 0.35,
     "vector_1024_vs_cartpole": 2.0,
     "vector_episodes_vs_cartpole": 2.0,
+    "vector_noisy_vs_cartpole": 1.0,
     "ppo_fps_vs_cartpole": 0.8,
     "reference_peak_tension_rel_err": 1e-3,
     "reference_final_altitude_rel_err": 1e-3,
+    "reference_worst_sample_rel_err": 1e-2,
     "reference_speedup": 50.0,
     "import_s": 1.0,
 }
@@ -175,102 +179,104 @@ def _ppo_fps(env_id: str, timesteps: int) -> float:
     return timesteps / (time.perf_counter() - t0)
 
 
-def _reference_accuracy(duration_s: float) -> dict:
-    """A launch at 10 m/s from 200 m for ``duration_s``: default sub-stepping vs DOP853.
+def _reference_case(sim, state0, cmds, vents) -> dict:
+    """One scenario with the default integrator and with DOP853 (rtol 1e-10)."""
+    from tether_gym.physics import reference
 
-    Both are sampled every 15 s after the start, so that no sample falls on an instant where
-    the winch's acceleration jumps (0 s and 20 s; the tension jumps with it).
-    """
-    from scipy.integrate import solve_ivp
-
-    from tether_gym.physics import Simulator, SystemConfig, chain
-
-    cfg = SystemConfig.paper(wind_percentile=75)
-    dt, rate = 15.0, 10.0
-    sim = Simulator(cfg)
-    state0 = sim.equilibrium(200.0)
     t0 = time.perf_counter()
-    state = state0
-    t_winch = []
-    for _ in range(round(duration_s / dt)):
-        state, d = sim.step(state, rate, 0.0, dt)
-        t_winch.append(d.tension_winch[0])
+    state, tw, evals = state0, [], []
+    for c, v in zip(cmds, vents, strict=True):
+        state, d = sim.step(state, c, v, 10.0)
+        tw.append(d.tension_winch[0])
+        evals.append(int(d.evaluations[0]))
     fast_wall = time.perf_counter() - t0
-    fast_peak, fast_alt = max(t_winch), float(d.altitude[0])
-
-    ref = Simulator(cfg, backend="numpy")
-    p = ref.params
-    k = p.n_segments
-    a_max = cfg.winch.max_acceleration_mps2
-    t_acc = rate / a_max
-    widx = np.zeros(1, dtype=np.intp)
-    one = np.ones(1)
-
-    def rhs(accel):
-        def f(_t, y):
-            yy = y[None, :]
-            ev = chain.evaluate(
-                p,
-                yy[:, :k],
-                yy[:, k : 2 * k],
-                yy[:, 2 * k],
-                yy[:, 2 * k + 1],
-                np.full(1, accel),
-                yy[:, 2 * k + 2],
-                widx,
-                one,
-            )
-            return np.concatenate((y[k : 2 * k], ev.psi_ddot[0], [y[2 * k + 1], accel, 0.0]))
-
-        return f
-
-    y0 = np.concatenate((state0.psi[0], state0.psi_dot[0], [200.0, 0.0, state0.helium_mass[0]]))
     t0 = time.perf_counter()
-    times = np.arange(0.0, duration_s + 1e-9, dt)
-    s1 = solve_ivp(
-        rhs(a_max), (0.0, t_acc), y0, method="DOP853", rtol=1e-10, atol=1e-10, dense_output=True
-    )
-    s2 = solve_ivp(
-        rhs(0.0),
-        (t_acc, duration_s),
-        s1.y[:, -1],
-        method="DOP853",
-        rtol=1e-10,
-        atol=1e-10,
-        dense_output=True,
-    )
+    _states, ref, nfev = reference.run(sim, state0, cmds, vents)
     ref_wall = time.perf_counter() - t0
-    ys = np.array([s1.sol(t) if t <= t_acc else s2.sol(t) for t in times])
-    st = ref.equilibrium(200.0)
-    import dataclasses
-
-    tw = []
-    for t, y in zip(times[1:], ys[1:], strict=True):
-        acc = a_max if t < t_acc else 0.0
-        s = dataclasses.replace(
-            st,
-            psi=y[None, :k],
-            psi_dot=y[None, k : 2 * k],
-            cable_length=np.array([y[2 * k]]),
-            winch_rate=np.array([y[2 * k + 1]]),
-            helium_mass=np.array([y[2 * k + 2]]),
-        )
-        dd = ref.diagnostics(s, accel=np.array([acc]))
-        tw.append(dd.tension_winch[0])
-    ref_peak, ref_alt = max(tw), float(dd.altitude[0])
+    tw, rtw = np.array(tw), np.array([r.tension_winch[0] for r in ref])
     return {
-        "duration_s": duration_s,
-        "peak_winch_tension_n": fast_peak,
-        "reference_peak_winch_tension_n": ref_peak,
-        "peak_tension_rel_err": abs(fast_peak / ref_peak - 1.0),
-        "final_altitude_m": fast_alt,
-        "reference_final_altitude_m": ref_alt,
-        "final_altitude_rel_err": abs(fast_alt / ref_alt - 1.0),
-        "default_wall_s": fast_wall,
+        "steps": len(cmds),
+        "peak_tension_rel_err": float(abs(tw.max() / rtw.max() - 1.0)),
+        "final_altitude_rel_err": float(abs(d.altitude[0] / ref[-1].altitude[0] - 1.0)),
+        "worst_sample_rel_err": float(np.max(np.abs(tw / rtw - 1.0))),
+        "evaluations_per_step": float(np.mean(evals)),
+        "reference_evaluations_per_step": nfev / len(cmds),
+        "wall_s": fast_wall,
         "reference_wall_s": ref_wall,
-        "reference_evaluations": int(s1.nfev + s2.nfev),
         "speedup": ref_wall / fast_wall,
     }
+
+
+def _reference_accuracy(quick: bool) -> dict:
+    """The default integration against DOP853 over a full launch (200 m at 10 m/s to the drum's
+    capacity, then 300 s held), a full retrieval (2 m/s from the full cable, 20 % of the helium
+    valved first) and a random-command episode (a new rate in [-5, 15] m/s at every other
+    10 s step from 200 m); every 10 s winch-tension sample compared. Also the evaluations per
+    10 s step by phase (200 m, 5 km, full cable)."""
+    from tether_gym.physics import Simulator, SystemConfig
+
+    cfg = SystemConfig.paper(wind_percentile=75)
+    sim = Simulator(cfg)
+    cap = cfg.drum_capacity_m
+    out = {}
+    n_launch = 30 if quick else int((cap - 200.0) / 100.0) + 31
+    out["launch"] = _reference_case(
+        sim, sim.equilibrium(200.0), [10.0] * n_launch, [0.0] * n_launch
+    )
+    full = sim.equilibrium(cap)
+    he0 = float(full.helium_mass[0])
+    n_ret = 30 if quick else int(cap / 20.0) + 2
+    vents = []
+    left = 0.2 * he0
+    for _ in range(n_ret):
+        v = min(cfg.balloon.max_vent_rate_kg_s, left / 10.0)
+        vents.append(v)
+        left -= v * 10.0
+    out["retrieval"] = _reference_case(sim, full, [-2.0] * n_ret, vents)
+    rng = np.random.default_rng(0)
+    n_rand = 30 if quick else 300
+    cmds = list(np.where(rng.random(n_rand) < 0.5, rng.uniform(-5, 15, n_rand), 10.0))
+    out["random"] = _reference_case(sim, sim.equilibrium(200.0), cmds, [0.0] * n_rand)
+    for key in ("peak_tension_rel_err", "final_altitude_rel_err", "worst_sample_rel_err"):
+        out[key] = max(out[c][key] for c in ("launch", "retrieval", "random"))
+    out["speedup"] = min(out[c]["speedup"] for c in ("launch", "retrieval", "random"))
+    phases = {}
+    for name, length, rate in (("200 m", 200.0, 10.0), ("5 km", 5000.0, 10.0), ("full", cap, 0.0)):
+        state = sim.equilibrium(length)
+        state, _d = sim.step(state, rate, 0.0, 10.0)  # past the first ramp
+        counts = []
+        for _ in range(10):
+            state, d = sim.step(state, rate, 0.0, 10.0)
+            counts.append(int(d.evaluations[0]))
+        phases[name] = float(np.mean(counts))
+    phases["episode mix (launch + retrieval)"] = (
+        out["launch"]["evaluations_per_step"] * out["launch"]["steps"]
+        + out["retrieval"]["evaluations_per_step"] * out["retrieval"]["steps"]
+    ) / (out["launch"]["steps"] + out["retrieval"]["steps"])
+    phases["random commands"] = out["random"]["evaluations_per_step"]
+    out["evaluations_per_step"] = phases
+    return out
+
+
+def _vector_noisy_steps_per_s(num_envs: int, steps: int) -> float:
+    """Launches under a policy that changes its command every step (RL-like): a winch rate
+    of 10 m/s plus uniform noise of +-3 m/s drawn anew each step, valve closed."""
+    import gymnasium as gym
+
+    import tether_gym  # noqa: F401
+
+    env = gym.make_vec(
+        "tether_gym/Deploy-v0", num_envs=num_envs, vectorization_mode="vector_entry_point"
+    )
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    act = np.empty((num_envs, 2), np.float32)
+    act[:, 1] = -1.0
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        act[:, 0] = (10.0 + rng.uniform(-3.0, 3.0, num_envs)) / 15.0
+        env.step(act)
+    return num_envs * steps / (time.perf_counter() - t0)
 
 
 def _import_time() -> float:
@@ -325,10 +331,14 @@ def main(argv: list[str] | None = None) -> int:
     res["ppo_fps_cartpole"] = cp_fps
     res["ppo_fps_deploy"] = tg_fps
     res["ppo_fps_vs_cartpole"] = tg_fps / cp_fps
-    acc = _reference_accuracy(300.0 if q else 3000.0)
+    noisy = _vector_noisy_steps_per_s(n_vec, 5 if q else 330)
+    res["vector_noisy_steps_per_s"] = noisy
+    res["vector_noisy_vs_cartpole"] = noisy / cart
+    acc = _reference_accuracy(q)
     res["reference"] = acc
     res["reference_peak_tension_rel_err"] = acc["peak_tension_rel_err"]
     res["reference_final_altitude_rel_err"] = acc["final_altitude_rel_err"]
+    res["reference_worst_sample_rel_err"] = acc["worst_sample_rel_err"]
     res["reference_speedup"] = acc["speedup"]
 
     rows = [
@@ -340,9 +350,16 @@ def main(argv: list[str] | None = None) -> int:
             ">=",
             "{:.2f}x",
         ),
+        (
+            f"vector env ({n_vec} envs), new command each step",
+            "vector_noisy_vs_cartpole",
+            ">=",
+            "{:.2f}x",
+        ),
         ("SB3 PPO fps, Deploy vs CartPole", "ppo_fps_vs_cartpole", ">=", "{:.2f}x"),
         ("peak winch tension vs DOP853", "reference_peak_tension_rel_err", "<=", "{:.1e}"),
         ("final altitude vs DOP853", "reference_final_altitude_rel_err", "<=", "{:.1e}"),
+        ("worst 10 s tension sample vs DOP853", "reference_worst_sample_rel_err", "<=", "{:.1e}"),
         ("speed-up over DOP853", "reference_speedup", ">=", "{:.0f}x"),
         ("import tether_gym", "import_s", "<=", "{:.2f} s"),
     ]
@@ -365,6 +382,15 @@ def main(argv: list[str] | None = None) -> int:
         )
     res["table"] = table
     print(f"first step latency (fresh process, compilation cached): {res['first_step_s']:.2f} s")
+    ev = acc["evaluations_per_step"]
+    print("evaluations per 10 s step: " + ", ".join(f"{k} {v:.1f}" for k, v in ev.items()))
+    for c in ("launch", "retrieval", "random"):
+        r = acc[c]
+        print(
+            f"vs DOP853, {c} ({r['steps']} steps): peak {r['peak_tension_rel_err']:.1e}, "
+            f"final altitude {r['final_altitude_rel_err']:.1e}, worst sample "
+            f"{r['worst_sample_rel_err']:.1e}, {r['speedup']:.0f}x faster"
+        )
     print(
         f"CartPole {cart:,.0f} steps/s; tether single "
         f"{single['both']['steps_per_s']:,.0f} steps/s; "

@@ -28,3 +28,4 @@ def test_benchmark_quick_reports_every_measure(tmp_path):
     # Accuracy is physics, not speed: the default integration must match the DOP853 reference.
     assert res["reference_final_altitude_rel_err"] < 1e-3, res["reference"]
     assert res["reference_peak_tension_rel_err"] < 1e-3, res["reference"]
+    assert res["reference_worst_sample_rel_err"] < 1e-2, res["reference"]

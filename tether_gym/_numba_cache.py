@@ -18,6 +18,8 @@ KERNEL_FILES = tuple(
     os.path.join(_ROOT, *parts)
     for parts in (
         ("physics", "_compiled.py"),
+        ("physics", "winch.py"),
+        ("physics", "reference.py"),
         ("envs", "_kernel.py"),
         # Their constants are compiled into the kernels (atmosphere layers, helium's gas
         # constant, the smooth-sphere drag table).

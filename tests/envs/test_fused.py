@@ -61,8 +61,9 @@ def test_numba_task_matches_the_numpy_reference(name):
     rng = np.random.default_rng(2)
     actions = rng.uniform(-1.0, 1.0, size=(20, 2, 2))
     seeds = [0, 1]
-    fast = _run(TetherTask(2, backend="numba", task=name), actions, seeds, fused=True)
-    ref = _run(TetherTask(2, backend="numpy", task=name), actions, seeds, fused=False)
+    opts = dict(task=name, integrator="rk4")  # the numpy reference implements RK4 only
+    fast = _run(TetherTask(2, backend="numba", **opts), actions, seeds, fused=True)
+    ref = _run(TetherTask(2, backend="numpy", **opts), actions, seeds, fused=False)
     for k, (ra, rb) in enumerate(zip(fast, ref, strict=True)):
         np.testing.assert_allclose(ra[0], rb[0], rtol=1e-8, atol=1e-8, err_msg=f"reward {k}")
         assert np.array_equal(ra[1], rb[1]) and np.array_equal(ra[2], rb[2])

@@ -1,4 +1,4 @@
-"""The compiled kernel and the plain numpy path give the same results."""
+"""The compiled RK4 kernel and the plain numpy path (RK4 only) give the same results."""
 
 from __future__ import annotations
 
@@ -11,7 +11,9 @@ pytestmark = pytest.mark.skipif(not _compiled.AVAILABLE, reason="numba not insta
 
 
 def _run(backend: str, n_steps: int, n_links: int = 3):
-    cfg = SystemConfig.paper(wind_percentile=90, n_links=n_links, helium_ratio=1.2)
+    cfg = SystemConfig.paper(
+        wind_percentile=90, n_links=n_links, helium_ratio=1.2, integrator="rk4"
+    )
     sim = Simulator(cfg, batch_size=2, backend=backend)
     state = sim.equilibrium(np.array([200.0, 3000.0]))
     rows = []
@@ -49,3 +51,5 @@ def test_compiled_matches_numpy_over_a_launch(n_links):
 def test_backend_validation():
     with pytest.raises(ValueError, match="backend must be 'auto', 'numba' or 'numpy'"):
         Simulator(SystemConfig.paper(), backend="cuda")
+    with pytest.raises(ValueError, match="implements integrator='rk4' only"):
+        Simulator(SystemConfig.paper(), backend="numpy")

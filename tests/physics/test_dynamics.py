@@ -10,9 +10,10 @@ import pytest
 from tether_gym.physics import Simulator, SystemConfig, WindProfile
 
 
-def _frictionless(n_links: int) -> SystemConfig:
-    """The paper's system with every drag term and the wind switched off."""
-    cfg = SystemConfig.paper(n_links=n_links)
+def _frictionless(n_links: int, integrator: str = "rk4") -> SystemConfig:
+    """The paper's system with every drag term and the wind switched off (RK4 by default: it
+    conserves energy to its order; the L-stable default damps the fastest modes by design)."""
+    cfg = SystemConfig.paper(n_links=n_links, integrator=integrator)
     return dataclasses.replace(
         cfg,
         wind=WindProfile.calm(),

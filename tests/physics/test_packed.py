@@ -29,7 +29,17 @@ DT = 10.0
 
 @pytest.fixture(scope="module")
 def base_cfg() -> SystemConfig:
-    return SystemConfig.paper(wind_percentile=75.0)
+    """RK4: the sub-step rule tested below is RK4's (the numpy reference implements only it)."""
+    return SystemConfig.paper(wind_percentile=75.0, integrator="rk4")
+
+
+def _cfg_for(base_cfg: SystemConfig, backend: str, integrator: str) -> SystemConfig:
+    if backend == "numpy" and integrator != "rk4":
+        pytest.skip("the numpy reference implements RK4 only")
+    return dataclasses.replace(base_cfg, integrator=integrator)
+
+
+INTEGRATORS = ["rk4", "ros34pw2"]
 
 
 def _assert_diagnostics_equal(a, b, where: str) -> None:
@@ -49,9 +59,11 @@ def _assert_packed_equal(sim, y, aux, state, where: str) -> None:
 
 
 @pytest.mark.parametrize("gusts", [False, True], ids=["steady", "gusts"])
+@pytest.mark.parametrize("integrator", INTEGRATORS)
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_step_packed_matches_step(base_cfg, backend, gusts):
-    cfg = dataclasses.replace(base_cfg, gusts=GustModel()) if gusts else base_cfg
+def test_step_packed_matches_step(base_cfg, backend, integrator, gusts):
+    cfg = _cfg_for(base_cfg, backend, integrator)
+    cfg = dataclasses.replace(cfg, gusts=GustModel()) if gusts else cfg
     sim = Simulator(cfg, batch_size=3, backend=backend)
     state = sim.equilibrium(LENGTHS)
     rng_step = [np.random.default_rng(i) for i in range(3)]
@@ -83,6 +95,10 @@ def test_step_packed_matches_step(base_cfg, backend, gusts):
         _assert_diagnostics_equal(sim.diagnostics_packed(y, aux, widx, gust, diag), d, where)
         back = sim.unpack(y, aux, widx, gust)
         for f in dataclasses.fields(back):
+            if f.name == "solver":  # the integrator's memory travels in the carry row
+                if backend == "numba":
+                    assert np.array_equal(state.solver, carry), f"{where}: solver != carry"
+                continue
             assert np.array_equal(getattr(back, f.name), getattr(state, f.name)), (
                 f"{where}: unpack(...).{f.name} differs from the stepped state"
             )
@@ -92,9 +108,10 @@ def test_step_packed_matches_step(base_cfg, backend, gusts):
     assert not np.array_equal(state.cable_length, LENGTHS)
 
 
+@pytest.mark.parametrize("integrator", INTEGRATORS)
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_diverged_system_stays_frozen(base_cfg, backend):
-    sim = Simulator(base_cfg, batch_size=3, backend=backend)
+def test_diverged_system_stays_frozen(base_cfg, backend, integrator):
+    sim = Simulator(_cfg_for(base_cfg, backend, integrator), batch_size=3, backend=backend)
     state = sim.equilibrium(LENGTHS)
     state = dataclasses.replace(state, diverged=np.array([False, True, False]))
     y, aux = sim.pack(state)
@@ -105,9 +122,10 @@ def test_diverged_system_stays_frozen(base_cfg, backend):
     diag = np.zeros((3, sim.diag_size()))
     winch = np.array([5.0, 5.0, -2.0])
     vent = np.array([0.1, 0.5, 0.0])
+    carry = np.zeros((3, sim.carry_size()))
     for i in range(3):
         state, d = sim.step(state, winch, vent, DT)
-        sim.step_packed(y, aux, widx, state.gust, winch.copy(), vent.copy(), DT, diag)
+        sim.step_packed(y, aux, widx, state.gust, winch.copy(), vent.copy(), DT, diag, carry)
         where = f"{backend}, step {i}"
         _assert_packed_equal(sim, y, aux, state, where)
         assert np.array_equal(diag, sim.diag_rows(d)), f"{where}: diag rows differ"

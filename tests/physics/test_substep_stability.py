@@ -19,7 +19,7 @@ from tether_gym.physics import Simulator, SystemConfig
 
 @pytest.fixture(scope="module")
 def sim():
-    return Simulator(SystemConfig.paper(wind_percentile=75), batch_size=1)
+    return Simulator(SystemConfig.paper(wind_percentile=75, integrator="rk4"), batch_size=1)
 
 
 def _wave_time(sim, state) -> float:

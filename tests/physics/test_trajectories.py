@@ -64,6 +64,8 @@ def half_substep_config(cfg: SystemConfig) -> SystemConfig:
         drag_step_factor=cfg.drag_step_factor / 2,
         max_substep_s=cfg.max_substep_s / 2,
         max_substep_winch_s=cfg.max_substep_winch_s / 2,
+        max_step_s=cfg.max_step_s / 2,
+        max_ramp_step_s=cfg.max_ramp_step_s / 2,
     )
 
 

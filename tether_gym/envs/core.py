@@ -18,6 +18,7 @@ import numpy as np
 
 from tether_gym.envs import _kernel
 from tether_gym.physics import (
+    INTEGRATORS,
     GustModel,
     SimState,
     Simulator,
@@ -96,10 +97,13 @@ class TaskConfig:
     target_band_m: float = 600.0
     settle_speed_mps: float = 1.0
     success_cable_length_m: float = 250.0
+    integrator: str = "ros34pw2"
 
     def __post_init__(self) -> None:
         if self.task not in TASKS:
             raise ValueError(f"task must be one of {TASKS}, got {self.task!r}")
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
         pcts = np.atleast_1d(np.asarray(self.wind_percentile, dtype=float))
         if pcts.size == 0:
             raise ValueError("wind_percentile must hold at least one value in [50, 99]")
@@ -145,6 +149,7 @@ def _config_for(tc: TaskConfig) -> SystemConfig:
         wind_percentile=float(np.atleast_1d(tc.wind_percentile)[0]),
         n_links=tc.n_links,
         helium_ratio=tc.initial_helium,
+        integrator=tc.integrator,
     )
     gusts = tc.gusts
     if gusts is True:

@@ -12,6 +12,7 @@ Public surface::
 from tether_gym.physics.atmosphere import AtmosphereState, atmosphere
 from tether_gym.physics.balloon import BalloonConfig
 from tether_gym.physics.system import (
+    INTEGRATORS,
     PAPER_FLOAT_ALTITUDE_M,
     Diagnostics,
     SimState,
@@ -25,6 +26,7 @@ from tether_gym.physics.tether import StaticCableSolution, TetherProfile, design
 from tether_gym.physics.wind import GustModel, WindProfile, available_sites
 
 __all__ = [
+    "INTEGRATORS",
     "PAPER_FLOAT_ALTITUDE_M",
     "AtmosphereState",
     "BalloonConfig",

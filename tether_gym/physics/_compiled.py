@@ -12,8 +12,11 @@ from __future__ import annotations
 import math
 import os
 
+import numba
 import numpy as np
 
+from tether_gym._numba import njit, prange
+from tether_gym.physics import winch
 from tether_gym.physics.atmosphere import (
     _GMR,
     _LAYER_BASE_H,
@@ -26,32 +29,15 @@ from tether_gym.physics.atmosphere import (
 )
 from tether_gym.physics.balloon import _LOG_SPHERE_RE, _SPHERE_CD, R_HELIUM
 
-try:  # pragma: no cover - exercised by whichever environment runs the tests
-    import numba
-    from numba import njit, prange
-
-    AVAILABLE = True
-    # Cache every kernel under a stamp of all the kernel files (see tether_gym._numba_cache).
-    from tether_gym import _numba_cache
-
-    _numba_cache.install()
-    # Large batches run on numba's threads. GNU OpenMP (numba's usual layer here) kills a
-    # fork()ed child that starts threads again, which breaks SubprocVecEnv and Gymnasium's
-    # AsyncVectorEnv after the parent has stepped a batch; the workqueue layer survives fork.
-    # (It does not support concurrent calls from several Python threads.) An explicit
-    # NUMBA_THREADING_LAYER setting wins.
-    if "NUMBA_THREADING_LAYER" not in os.environ:
-        numba.config.THREADING_LAYER = "workqueue"
-except ImportError:  # pragma: no cover
-    AVAILABLE = False
-
-    def njit(*args, **kwargs):
-        def wrap(f):
-            return f
-
-        return wrap if not args or not callable(args[0]) else args[0]
-
-    prange = range
+AVAILABLE = True
+"""numba is a hard dependency (kept for callers that test for it)."""
+# Large batches run on numba's threads. GNU OpenMP (numba's usual layer here) kills a fork()ed
+# child that starts threads again, which breaks SubprocVecEnv and Gymnasium's AsyncVectorEnv
+# after the parent has stepped a batch; the workqueue layer survives fork. (It does not
+# support concurrent calls from several Python threads.) An explicit NUMBA_THREADING_LAYER
+# setting wins.
+if "NUMBA_THREADING_LAYER" not in os.environ:
+    numba.config.THREADING_LAYER = "workqueue"
 
 _BASE_H = np.array(_LAYER_BASE_H)
 _LAPSE = np.array(_LAYER_LAPSE)
@@ -77,7 +63,11 @@ P_N, P_PITCH, P_G, P_RHOC, P_SIGMA, P_CDN, P_CFT = 0, 1, 2, 3, 4, 5, 6
 P_VD, P_MS, P_LH, P_MH, P_CD, P_SMOOTH, P_CA, P_WDZ = 7, 8, 9, 10, 11, 12, 13, 14
 P_COURANT, P_CMAX, P_DRAGF, P_HMAX = 15, 16, 17, 18
 P_AMAX, P_LMIN, P_LMAX, P_RIN, P_ROUT, P_VMAX, P_HWINCH, P_RFLOOR = 19, 20, 21, 22, 23, 24, 25, 26
-N_PARAMS = 27
+P_INTEG, P_HSTEP, P_HRAMP, P_JAGE, P_JLEN, P_JPSI, P_SWING = 27, 28, 29, 30, 31, 32, 33
+N_PARAMS = 34
+
+INTEGRATORS = ("rk4", "ros34pw2")
+"""Integrator codes of P_INTEG: 0 classic RK4 with the sub-step rule, 1 ROS34PW2."""
 
 
 @njit(cache=True, inline="always")
@@ -649,6 +639,460 @@ def step_one(
     res[6] = end_drag
 
 
+# ---------------------------------------------------------------- ROS34PW2 (the default)
+# Rang & Angermann (2005), "New Rosenbrock W-methods of order 3 for partial differential
+# algebraic equations of index 1", BIT 45: 3rd order, 4 stages, L-stable, stiffly accurate, a
+# W-method (any approximation of the Jacobian keeps the order, so a lagged one does).
+# Stages: (I - gamma h J) k_i = h f(t + c_i h, y + sum_j a_ij k_j) + h J sum_j g_ij k_j,
+# y_new = y + sum_i b_i k_i.
+_RW_GAMMA = 4.3586652150845900e-01
+_RW_A21 = 8.7173304301691801e-01
+_RW_A31 = 8.4457060015369423e-01
+_RW_A32 = -1.1299064236484185e-01
+_RW_G21 = -8.7173304301691801e-01
+_RW_G31 = -9.0338057013044082e-01
+_RW_G32 = 5.4180672388095326e-02
+_RW_G41 = 2.4212380706095346e-01
+_RW_G42 = -1.2232505839045147e00
+_RW_G43 = 5.4526025533510214e-01
+_RW_B1 = 2.4212380706095346e-01
+_RW_B2 = -1.2232505839045147e00
+_RW_B3 = 1.5452602553351020e00
+_RW_B4 = 4.3586652150845900e-01
+_RW_C2 = _RW_A21
+_RW_C3 = _RW_A31 + _RW_A32
+_RW_MAX_HALVINGS = 6
+"""A failed step (non-finite, or a runaway rate) is retried with a fresh Jacobian and half
+the step, at most this many times, before the system is flagged diverged."""
+
+
+@njit(cache=True)
+def carry_offsets(n: int, k: int):
+    """(offset of y, of the full evaluation, of the Jacobian blocks A and B, total size) in a
+    carry row (see C_*)."""
+    nv = 2 * k + 3
+    off_y = C_Y
+    off_out = off_y + nv
+    off_a = off_out + full_size(n, k)
+    off_b = off_a + k * k
+    return off_y, off_out, off_a, off_b, off_b + k * k + k
+
+
+@njit(cache=True, inline="always")
+def _peak_of(prm, out, n, k, peak):
+    """The largest of ``peak`` and the hinge tension ratios of a full evaluation."""
+    sigma = prm[P_SIGMA]
+    i_area = k + 2 * (n + 1) + 2
+    for i in range(n + 1):
+        tx = out[k + 2 * i]
+        tz = out[k + 2 * i + 1]
+        r = math.sqrt(tx * tx + tz * tz) / (sigma * out[i_area + i])
+        if r > peak:  # a NaN ratio never counts
+            peak = r
+    return peak
+
+
+@njit(cache=True, inline="always")
+def _out_of_lift(out, psi, n, k):
+    """Whether a full evaluation shows a hinge in compression (a slack cable, which rigid links
+    cannot represent) or the balloon at or below the ground."""
+    off = full_size(n, k) - 11 - n
+    if out[off + 1] <= 0.0:
+        return True
+    for i in range(n + 1):
+        j = i if i < n else n - 1
+        if out[k + 2 * i] * math.cos(psi[j]) + out[k + 2 * i + 1] * math.sin(psi[j]) > 0.0:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _lu_factor(m, piv, k):
+    """In-place LU factorisation with partial pivoting of m[:k, :k]; False if singular."""
+    for c in range(k):
+        p = c
+        big = abs(m[c, c])
+        for r in range(c + 1, k):
+            if abs(m[r, c]) > big:
+                big = abs(m[r, c])
+                p = r
+        if not (big > 0.0 and math.isfinite(big)):
+            return False
+        piv[c] = p
+        if p != c:
+            for j in range(k):
+                tmp = m[c, j]
+                m[c, j] = m[p, j]
+                m[p, j] = tmp
+        inv = 1.0 / m[c, c]
+        for r in range(c + 1, k):
+            m[r, c] *= inv
+            f = m[r, c]
+            if f != 0.0:
+                for j in range(c + 1, k):
+                    m[r, j] -= f * m[c, j]
+    return True
+
+
+@njit(cache=True)
+def _lu_solve(m, piv, k, x):
+    """Solve in place with the factors of :func:`_lu_factor`."""
+    for c in range(k):
+        p = piv[c]
+        if p != c:
+            tmp = x[c]
+            x[c] = x[p]
+            x[p] = tmp
+    for r in range(k):
+        v = x[r]
+        for c in range(r):
+            v -= m[r, c] * x[c]
+        x[r] = v
+    for r in range(k - 1, -1, -1):
+        v = x[r]
+        for c in range(r + 1, k):
+            v -= m[r, c] * x[c]
+        x[r] = v / m[r, r]
+
+
+@njit(cache=True)
+def _jacobian(prm, nodes, area, cum, wrow, gustf, psi, psid, ln, ld, acc, he, f0, ja, jb, wk):
+    """Forward-difference Jacobian of psi_ddot in the angles (A) and their rates (B), K x K
+    each, row-major into ``ja``/``jb``; 2K evaluations. Returns whether it is finite."""
+    n = int(prm[P_N])
+    k = n + (1 if prm[P_PITCH] > 0.5 else 0)
+    tmp = np.empty(full_size(n, k))
+    ok = True
+    for j in range(k):
+        save = psi[j]
+        eps = 1e-7 * max(1.0, abs(save))
+        psi[j] = save + eps
+        evaluate_one(prm, nodes, area, cum, wrow, gustf, psi, psid, ln, ld, acc, he, False, tmp, wk)
+        psi[j] = save
+        for r in range(k):
+            ja[r * k + j] = (tmp[r] - f0[r]) / eps
+        save = psid[j]
+        eps = 1e-7 * max(1.0, abs(save))
+        psid[j] = save + eps
+        evaluate_one(prm, nodes, area, cum, wrow, gustf, psi, psid, ln, ld, acc, he, False, tmp, wk)
+        psid[j] = save
+        for r in range(k):
+            jb[r * k + j] = (tmp[r] - f0[r]) / eps
+    for i in range(k * k):
+        if not (math.isfinite(ja[i]) and math.isfinite(jb[i])):
+            ok = False
+    return ok
+
+
+@njit(cache=True)
+def _ros_stage_eval(prm, nodes, area, cum, wrow, gustf, yst, k, seg, i, tau, acc, he, out, wk):
+    """psi_ddot of a stage state (angles and rates in ``yst``) tau s into segment i."""
+    ln, ld = winch.kinematics(seg, i, tau)
+    evaluate_one(
+        prm, nodes, area, cum, wrow, gustf, yst[:k], yst[k:], ln, ld, acc, he, False, out, wk
+    )
+
+
+@njit(cache=True)
+def _ros_attempt(
+    prm, nodes, area, cum, wrow, gustf, y, k, seg, i, tau, h, acc, he_at, va, f0, ja, jb, wk, ws
+):
+    """One ROS34PW2 step of the angles and rates from tau to tau + h within segment i (the
+    winch's L(t) exact); writes the new angles and rates into ws[6]. Returns whether the
+    result is finite with every link rate below 100 rad/s (else the step failed)."""
+    m = 2 * k
+    gh = _RW_GAMMA * h
+    # Iteration matrix of the angle-rate block: I - gamma h B - (gamma h)^2 A.
+    mat = np.empty((k, k))
+    piv = np.empty(k, dtype=np.int64)
+    for r in range(k):
+        for c in range(k):
+            mat[r, c] = -gh * jb[r * k + c] - gh * gh * ja[r * k + c]
+        mat[r, r] += 1.0
+    if not _lu_factor(mat, piv, k):
+        return False
+    k1 = ws[0, :m]
+    k2 = ws[1, :m]
+    k3 = ws[2, :m]
+    k4 = ws[3, :m]
+    yst = ws[4, :m]
+    u = ws[5, :m]
+    ynew = ws[6, :m]
+    fs = ws[7, :k]
+    rhs2 = ws[8, :k]
+    stages = (k1, k2, k3, k4)
+    for s in range(4):
+        kk = stages[s]
+        # Stage state and its f.
+        if s == 0:
+            for j in range(m):
+                yst[j] = y[j]
+            for j in range(k):
+                fs[j] = f0[j]
+        else:
+            for j in range(m):
+                if s == 1:
+                    yst[j] = y[j] + _RW_A21 * k1[j]
+                elif s == 2:
+                    yst[j] = y[j] + _RW_A31 * k1[j] + _RW_A32 * k2[j]
+                else:
+                    yst[j] = y[j] + k3[j]
+            c = _RW_C2 if s == 1 else (_RW_C3 if s == 2 else 1.0)
+            he = max(he_at - va * c * h, 0.0)
+            _ros_stage_eval(
+                prm, nodes, area, cum, wrow, gustf, yst, k, seg, i, tau + c * h, acc, he, fs, wk
+            )
+        # u = sum_j g_sj k_j (the J-coupling of the earlier stages).
+        for j in range(m):
+            if s == 0:
+                u[j] = 0.0
+            elif s == 1:
+                u[j] = _RW_G21 * k1[j]
+            elif s == 2:
+                u[j] = _RW_G31 * k1[j] + _RW_G32 * k2[j]
+            else:
+                u[j] = _RW_G41 * k1[j] + _RW_G42 * k2[j] + _RW_G43 * k3[j]
+        # rhs = h f(stage) + h J u, with J = [[0, I], [A, B]]: (r1, r2).
+        for j in range(k):
+            kk[j] = h * (yst[k + j] + u[k + j])
+            v = fs[j]
+            for c in range(k):
+                v += ja[j * k + c] * u[c] + jb[j * k + c] * u[k + c]
+            kk[k + j] = h * v
+        # (I - gamma h J)(x, v) = (r1, r2): M v = r2 + gamma h A r1, x = r1 + gamma h v.
+        for j in range(k):
+            v = kk[k + j]
+            for c in range(k):
+                v += gh * ja[j * k + c] * kk[c]
+            rhs2[j] = v
+        _lu_solve(mat, piv, k, rhs2)
+        for j in range(k):
+            kk[k + j] = rhs2[j]
+            kk[j] += gh * rhs2[j]
+    ok = True
+    for j in range(m):
+        ynew[j] = y[j] + _RW_B1 * k1[j] + _RW_B2 * k2[j] + _RW_B3 * k3[j] + _RW_B4 * k4[j]
+        if not math.isfinite(ynew[j]):
+            ok = False
+    for j in range(k):
+        if abs(ynew[k + j]) >= 100.0:
+            ok = False
+    return ok
+
+
+@njit(cache=True)
+def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, carry):
+    """Advance one system by dt in place with ROS34PW2 (y = psi, psi_dot, L, L_dot, helium).
+
+    The winch follows its exact segments (:func:`tether_gym.physics.winch.segments`); each
+    segment is integrated in equal steps of at most ``max_step_s`` (``max_ramp_step_s`` while
+    the winch accelerates) and at most 1 / ``steps_per_swing`` of the swing period
+    2 pi sqrt(L / g) on a short cable, or ``forced_h`` if > 0. The Jacobian of the angle block
+    is kept in the carry row and refreshed by finite differences when it is older than
+    ``jacobian_max_age`` steps, or the deployed length has changed by more than
+    ``jacobian_length_change`` (relative) or a link angle by more than
+    ``jacobian_angle_change_rad`` since. The carry's full evaluation of the present state
+    serves as the first stage when it matches (y, gust factor, winch acceleration). A failed
+    step is retried with a fresh Jacobian and half the step (at most _RW_MAX_HALVINGS times).
+
+    ``res`` receives: [n_steps, peak ratio, last winch acceleration, helium vented, failed,
+    duct excess, drag rate (unused: -1), evaluations, out of lift at any full evaluation of
+    the step (a hinge in compression or the balloon at the ground)]. The carry's full
+    evaluation ends as that of the final state (with the last acceleration), unless the step
+    failed. Tensions are checked at the start of every step and at the end of the last.
+    """
+    n = int(prm[P_N])
+    k = n + (1 if prm[P_PITCH] > 0.5 else 0)
+    nv = 2 * k + 3
+    m = 2 * k
+    off_y, off_out, off_a, off_b, _size = carry_offsets(n, k)
+    out = carry[off_out:off_a]
+    ja = carry[off_a:off_b]
+    jb = carry[off_b : off_b + k * k]
+    jpsi = carry[off_b + k * k : off_b + k * k + k]  # the angles the Jacobian was taken at
+    wk = workspace(k)
+    ws = np.empty((9, m))
+    seg = np.empty((winch.MAX_SEGMENTS, winch.N_SEG_COLS))
+    nseg = winch.segments(
+        y[2 * k], y[2 * k + 1], cmd, dt, prm[P_AMAX], prm[P_LMIN], prm[P_LMAX], seg
+    )
+    he0 = y[2 * k + 2]
+    va = min(vent, he0 / dt)
+    # Is the carried evaluation that of this state (same y, gust and first acceleration)?
+    carry_ok = carry[C_VALID] > 0.5 and carry[C_GUSTF] == gustf
+    if carry_ok:
+        for j in range(nv):
+            if carry[off_y + j] != y[j]:
+                carry_ok = False
+                break
+    have_f = False
+    first = True
+    f0 = np.empty(k)
+    evals = 0
+    steps = 0
+    peak = 0.0
+    slack = False
+    failed = False
+    acc = 0.0
+    t_seg = 0.0  # time at the start of the segment
+    jvalid = carry[C_JVALID] > 0.5
+    for i in range(nseg):
+        dur = seg[i, winch.S_T]
+        acc_i = seg[i, winch.S_A]
+        if dur <= 1e-9 * dt:  # a vanishing segment: only the winch's end values matter
+            t_seg += dur
+            y[2 * k] = seg[i, winch.S_L1]
+            y[2 * k + 1] = seg[i, winch.S_V1]
+            first = False
+            continue
+        # The carried evaluation serves only the first segment, with its acceleration.
+        have_f = first and carry_ok and carry[C_ACCEL] == acc_i
+        first = False
+        acc = acc_i
+        cap = prm[P_HSTEP] if acc == 0.0 else prm[P_HRAMP]
+        # Resolve the balloon's swing about the winch on a short cable (period about
+        # 2 pi sqrt(L / g): the net lift per unit of moving mass is close to g there).
+        l_short = min(seg[i, winch.S_L0], seg[i, winch.S_L1])
+        cap = min(cap, 2.0 * math.pi * math.sqrt(l_short / prm[P_G]) / prm[P_SWING])
+        if forced_h > 0.0:
+            cap = forced_h
+        h_nom = dur / max(math.ceil(dur / cap - 1e-9), 1.0)
+        tau = 0.0
+        halvings = 0
+        while dur - tau > 1e-12 * dur and not failed:
+            h = h_nom
+            if dur - tau < h * (1.0 + 1e-9):
+                h = dur - tau
+            he_now = max(he0 - va * (t_seg + tau), 0.0)
+            ln, ld = winch.kinematics(seg, i, tau)
+            if not have_f:
+                evaluate_one(
+                    prm,
+                    nodes,
+                    area,
+                    cum,
+                    wrow,
+                    gustf,
+                    y[:k],
+                    y[k:m],
+                    ln,
+                    ld,
+                    acc,
+                    he_now,
+                    True,
+                    out,
+                    wk,
+                )
+                evals += 1
+                have_f = True
+            peak = _peak_of(prm, out, n, k, peak)
+            slack = slack or _out_of_lift(out, y[:k], n, k)
+            for j in range(k):
+                f0[j] = out[j]
+            fresh = False
+            stale = not jvalid or carry[C_JAGE] >= prm[P_JAGE]
+            stale = stale or abs(ln - carry[C_JLEN]) > prm[P_JLEN] * carry[C_JLEN]
+            for j in range(k):
+                stale = stale or abs(y[j] - jpsi[j]) > prm[P_JPSI]
+            if stale:
+                jvalid = _jacobian(
+                    prm,
+                    nodes,
+                    area,
+                    cum,
+                    wrow,
+                    gustf,
+                    y[:k],
+                    y[k:m],
+                    ln,
+                    ld,
+                    acc,
+                    he_now,
+                    f0,
+                    ja,
+                    jb,
+                    wk,
+                )
+                evals += 2 * k
+                carry[C_JLEN] = ln
+                carry[C_JAGE] = 0.0
+                for j in range(k):
+                    jpsi[j] = y[j]
+                fresh = True
+            ok = jvalid and _ros_attempt(
+                prm,
+                nodes,
+                area,
+                cum,
+                wrow,
+                gustf,
+                y,
+                k,
+                seg,
+                i,
+                tau,
+                h,
+                acc,
+                he_now,
+                va,
+                f0,
+                ja,
+                jb,
+                wk,
+                ws,
+            )
+            evals += 3
+            if not ok:
+                if halvings >= _RW_MAX_HALVINGS:
+                    failed = True
+                    break
+                halvings += 1
+                h_nom = 0.5 * h
+                if not fresh:
+                    jvalid = False  # refresh before the retry
+                continue
+            tau += h
+            if dur - tau <= 1e-12 * dur:
+                tau = dur
+            for j in range(m):
+                y[j] = ws[6, j]
+            ln, ld = winch.kinematics(seg, i, tau)
+            y[2 * k] = ln
+            y[2 * k + 1] = ld
+            steps += 1
+            carry[C_JAGE] += 1.0
+            have_f = False
+        if failed:
+            break
+        t_seg += dur
+        y[2 * k] = seg[i, winch.S_L1]
+        y[2 * k + 1] = seg[i, winch.S_V1]
+    carry[C_JVALID] = 1.0 if jvalid else 0.0
+    excess = 0.0
+    if not failed:
+        y[2 * k + 2] = max(he0 - va * dt, 0.0)
+        if not have_f:
+            he, _drag, _qx, _qz = _evaluate_y(
+                prm, nodes, area, cum, wrow, gustf, y, k, acc, True, out, wk
+            )
+            evals += 1
+        else:
+            he = out[full_size(n, k) - 11 - n + 4]  # the evaluation's helium held
+        peak = _peak_of(prm, out, n, k, peak)
+        slack = slack or _out_of_lift(out, y[:k], n, k)
+        excess = max(y[2 * k + 2] - he, 0.0)
+        y[2 * k + 2] -= excess
+    res[0] = steps
+    res[1] = peak
+    res[2] = acc
+    res[3] = va * dt
+    res[4] = 1.0 if failed else 0.0
+    res[5] = excess
+    res[6] = -1.0
+    res[7] = evals
+    res[8] = 1.0 if slack else 0.0
+
+
 PARALLEL_MIN_BATCH = 32
 """Smallest batch stepped with threads: below it, thread start-up costs more than it saves."""
 
@@ -675,8 +1119,9 @@ N_AUX = 4
     D_NSUB,
     D_ACCEL,
     D_VENT_RATE,
-) = range(15)
-D_HINGE = 15
+    D_NEVAL,
+) = range(16)
+D_HINGE = 16
 """Diagnostic row: the scalars above, then the N+1 tensions and the N+1 strengths (N)."""
 
 
@@ -732,15 +1177,18 @@ def diagnose_one(prm, out, psi, peak_in, drow):
     drow[D_BROKEN] = 1.0 if (peak >= 1.0 and not slack) else 0.0
 
 
-C_VALID, C_GUSTF, C_DRAG, C_OUT = 0, 1, 2, 3
-"""Carry row of advance_one: whether the evaluation kept at C_OUT (full_size) is that of the
-system's present state with zero winch acceleration under gust factor C_GUSTF (drag rate
-C_DRAG), so that the next step need not repeat it."""
+C_VALID, C_GUSTF, C_DRAG, C_ACCEL, C_JVALID, C_JLEN, C_JAGE, C_Y = 0, 1, 2, 3, 4, 5, 6, 7
+"""Carry row of advance_one, the integrator's memory between steps (see carry_offsets): the
+full evaluation of the state y kept at C_Y under gust factor C_GUSTF and winch acceleration
+C_ACCEL (drag rate C_DRAG), valid if C_VALID, used as the next step's first evaluation when y,
+the gust factor and the acceleration still match (so a row changed from outside is never
+reused by mistake); and the Jacobian blocks of ROS34PW2, valid if C_JVALID, computed at length
+C_JLEN and at the angles stored after the blocks, C_JAGE steps ago."""
 
 
 def carry_size(n: int, k: int) -> int:
     """Length of advance_one's carry row."""
-    return C_OUT + full_size(n, k)
+    return carry_offsets(n, k)[4]
 
 
 @njit(cache=True)
@@ -750,49 +1198,71 @@ def advance_one(
     """Simulator.step for one packed system, in place, then its diagnostic row.
 
     A diverged system stays frozen; a system whose integration fails keeps the state it had
-    at the start of the step and is flagged diverged (as Simulator.step does). ``carry``
-    (carry_size; zeros at first and after any change of y from outside) passes the final
-    evaluation on to the next step: the results are the same bit for bit, one evaluation
-    fewer after a step that ends with the winch steady. ``forced_h`` > 0 forces the sub-step
-    (tests).
+    at the start of the step, is flagged diverged (never broken) and reports the diagnostics
+    of that last good state (as Simulator.step does). ``carry`` (carry_size; zeros at first)
+    is the integrator's memory (see C_*): the results are a pure function of (y, aux, carry)
+    and the inputs, and a carry whose y no longer matches is not reused. ``forced_h`` > 0
+    forces the sub-step (tests).
     """
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
+    nv = y.size
+    off_y, off_out, off_a, _off_b, _size = carry_offsets(n, k)
     cmd = min(max(cmd, -prm[P_RIN]), prm[P_ROUT])
     vent = min(max(vent, 0.0), prm[P_VMAX])
-    res = np.zeros(7)
+    res = np.zeros(9)
     alive = aux[A_DIVERGED] < 0.5
     ybk = y.copy()
-    out = carry[C_OUT:]
-    start_drag = -1.0
-    if carry[C_VALID] > 0.5 and carry[C_GUSTF] == gustf:
-        start_drag = carry[C_DRAG]
-    carry[C_VALID] = 0.0
-    if alive:
+    out = carry[off_out:off_a]
+    rk4 = prm[P_INTEG] < 0.5
+    if alive and rk4:
+        start_drag = -1.0
+        if carry[C_VALID] > 0.5 and carry[C_GUSTF] == gustf and carry[C_ACCEL] == 0.0:
+            start_drag = carry[C_DRAG]
+            for j in range(nv):
+                if carry[off_y + j] != y[j]:
+                    start_drag = -1.0
+                    break
+        carry[C_VALID] = 0.0
         step_one(
             prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, out, start_drag
         )
+        res[7] = -1.0  # not counted by the RK4 path
+    elif alive:
+        ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, carry)
     failed = res[4] > 0.5
     accel = 0.0
     vent_rate = 0.0
+    carry[C_VALID] = 0.0
     if failed:
-        for i in range(y.size):
+        for i in range(nv):
             y[i] = ybk[i]
         aux[A_DIVERGED] = 1.0
+        carry[C_JVALID] = 0.0
+        res[1] = 0.0  # the failed steps' values are not physical: no peak, no break
     elif alive:
         aux[A_TIME] += dt
         aux[A_VALVE] += res[3]
         aux[A_DUCTS] += res[5]
         accel = res[2]
         vent_rate = res[3] / dt
-        if accel == 0.0:
+        if not rk4 or accel == 0.0:
             carry[C_VALID] = 1.0
             carry[C_GUSTF] = gustf
             carry[C_DRAG] = res[6]
-    if failed or not alive:  # otherwise step_one left the final state's evaluation in out
+            carry[C_ACCEL] = accel
+            for j in range(nv):
+                carry[off_y + j] = y[j]
+    if failed or not alive:  # otherwise the step left the final state's evaluation in out
         _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, accel, True, out, workspace(k))
     diagnose_one(prm, out, y[:k], res[1], drow)
+    if res[8] > 0.5 and not failed:  # out of lift inside the step (ROS34PW2 checks each stage 1)
+        drow[D_SLACK] = 1.0
+        drow[D_BROKEN] = 0.0
+    if failed:
+        drow[D_BROKEN] = 0.0
     drow[D_NSUB] = res[0] if alive else 0.0
+    drow[D_NEVAL] = res[7] if alive else 0.0
     drow[D_ACCEL] = accel
     drow[D_VENT_RATE] = vent_rate
 
@@ -866,6 +1336,7 @@ def diagnose_batch(prm, nodes, area, cum, wtables, widx, gustf, ys, accel, peak,
         )
         diagnose_one(prm, out, ys[b, :k], peak[b], diag[b])
         diag[b, D_NSUB] = 0.0
+        diag[b, D_NEVAL] = 0.0
         diag[b, D_ACCEL] = accel[b]
         diag[b, D_VENT_RATE] = 0.0
 
@@ -901,4 +1372,11 @@ def pack_params(p, cfg) -> np.ndarray:
     out[P_VMAX] = cfg.balloon.max_vent_rate_kg_s
     out[P_HWINCH] = cfg.max_substep_winch_s
     out[P_RFLOOR] = cfg.wave_tension_floor
+    out[P_INTEG] = INTEGRATORS.index(cfg.integrator)
+    out[P_HSTEP] = cfg.max_step_s
+    out[P_HRAMP] = cfg.max_ramp_step_s
+    out[P_JAGE] = cfg.jacobian_max_age
+    out[P_JLEN] = cfg.jacobian_length_change
+    out[P_JPSI] = cfg.jacobian_angle_change_rad
+    out[P_SWING] = cfg.steps_per_swing
     return out

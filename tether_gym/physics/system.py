@@ -56,6 +56,9 @@ from tether_gym.units import FT
 PAPER_FLOAT_ALTITUDE_M = 100_000 * FT
 """The paper's float altitude: 100,000 ft (30,480 m)."""
 
+INTEGRATORS = _compiled.INTEGRATORS
+"""The time integrators of SystemConfig.integrator: "rk4" and "ros34pw2" (the default)."""
+
 _WIND_GRID_DZ = 25.0
 _WIND_GRID_TOP = 60_000.0
 
@@ -101,6 +104,18 @@ class SystemConfig:
         pitch_dof: include the balloon's pitch degree of freedom (the paper holds it fixed).
         float_altitude_m: the design float altitude (balloon centre), m.
         gravity: gravitational acceleration, m/s^2 (constant; flat earth).
+        integrator: "ros34pw2" (default: the L-stable linearly implicit method, see the
+            module doc) or "rk4" (the paper's explicit method with its sub-step rule; the
+            energy tests' reference).
+        max_step_s: longest ROS34PW2 step while the winch runs steadily, s.
+        max_ramp_step_s: longest ROS34PW2 step while the winch accelerates, s.
+        jacobian_max_age: ROS34PW2 steps after which the Jacobian is refreshed.
+        jacobian_length_change: relative change of the deployed length after which the
+            Jacobian is refreshed.
+        jacobian_angle_change_rad: change of any link angle after which the Jacobian is
+            refreshed, rad (a chain swinging in still air detunes a lagged Jacobian fast).
+        steps_per_swing: ROS34PW2 steps per period 2 pi sqrt(L / g) of the balloon's swing
+            about the winch, at least (it bounds the step on a cable shorter than ~250 m).
         max_substep_s: longest RK4 sub-step, s.
         max_substep_winch_s: longest RK4 sub-step in a step where a braking curve at an end
             of the drum may act, s.
@@ -118,6 +133,13 @@ class SystemConfig:
     pitch_dof: bool = False
     float_altitude_m: float = PAPER_FLOAT_ALTITUDE_M
     gravity: float = G0
+    integrator: str = "ros34pw2"
+    max_step_s: float = 10.0
+    max_ramp_step_s: float = 5.0
+    jacobian_max_age: int = 30
+    jacobian_length_change: float = 0.2
+    jacobian_angle_change_rad: float = 0.02
+    steps_per_swing: float = 3.0
     max_substep_s: float = 2.5
     max_substep_winch_s: float = 1.0
     courant: float = 0.5
@@ -128,6 +150,16 @@ class SystemConfig:
         check_int_range("n_links", self.n_links, 1, 200)
         check_range("float_altitude_m", self.float_altitude_m, 0.0, 50_000.0, low_open=True)
         check_range("gravity", self.gravity, 0.0, 100.0, low_open=True, unit="m/s^2")
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
+        check_range("max_step_s", self.max_step_s, 0.0, 600.0, low_open=True, unit="s")
+        check_range("max_ramp_step_s", self.max_ramp_step_s, 0.0, 600.0, low_open=True, unit="s")
+        check_int_range("jacobian_max_age", self.jacobian_max_age, 1, 10_000)
+        check_range("jacobian_length_change", self.jacobian_length_change, 0.0, 10.0, low_open=True)
+        check_range(
+            "jacobian_angle_change_rad", self.jacobian_angle_change_rad, 0.0, 10.0, low_open=True
+        )
+        check_range("steps_per_swing", self.steps_per_swing, 0.0, 100.0, low_open=True)
         check_range("max_substep_s", self.max_substep_s, 0.0, 100.0, low_open=True, unit="s")
         check_range(
             "max_substep_winch_s", self.max_substep_winch_s, 0.0, 100.0, low_open=True, unit="s"
@@ -252,16 +284,22 @@ class _BatchOps:
 
     def select(self, index):
         """The sub-batch at ``index`` (an integer array or a boolean mask)."""
-        return type(self)(
-            **{f.name: getattr(self, f.name)[index] for f in dataclasses.fields(self)}
-        )
+        out = {}
+        for f in dataclasses.fields(self):
+            arr = getattr(self, f.name)
+            out[f.name] = None if arr is None else arr[index]
+        return type(self)(**out)
 
     def merge(self, index, other):
         """A copy with the systems at ``index`` replaced by ``other``'s."""
         out = {}
         for f in dataclasses.fields(self):
-            arr = getattr(self, f.name).copy()
-            arr[index] = getattr(other, f.name)
+            mine, theirs = getattr(self, f.name), getattr(other, f.name)
+            if mine is None or theirs is None:  # optional memory (SimState.solver): dropped
+                out[f.name] = None
+                continue
+            arr = mine.copy()
+            arr[index] = theirs
             out[f.name] = arr
         return type(self)(**out)
 
@@ -283,6 +321,10 @@ class SimState(_BatchOps):
         helium_vented_valve: helium let out through the valve so far, kg.
         helium_vented_ducts: helium lost through the ducts at full volume so far, kg.
         diverged: the integration failed for this system; its state is frozen.
+        solver: the integrator's memory between steps (B, Simulator.carry_size()): the last
+            evaluation and the Jacobian (see ``_compiled.C_*``), or None for none. It never
+            changes the physics beyond the integrator's accuracy; it makes a step a pure
+            function of the state, so the same states give the same results bit for bit.
     """
 
     psi: np.ndarray
@@ -296,6 +338,7 @@ class SimState(_BatchOps):
     helium_vented_valve: np.ndarray
     helium_vented_ducts: np.ndarray
     diverged: np.ndarray
+    solver: np.ndarray | None = None
 
     @property
     def batch_size(self) -> int:
@@ -340,7 +383,8 @@ class Diagnostics(_BatchOps):
     potential_energy: np.ndarray  # gravity + buoyancy potential, J
     helium_vented_valve: np.ndarray  # kg so far
     helium_vented_ducts: np.ndarray  # kg so far
-    substeps: np.ndarray  # RK4 sub-steps used in the last step
+    substeps: np.ndarray  # integrator steps (RK4 sub-steps) used in the last step
+    evaluations: np.ndarray  # evaluations of the equations of motion in the last step
     slack: np.ndarray  # some hinge is in compression: out of lift, the model no longer applies
     broken: np.ndarray  # tension >= strength at some hinge during the step (never when slack)
     diverged: np.ndarray  # the integration failed; the state is frozen
@@ -395,9 +439,12 @@ class Simulator:
             raise ValueError(f"backend must be 'auto', 'numba' or 'numpy', got {backend!r}")
         if backend == "numba" and not _compiled.AVAILABLE:
             raise ValueError("backend 'numba' requested but numba is not installed")
-        self.backend = "numba" if backend == "auto" and _compiled.AVAILABLE else backend
-        if self.backend == "auto":
-            self.backend = "numpy"
+        self.backend = "numba" if backend == "auto" else backend
+        if self.backend == "numpy" and cfg.integrator != "rk4":
+            raise ValueError(
+                "backend 'numpy' (the plain reference) implements integrator='rk4' only, "
+                f"got integrator={cfg.integrator!r}"
+            )
         self.cfg = cfg
         self.batch_size = batch_size
         self._wind_profiles: list[WindProfile] = []
@@ -811,6 +858,9 @@ class Simulator:
             y, aux = self.pack(state)
             widx = np.ascontiguousarray(state.wind_index, dtype=np.int64)
             diag = np.empty((state.batch_size, self.diag_size()))
+            carry = np.zeros((state.batch_size, self.carry_size()))
+            if state.solver is not None and state.solver.shape == carry.shape:
+                carry[:] = state.solver
             _compiled.advance_batch(
                 *self.kernel_tables(),
                 widx,
@@ -821,10 +871,12 @@ class Simulator:
                 np.ascontiguousarray(vent, dtype=np.float64),
                 float(dt),
                 diag,
-                np.zeros((state.batch_size, self.carry_size())),
+                carry,
                 0.0 if substep is None else float(substep),
             )
-            new_state = self.unpack(y, aux, state.wind_index, gust)
+            new_state = dataclasses.replace(
+                self.unpack(y, aux, state.wind_index, gust), solver=carry
+            )
             return new_state, self.diagnostics_packed(y, aux, state.wind_index, gust, diag)
         alive = ~state.diverged
         y = np.concatenate(
@@ -869,6 +921,7 @@ class Simulator:
             accel=np.where(failed, 0.0, accel),
             vent_rate=np.where(failed, 0.0, vent_applied / dt),
             substeps=n_sub,
+            evaluations=np.full(state.batch_size, -1, dtype=np.int64),  # not counted here
             peak_ratio=peak,
         )
         return new_state, diag
@@ -1097,6 +1150,7 @@ class Simulator:
         rows[:, c.D_SLACK] = d.slack
         rows[:, c.D_BROKEN] = d.broken
         rows[:, c.D_NSUB] = d.substeps
+        rows[:, c.D_NEVAL] = d.evaluations
         rows[:, c.D_ACCEL] = d.winch_acceleration
         rows[:, c.D_VENT_RATE] = d.vent_rate
         rows[:, c.D_HINGE : c.D_HINGE + n + 1] = d.tensions
@@ -1107,12 +1161,18 @@ class Simulator:
         """The full :class:`Diagnostics` that :meth:`step` would have returned for packed
         arrays and their diagnostic rows (for rendering and analysis; not the hot loop)."""
         c = _compiled
-        return self.diagnostics(
+        d = self.diagnostics(
             self.unpack(y, aux, wind_index, gust),
             accel=diag[:, c.D_ACCEL].copy(),
             vent_rate=diag[:, c.D_VENT_RATE].copy(),
             substeps=diag[:, c.D_NSUB].astype(np.int64),
+            evaluations=diag[:, c.D_NEVAL].astype(np.int64),
             peak_ratio=diag[:, c.D_PEAK].copy(),
+        )
+        # The step's own flags: out of lift at any stage of the step (not only at its end), and
+        # never broken when the step failed or went slack.
+        return dataclasses.replace(
+            d, slack=diag[:, c.D_SLACK] > 0.5, broken=diag[:, c.D_BROKEN] > 0.5
         )
 
     # ------------------------------------------------------------------ diagnostics
@@ -1123,6 +1183,7 @@ class Simulator:
         accel=None,
         vent_rate=None,
         substeps=None,
+        evaluations=None,
         peak_ratio=None,
     ) -> Diagnostics:
         """Diagnostics of a state (winch acceleration ``accel`` m/s^2, default 0)."""
@@ -1199,6 +1260,7 @@ class Simulator:
             helium_vented_valve=state.helium_vented_valve.copy(),
             helium_vented_ducts=state.helium_vented_ducts.copy(),
             substeps=np.zeros(bsz, dtype=np.int64) if substeps is None else substeps,
+            evaluations=np.zeros(bsz, dtype=np.int64) if evaluations is None else evaluations,
             slack=slack,
             broken=(peak >= 1.0) & ~slack,
             diverged=state.diverged.copy(),
