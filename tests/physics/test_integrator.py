@@ -131,6 +131,21 @@ def test_matches_dop853_over_a_random_command_launch(sim75):
     assert state.cable_length[0] == _states[-1].cable_length[0]  # the same exact winch
 
 
+def test_breaks_are_detected_inside_the_step(sim75):
+    """The reported peak tension of each step is the peak over the step (DOP853's dense
+    output, 20 samples per winch segment), not only the ratio at its end: ramps and brakes
+    are checked before the acceleration jumps."""
+    state0 = sim75.equilibrium(200.0)
+    cmds = _commands(40, 4)
+    state, peaks = state0, []
+    for c in cmds:
+        state, d = sim75.step(state, c, 0.0, 10.0)
+        peaks.append(d.tension_ratio_peak[0])
+    _s, ref, _n = reference.run(sim75, state0, cmds, dense=20)
+    err = np.array(peaks) / np.array([r.tension_ratio_peak[0] for r in ref]) - 1.0
+    assert np.max(np.abs(err)) < 3e-3, f"per-step peak off the dense reference by {err}"
+
+
 def test_matches_rk4_at_a_fine_substep():
     cfg = SystemConfig.paper(wind_percentile=90.0)
     ros = Simulator(cfg)

@@ -899,7 +899,8 @@ def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h,
     duct excess, drag rate (unused: -1), evaluations, out of lift at any full evaluation of
     the step (a hinge in compression or the balloon at the ground)]. The carry's full
     evaluation ends as that of the final state (with the last acceleration), unless the step
-    failed. Tensions are checked at the start of every step and at the end of the last.
+    failed. Tensions are checked at the start of every step, at the end of every segment with
+    a nonzero acceleration (before the jump to the next one's) and at the end of the last.
     """
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
@@ -1067,6 +1068,29 @@ def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h,
         t_seg += dur
         y[2 * k] = seg[i, winch.S_L1]
         y[2 * k + 1] = seg[i, winch.S_V1]
+        if i < nseg - 1 and acc != 0.0:
+            # The tension jumps with the winch's acceleration: check the end of a ramp or a
+            # brake with its own acceleration too (the next segment starts with the new one).
+            evaluate_one(
+                prm,
+                nodes,
+                area,
+                cum,
+                wrow,
+                gustf,
+                y[:k],
+                y[k:m],
+                y[2 * k],
+                y[2 * k + 1],
+                acc,
+                max(he0 - va * t_seg, 0.0),
+                True,
+                out,
+                wk,
+            )
+            evals += 1
+            peak = _peak_of(prm, out, n, k, peak)
+            slack = slack or _out_of_lift(out, y[:k], n, k)
     carry[C_JVALID] = 1.0 if jvalid else 0.0
     excess = 0.0
     if not failed:

@@ -54,11 +54,15 @@ def run(
     dt: float = 10.0,
     rtol: float = 1e-10,
     atol: float = 1e-10,
+    dense: int = 0,
 ) -> tuple[list[SimState], list[Diagnostics], int]:
     """Integrate one system (batch size 1) through the commanded steps with DOP853.
 
     Returns the state and diagnostics after every step (the winch acceleration of the step's
-    last segment, as :meth:`Simulator.step` reports), and the number of evaluations.
+    last segment, as :meth:`Simulator.step` reports), and the number of evaluations. With
+    ``dense`` > 0 each diagnostics' ``tension_ratio_peak`` is the largest hinge tension ratio
+    over the step, sampled from DOP853's dense output at ``dense`` points per segment and at
+    every segment's ends (else the ratio at the step's end).
     """
     from scipy.integrate import solve_ivp
 
@@ -91,6 +95,7 @@ def run(
         )
         t0 = 0.0
         acc = 0.0
+        step_peak = 0.0
         for i in range(count):
             dur, acc = seg[i, winch.S_T], seg[i, winch.S_A]
             if dur > 1e-9 * dt:
@@ -105,11 +110,30 @@ def run(
                     return np.concatenate((y[k:], dd))
 
                 sol = solve_ivp(
-                    f, (0.0, dur), np.concatenate((psi, psid)), "DOP853", rtol=rtol, atol=atol
+                    f,
+                    (0.0, dur),
+                    np.concatenate((psi, psid)),
+                    "DOP853",
+                    rtol=rtol,
+                    atol=atol,
+                    dense_output=dense > 0,
                 )
                 if not sol.success:
                     raise RuntimeError(f"DOP853 failed: {sol.message}")
                 nfev += sol.nfev
+                for tau in np.linspace(0.0, dur, dense + 2) if dense else ():
+                    yy = sol.sol(tau)
+                    probe = dataclasses.replace(
+                        state,
+                        psi=yy[None, :k],
+                        psi_dot=yy[None, k:],
+                        cable_length=np.array([l0 + v0 * tau + 0.5 * acc * tau * tau]),
+                        winch_rate=np.array([v0 + acc * tau]),
+                        helium_mass=np.array([max(helium - va * (ts + tau), 0.0)]),
+                        solver=None,
+                    )
+                    pd = sim.diagnostics(probe, accel=np.array([acc]))
+                    step_peak = max(step_peak, float(pd.tension_ratio_max[0]))
                 psi, psid = sol.y[:k, -1].copy(), sol.y[k:, -1].copy()
             t0 += dur
             length, rate = seg[i, winch.S_L1], seg[i, winch.S_V1]
@@ -137,6 +161,10 @@ def run(
                 new, helium_mass=np.array([helium]), helium_vented_ducts=np.array([ducts])
             )
             d = sim.diagnostics(new, accel=np.array([acc]))
+        if dense:
+            d = dataclasses.replace(
+                d, tension_ratio_peak=np.array([max(step_peak, d.tension_ratio_max[0])])
+            )
         states.append(new)
         diags.append(d)
     return states, diags, nfev
