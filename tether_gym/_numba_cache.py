@@ -1,17 +1,38 @@
-"""Numba's on-disk cache for the package's kernels, invalidated by any kernel file's change.
+"""Numba's on-disk cache for the package's kernels: stamped with every kernel file, and never
+an error.
 
-Numba keys a cached function on its own source file only, so a compiled function that calls
-kernels from another file (the environments' fused step calls the physics step) would keep
-stale machine code after that other file changes (and constants imported from other modules
-are compiled in too). This module registers cache locators that stamp every kernel of the
-package with a hash of all those files together. It touches only functions defined in those
-files, and does nothing if numba's internals differ.
+:func:`njit` is ``numba.njit`` except that ``cache=True`` gives the function a
+:class:`KernelCache` instead of numba's own cache. That cache differs in three ways.
+
+* Its stamp hashes all the kernel files together (and the function's own file). Numba keys a
+  cached function on its own source file only, so a compiled function that calls kernels from
+  another file (the environments' fused step calls the physics step) would keep stale machine
+  code after that other file changes (constants imported from other modules are compiled in
+  too).
+* Where it is kept: numba's usual places in numba's order (``NUMBA_CACHE_DIR``, the package's
+  ``__pycache__``, the user cache directory ``$XDG_CACHE_HOME/numba`` or ``~/.cache/numba``),
+  then a private directory in the temporary directory. With none writable (a read-only
+  install and no writable home) the kernels are compiled in every process, with a
+  :class:`CacheWarning`; numba itself raises ``RuntimeError: cannot cache function ...: no
+  locator available`` there.
+* An unreadable entry (a truncated or garbage index or data file, or one that fails to load) is
+  a cache miss with a :class:`CacheWarning`: the kernel is compiled and the entry rewritten.
+  Data files carry a checksum, so a damaged one is never handed to the loader. A failure to
+  save is a warning too.
+
+This leans on ``numba.core.caching``'s internals (written against numba 0.68; older releases
+spell some of the names with a leading underscore): with any other layout numba's own cache is
+used. ``NUMBA_CACHE_LOCATOR_CLASSES`` still overrides the locators.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import pickle
+import stat
+import tempfile
+import warnings
 
 _ROOT = os.path.dirname(os.path.abspath(__file__))
 KERNEL_FILES = tuple(
@@ -28,44 +49,242 @@ KERNEL_FILES = tuple(
 """The files whose code or constants the compiled kernels contain."""
 
 
-def _combined_stamp() -> bytes:
-    digest = hashlib.sha256()
-    for path in KERNEL_FILES:
-        with open(path, "rb") as fh:
-            digest.update(fh.read())
-    return digest.digest()
+class CacheWarning(UserWarning):
+    """The compiled kernels' on-disk cache could not be used as usual (they are compiled)."""
 
 
-def install() -> bool:
-    """Register the locators (idempotent); returns whether they are in place."""
+_warned: set[str] = set()
+
+
+def _warn(kind: str, message: str) -> None:
+    """One warning of each kind per process (a damaged cache would otherwise warn for every
+    kernel)."""
+    if kind in _warned:
+        return
+    _warned.add(kind)
+    warnings.warn(f"tether_gym: {message}", CacheWarning, stacklevel=2)
+
+
+_DATA_MAGIC = b"tether_gym numba cache data v1\n"
+"""The start of a data file: the format, then the sha256 of the pickled entry."""
+_DIGEST = 32
+
+_stamps: dict[tuple, bytes] = {}
+
+
+def _combined_stamp(extra: str | None = None) -> bytes:
+    """sha256 of the kernel files (and ``extra``, a function's own file, if not one of them),
+    recomputed only when one of them changes on disk."""
+    paths = KERNEL_FILES
+    if extra is not None and os.path.abspath(extra) not in KERNEL_FILES:
+        paths = (*KERNEL_FILES, os.path.abspath(extra))
+    key = tuple((p, (st := os.stat(p)).st_mtime_ns, st.st_size) for p in paths)
+    if key not in _stamps:
+        digest = hashlib.sha256(_DATA_MAGIC)  # entries in an older format are stale, not bad
+        for path in paths:
+            with open(path, "rb") as fh:
+                digest.update(fh.read())
+        _stamps[key] = digest.digest()
+    return _stamps[key]
+
+
+def _private_temp_root() -> str:
+    """This user's cache directory in the temporary directory, created private (0700). One
+    made by someone else, or readable or writable by others, is refused (OSError): cached
+    kernels are pickles, loading one runs code."""
+    uid = os.getuid() if hasattr(os, "getuid") else None
+    name = "tether_gym-numba-cache" + ("" if uid is None else f"-{uid}")
+    root = os.path.join(tempfile.gettempdir(), name)
+    os.makedirs(root, mode=0o700, exist_ok=True)
+    st = os.lstat(root)
+    if not stat.S_ISDIR(st.st_mode) or (
+        uid is not None and (st.st_uid != uid or st.st_mode & 0o077)
+    ):
+        raise OSError(f"{root} is not a private directory of this user")
+    return root
+
+
+class _CorruptEntry(Exception):
+    pass
+
+
+def _build():
+    """The cache classes (None if numba's caching internals are not the expected ones)."""
     try:
         from numba.core import caching
-    except ImportError:  # pragma: no cover - numba missing: nothing is cached anyway
-        return False
-    impl = getattr(caching, "CacheImpl", None)
-    classes = getattr(impl, "_locator_classes", None)
-    if classes is None:  # pragma: no cover - another numba layout: keep its default
-        return False
-    if any(getattr(c, "_tether_gym", False) for c in classes):
-        return True
 
-    class _Mixin:
+        def get(name):  # numba < 0.61 spells several of them with a leading underscore
+            found = getattr(caching, name, None) or getattr(caching, f"_{name}", None)
+            if found is None:
+                raise AttributeError(name)
+            return found
+
+        function_cache = get("FunctionCache")
+        impl_base = get("CompileResultCacheImpl")
+        index_file = get("IndexDataCacheFile")
+        locator_base = get("_CacheLocator")
+        source_mixin = get("_SourceFileBackedLocatorMixin")
+        locators = [
+            get(name)
+            for name in ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator")
+        ]
+    except (ImportError, AttributeError):  # pragma: no cover - another numba layout
+        return None
+
+    class _Stamped:
         _tether_gym = True
+
+        def get_source_stamp(self):
+            return _combined_stamp(self._py_file)
+
+    def stamped(base):
+        return type(f"TetherGym{base.__name__}", (_Stamped, base), {})
+
+    class TetherGymTempDirCacheLocator(_Stamped, source_mixin, locator_base):
+        """A private directory in the temporary directory (the last resort)."""
+
+        def __init__(self, py_func, py_file):
+            self._py_file = py_file
+            self._lineno = py_func.__code__.co_firstlineno
+            self._subpath = self.get_suitable_cache_subpath(py_file)
+            self._cache_path = os.path.join(tempfile.gettempdir(), self._subpath)
+
+        def get_cache_path(self):
+            return self._cache_path
+
+        def ensure_cache_path(self):
+            self._cache_path = os.path.join(_private_temp_root(), self._subpath)
+            super().ensure_cache_path()
 
         @classmethod
         def from_function(cls, py_func, py_file):
-            if os.path.abspath(py_file) not in KERNEL_FILES:
+            self = super().from_function(py_func, py_file)
+            if self is not None:
+                _warn(
+                    "temp",
+                    "no writable cache directory for the compiled kernels (NUMBA_CACHE_DIR, "
+                    "the package's __pycache__, the user cache directory); caching them in "
+                    f"{os.path.dirname(self._cache_path)}",
+                )
+            return self
+
+    class _IndexDataCacheFile(index_file):
+        def _load_index(self):
+            try:
+                overloads = super()._load_index()
+                if not isinstance(overloads, dict):
+                    raise _CorruptEntry(f"index holds a {type(overloads).__name__}")
+            except Exception as exc:
+                _warn(
+                    "corrupt",
+                    f"unreadable numba cache index {self._index_path} ({exc!r}); compiling "
+                    "and rewriting it",
+                )
+                return {}
+            return overloads
+
+        def _save_data(self, name, data):
+            data = self._dump(data)
+            with self._open_for_write(self._data_path(name)) as f:
+                f.write(_DATA_MAGIC + hashlib.sha256(data).digest() + data)
+
+        def _load_data(self, name):
+            with open(self._data_path(name), "rb") as f:
+                blob = f.read()
+            head = len(_DATA_MAGIC) + _DIGEST
+            body = blob[head:]
+            if (
+                blob[: len(_DATA_MAGIC)] != _DATA_MAGIC
+                or hashlib.sha256(body).digest() != blob[len(_DATA_MAGIC) : head]
+            ):
+                raise _CorruptEntry("bad checksum (truncated or overwritten)")
+            return pickle.loads(body)
+
+        def load(self, key):
+            try:
+                return super().load(key)
+            except Exception as exc:
+                _warn(
+                    "corrupt",
+                    f"unreadable numba cache entry in {self._cache_path} ({exc!r}); compiling "
+                    "and rewriting it",
+                )
                 return None
-            return super().from_function(py_func, py_file)
 
-        def get_source_stamp(self):
-            return _combined_stamp()
+    class _Impl(impl_base):
+        _locator_classes = [*map(stamped, locators), TetherGymTempDirCacheLocator]
 
-    out = []
-    for base in classes:
-        name = base.__name__
-        if name in ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator"):
-            out.append(type(f"TetherGym{name}", (_Mixin, base), {}))
-        out.append(base)
-    classes[:] = out
-    return True
+    class KernelCache(function_cache):
+        """numba's FunctionCache with the package's stamp, locators and error handling."""
+
+        _impl_class = _Impl
+
+        def __init__(self, py_func):
+            super().__init__(py_func)
+            self._cache_file = _IndexDataCacheFile(
+                cache_path=self._cache_path,
+                filename_base=self._impl.filename_base,
+                source_stamp=self._impl.locator.get_source_stamp(),
+            )
+
+        def load_overload(self, sig, target_context):
+            try:
+                return super().load_overload(sig, target_context)
+            except Exception as exc:  # e.g. an entry that unpickles but does not rebuild
+                _warn(
+                    "corrupt",
+                    f"could not load a cached kernel from {self._cache_path} ({exc!r}); "
+                    "compiling it",
+                )
+                return None
+
+        def save_overload(self, sig, data):
+            try:
+                super().save_overload(sig, data)
+            except Exception as exc:
+                _warn(
+                    "save",
+                    f"could not save a compiled kernel to {self._cache_path} ({exc!r}); it "
+                    "will be compiled again in the next process",
+                )
+
+    return KernelCache
+
+
+KernelCache = _build()
+
+
+def enable_cache(dispatcher) -> None:
+    """Give a numba dispatcher the package's cache (or numba's, or none, with a warning)."""
+    if not hasattr(dispatcher, "enable_caching"):  # NUMBA_DISABLE_JIT: a plain function
+        return
+    if KernelCache is None:  # pragma: no cover - another numba layout
+        dispatcher.enable_caching()
+        return
+    try:
+        dispatcher._cache = KernelCache(dispatcher.py_func)
+    except Exception as exc:  # numba: "cannot cache function ...: no locator available"
+        _warn(
+            "none",
+            f"no writable cache directory for the compiled kernels ({exc}); they are "
+            "compiled in every process (set NUMBA_CACHE_DIR to a writable directory)",
+        )
+
+
+def njit(*args, **kwargs):
+    """``numba.njit`` with ``cache=True`` meaning the package's :class:`KernelCache`.
+
+    Explicit signatures (compiled at decoration) go to numba unchanged, with numba's cache.
+    """
+    import numba
+
+    if (args and not callable(args[0])) or not kwargs.get("cache", False):
+        return numba.njit(*args, **kwargs)
+    options = {key: value for key, value in kwargs.items() if key != "cache"}
+
+    def wrap(func):
+        dispatcher = numba.njit(**options)(func)
+        enable_cache(dispatcher)
+        return dispatcher
+
+    return wrap(args[0]) if args else wrap

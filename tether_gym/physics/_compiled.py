@@ -28,13 +28,13 @@ from tether_gym.physics.balloon import _LOG_SPHERE_RE, _SPHERE_CD, R_HELIUM
 
 try:  # pragma: no cover - exercised by whichever environment runs the tests
     import numba
-    from numba import njit, prange
+    from numba import prange
+
+    # njit(cache=True) caches every kernel under a stamp of all the kernel files, and an
+    # unusable cache is a warning, not an error (see tether_gym._numba_cache).
+    from tether_gym._numba_cache import njit
 
     AVAILABLE = True
-    # Cache every kernel under a stamp of all the kernel files (see tether_gym._numba_cache).
-    from tether_gym import _numba_cache
-
-    _numba_cache.install()
     # Large batches run on numba's threads. GNU OpenMP (numba's usual layer here) kills a
     # fork()ed child that starts threads again, which breaks SubprocVecEnv and Gymnasium's
     # AsyncVectorEnv after the parent has stepped a batch; the workqueue layer survives fork.
