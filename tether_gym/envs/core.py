@@ -25,6 +25,7 @@ from tether_gym.physics import (
     WindProfile,
     _compiled,
 )
+from tether_gym.physics._threads import PARALLEL_LOCK
 from tether_gym.physics._validate import check_int_range, check_range
 
 TASKS = ("deploy", "retrieve")
@@ -433,8 +434,7 @@ class TetherTask:
             self._gust = self.sim.advance_gusts(self._gust, dt, rngs)
         sim = self.sim
         if sim.backend == "numba":
-            step = _kernel._step_parallel if self._parallel else _kernel._step_serial
-            step(
+            args = (
                 self._tp,
                 *sim.kernel_tables(),
                 self._widx,
@@ -453,6 +453,11 @@ class TetherTask:
                 self._truncated,
                 self._carry,
             )
+            if self._parallel:
+                with PARALLEL_LOCK:  # one parallel region at a time in a process
+                    _kernel._step_parallel(*args)
+            else:
+                _kernel._step_serial(*args)
             return self._outputs(copy)
         _kernel.commands(self._tp, actions, self._aux, self._ep, self._cmd, self._vent)
         self.sim.step_packed(

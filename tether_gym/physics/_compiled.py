@@ -14,6 +14,7 @@ import os
 
 import numpy as np
 
+from tether_gym.physics._threads import PARALLEL_LOCK
 from tether_gym.physics.atmosphere import (
     _GMR,
     _LAYER_BASE_H,
@@ -38,8 +39,8 @@ try:  # pragma: no cover - exercised by whichever environment runs the tests
     # Large batches run on numba's threads. GNU OpenMP (numba's usual layer here) kills a
     # fork()ed child that starts threads again, which breaks SubprocVecEnv and Gymnasium's
     # AsyncVectorEnv after the parent has stepped a batch; the workqueue layer survives fork.
-    # (It does not support concurrent calls from several Python threads.) An explicit
-    # NUMBA_THREADING_LAYER setting wins.
+    # It does not support concurrent calls from several Python threads: every call into a
+    # parallel kernel holds PARALLEL_LOCK. An explicit NUMBA_THREADING_LAYER setting wins.
     if "NUMBA_THREADING_LAYER" not in os.environ:
         numba.config.THREADING_LAYER = "workqueue"
 except ImportError:  # pragma: no cover
@@ -849,8 +850,12 @@ def advance_batch(
     prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry, forced_h=0.0
 ):
     """advance_one over the batch (threads for large batches; results independent of B)."""
-    run = _advance_parallel if ys.shape[0] >= PARALLEL_MIN_BATCH else _advance_serial
-    run(prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry, forced_h)
+    args = (prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry)
+    if ys.shape[0] >= PARALLEL_MIN_BATCH:
+        with PARALLEL_LOCK:  # one parallel region at a time (see tether_gym.physics._threads)
+            _advance_parallel(*args, forced_h)
+    else:
+        _advance_serial(*args, forced_h)
 
 
 @njit(cache=True)
