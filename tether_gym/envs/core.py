@@ -353,6 +353,7 @@ class TetherTask:
             start = float(options["initial_cable_length_m"])
             self._check_start_length(start)
         y, aux, gust, rows = self._initial_rows(start, widx, helium)
+        self.sim.check_packed(y, aux, widx, gust)  # the fused step itself checks nothing
         k = self.sim.params.n_segments
         if not self._started:  # every row gets a valid state before the first step
             self._y[:], self._aux[:], self._gust[:], self._diag[:] = y[0], aux[0], gust[0], rows[0]

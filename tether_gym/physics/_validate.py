@@ -38,3 +38,143 @@ def check_int_range(name: str, value, low: int, high: int | None = None) -> None
     if value < low or (high is not None and value > high):
         hi = "inf" if high is None else str(high)
         raise ValueError(f"{name} must be an integer in [{low}, {hi}], got {value!r}")
+
+
+def check_shapes(**arrays) -> None:
+    """Raise ValueError unless each ``name=(array, shape)`` has that shape (None: no check)."""
+    for name, (arr, shape) in arrays.items():
+        if shape is not None and np.shape(arr) != shape:
+            raise ValueError(f"{name} must have shape {shape}, got {np.shape(arr)}")
+
+
+def check_finite(name: str, value, unit: str = "") -> None:
+    """Raise ValueError naming the first NaN or infinite entry of ``value``."""
+    arr = np.asarray(value)
+    if not np.isfinite(arr).all():
+        _raise_not_finite(name, unit, arr, "")
+
+
+# ------------------------------------------------------------------ simulator states
+# (field, unit) of a SimState's float arrays, in Simulator.pack's order: y holds psi (K),
+# psi_dot (K) and the three after them; aux the next three, then the diverged flag.
+_ANGLES = (("psi", "rad"), ("psi_dot", "rad/s"))
+_Y_TAIL = (("cable_length", "m"), ("winch_rate", "m/s"), ("helium_mass", "kg"))
+_AUX = (("time", "s"), ("helium_vented_valve", "kg"), ("helium_vented_ducts", "kg"))
+N_AUX = len(_AUX) + 1  # the diverged flag (0 or 1) last
+
+
+def _check_wind_index(widx, n_wind: int, where: str) -> None:
+    widx = np.asarray(widx)
+    if widx.size == 0:
+        return
+    if widx.dtype.kind not in "iu":
+        whole = widx.dtype.kind == "f" and np.all(np.isfinite(widx)) and np.all(widx % 1 == 0)
+        if not whole:
+            raise ValueError(f"{where}wind_index must hold integers, got {widx!r}")
+    if widx.min() >= 0 and widx.max() < n_wind:
+        return
+    b = int(np.flatnonzero((widx < 0) | (widx >= n_wind))[0])
+    raise ValueError(
+        f"{where}wind_index must be in [0, {n_wind - 1}] (this simulator's wind bank; a state "
+        f"from another Simulator needs its profiles registered here, see register_wind), "
+        f"got {widx[b].item()!r} for system {b}"
+    )
+
+
+def _raise_not_finite(name: str, unit: str, arr: np.ndarray, where: str) -> None:
+    """Raise for the first non-finite entry of ``arr`` (if any)."""
+    bad = np.argwhere(~np.isfinite(arr))
+    if bad.size:
+        at = "[" + ", ".join(str(int(i)) for i in bad[0]) + "]" if arr.ndim else ""
+        u = f" ({unit})" if unit else ""
+        raise ValueError(f"{where}{name}{at} must be finite{u}, got {arr[tuple(bad[0])].item()!r}")
+
+
+_STATE_FLOATS = tuple(name for name, _ in (*_ANGLES, *_Y_TAIL, *_AUX, ("gust", "")))
+
+
+def check_state(state, n_wind: int, n_segments: int) -> None:
+    """Raise ValueError naming the field unless ``state`` (a SimState) fits a simulator with
+    ``n_wind`` wind profiles and ``n_segments`` segments: every wind index in
+    [0, n_wind - 1], every float entry finite, and the arrays' shapes (B, K) and (B,).
+
+    Cheap when all is well (it runs in every ``Simulator.step``): one pass over the floats.
+    """
+    arrays = [getattr(state, name) for name in _STATE_FLOATS]
+    widx = state.wind_index
+    try:
+        b = arrays[0].shape[0]
+        fits = (
+            arrays[0].shape == arrays[1].shape == (b, n_segments)
+            and all(a.shape == (b,) for a in arrays[2:])
+            and widx.shape == state.diverged.shape == (b,)
+            and widx.dtype.kind in "iu"
+            and widx.min() >= 0
+            and widx.max() < n_wind
+            and np.isfinite(np.concatenate([a.reshape(-1) for a in arrays])).all()
+        )
+    except (AttributeError, IndexError, TypeError, ValueError):  # not arrays, or B = 0
+        fits = False
+    if not fits:
+        _explain_state(state, n_wind, n_segments)
+
+
+def _explain_state(state, n_wind: int, n_segments: int) -> None:
+    """check_state's slow path: raise for the first problem found (if any)."""
+    b = state.psi.shape[0] if np.ndim(state.psi) == 2 else -1
+    for name, _ in _ANGLES:
+        arr = getattr(state, name)
+        if np.shape(arr) != (b, n_segments):
+            raise ValueError(
+                f"state.{name} must have shape (B, {n_segments}) (this simulator's segments), "
+                f"got {np.shape(arr)}"
+            )
+    rows = (*_Y_TAIL, *_AUX, ("gust", ""), ("wind_index", ""), ("diverged", ""))
+    for name, _ in rows:
+        if np.shape(getattr(state, name)) != (b,):
+            raise ValueError(
+                f"state.{name} must have shape ({b},) like state.psi's rows, got "
+                f"{np.shape(getattr(state, name))}"
+            )
+    _check_wind_index(state.wind_index, n_wind, "state.")
+    for name, unit in (*_ANGLES, *_Y_TAIL, *_AUX, ("gust", "")):
+        _raise_not_finite(name, unit, np.asarray(getattr(state, name), dtype=float), "state.")
+
+
+def check_packed_state(y, aux, wind_index, gust, n_wind: int, n_segments: int) -> None:
+    """:func:`check_state` for packed systems (``Simulator.pack``'s layout: y (B, 2K + 3),
+    aux (B, 4), wind_index and gust (B,)); errors name the field and the packed entry."""
+    k = n_segments
+    b = np.shape(y)[0] if np.ndim(y) == 2 else -1
+    for name, arr, shape in (
+        ("y", y, (b, 2 * k + 3)),
+        ("aux", aux, (b, N_AUX)),
+        ("wind_index", wind_index, (b,)),
+        ("gust", gust, (b,)),
+    ):
+        if np.shape(arr) != shape:
+            raise ValueError(
+                f"{name} must have shape {shape} (B systems of this simulator's {k} segments, "
+                f"see Simulator.pack), got {np.shape(arr)}"
+            )
+    _check_wind_index(wind_index, n_wind, "")
+    if np.isfinite(y).all() and np.isfinite(aux).all() and np.isfinite(gust).all():
+        return
+    for packed, arr in (("y", np.asarray(y)), ("aux", np.asarray(aux))):
+        bad = np.argwhere(~np.isfinite(arr))
+        if bad.size:
+            i, j = (int(v) for v in bad[0])
+            if packed == "aux":
+                name, unit = (*_AUX, ("diverged", ""))[j]
+                field = f"state.{name}[{i}]"
+            elif j < 2 * k:
+                name, unit = _ANGLES[j // k]
+                field = f"state.{name}[{i}, {j % k}]"
+            else:
+                name, unit = _Y_TAIL[j - 2 * k]
+                field = f"state.{name}[{i}]"
+            u = f" ({unit})" if unit else ""
+            raise ValueError(
+                f"{packed}[{i}, {j}] ({field}) must be finite{u}, got {arr[i, j].item()!r}"
+            )
+    _raise_not_finite("gust", "", np.asarray(gust), "")

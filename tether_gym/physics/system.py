@@ -42,7 +42,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tether_gym.physics import _compiled, chain, integrate
-from tether_gym.physics._validate import check_int_range, check_range
+from tether_gym.physics._validate import (
+    check_finite,
+    check_int_range,
+    check_packed_state,
+    check_range,
+    check_shapes,
+    check_state,
+)
 from tether_gym.physics.atmosphere import R_AIR, temperature_pressure_density
 from tether_gym.physics.balloon import (
     R_HELIUM,
@@ -766,8 +773,14 @@ class Simulator:
             (new state, diagnostics at the new state). A system whose integration fails (a
             non-finite value or a runaway rate) keeps its previous state and is flagged
             ``diverged``; nothing NaN is ever returned.
+
+        Raises:
+            ValueError: bad commands or ``dt``; a state that does not fit this simulator (a
+                wind index outside its wind bank, e.g. a state from another Simulator; other
+                array shapes) or holds a NaN or infinite entry.
         """
         cfg = self.cfg
+        check_state(state, self.params.wind_tables.shape[0], self.params.n_segments)
         bsz = state.batch_size  # any batch size works; commands broadcast to it
         cmd = self._batch("winch_rate", winch_rate, size=bsz)
         vent = self._batch("vent_rate", vent_rate, size=bsz)
@@ -1013,6 +1026,13 @@ class Simulator:
             diverged=aux[:, _compiled.A_DIVERGED] > 0.5,
         )
 
+    def check_packed(self, y, aux, wind_index, gust) -> None:
+        """Raise ValueError naming the field unless packed systems fit this simulator: shapes
+        (B, 2K + 3), (B, 4), (B,), (B,), every wind index in its wind bank, every entry finite
+        (the compiled kernels do no bounds checks)."""
+        p = self.params
+        check_packed_state(y, aux, wind_index, gust, p.wind_tables.shape[0], p.n_segments)
+
     def kernel_tables(self) -> tuple[np.ndarray, ...]:
         """The compiled kernels' leading arguments: packed parameters, the cable's tables
         (nodes, area, cumulative mass) and the wind bank."""
@@ -1035,11 +1055,25 @@ class Simulator:
         ``y`` and ``aux`` (from :meth:`pack`) advance by ``dt`` under the commands (m/s, kg/s;
         clipped to the winch's and the valve's limits); ``gust`` holds the gust states for
         this step (already advanced, see :meth:`advance_gusts`); ``diag`` (B, diag_size())
-        receives the diagnostic rows. No validation (the callers validate); the results equal
-        :meth:`step`'s, bit for bit with the numba backend. ``carry`` (B, carry_size(), zeros
-        at first and in any row whose y is changed from outside) lets a step reuse the last
-        one's final evaluation (numba backend; ignored by numpy).
+        receives the diagnostic rows. The results equal :meth:`step`'s, bit for bit with the
+        numba backend. ``carry`` (B, carry_size(), zeros at first and in any row whose y is
+        changed from outside) lets a step reuse the last one's final evaluation (numba
+        backend; ignored by numpy).
+
+        Raises:
+            ValueError: as :meth:`check_packed`, or commands or buffers of the wrong shape, or
+                non-finite commands.
         """
+        self.check_packed(y, aux, wind_index, gust)
+        b = y.shape[0]
+        check_shapes(
+            winch_rate=(winch_rate, (b,)),
+            vent_rate=(vent_rate, (b,)),
+            diag=(diag, (b, self.diag_size())),
+            carry=(carry, None if carry is None else (b, self.carry_size())),
+        )
+        check_finite("winch_rate", winch_rate, "m/s")
+        check_finite("vent_rate", vent_rate, "kg/s")
         if self.backend == "numba":
             _compiled.advance_batch(
                 *self.kernel_tables(),
