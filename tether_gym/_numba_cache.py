@@ -33,6 +33,7 @@ import pickle
 import stat
 import tempfile
 import warnings
+import zlib
 
 _ROOT = os.path.dirname(os.path.abspath(__file__))
 KERNEL_FILES = tuple(
@@ -65,9 +66,10 @@ def _warn(kind: str, message: str) -> None:
     warnings.warn(f"tether_gym: {message}", CacheWarning, stacklevel=2)
 
 
-_DATA_MAGIC = b"tether_gym numba cache data v1\n"
-"""The start of a data file: the format, then the sha256 of the pickled entry."""
-_DIGEST = 32
+_DATA_MAGIC = b"tether_gym numba cache data v2\n"
+"""The start of a data file: the format, then the CRC-32 of the pickled entry (4 bytes, big
+endian; against damage, not tampering: whoever can write the cache can write a valid entry)."""
+_CHECK = 4
 
 _stamps: dict[tuple, bytes] = {}
 
@@ -106,6 +108,10 @@ def _private_temp_root() -> str:
 
 class _CorruptEntry(Exception):
     pass
+
+
+def _crc(data: bytes) -> bytes:
+    return zlib.crc32(data).to_bytes(_CHECK, "big")
 
 
 def _build():
@@ -186,16 +192,16 @@ def _build():
         def _save_data(self, name, data):
             data = self._dump(data)
             with self._open_for_write(self._data_path(name)) as f:
-                f.write(_DATA_MAGIC + hashlib.sha256(data).digest() + data)
+                f.write(_DATA_MAGIC + _crc(data) + data)
 
         def _load_data(self, name):
             with open(self._data_path(name), "rb") as f:
                 blob = f.read()
-            head = len(_DATA_MAGIC) + _DIGEST
+            head = len(_DATA_MAGIC) + _CHECK
             body = blob[head:]
             if (
                 blob[: len(_DATA_MAGIC)] != _DATA_MAGIC
-                or hashlib.sha256(body).digest() != blob[len(_DATA_MAGIC) : head]
+                or _crc(body) != blob[len(_DATA_MAGIC) : head]
             ):
                 raise _CorruptEntry("bad checksum (truncated or overwritten)")
             return pickle.loads(body)
