@@ -165,3 +165,20 @@ print("ok")
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
 def test_forked_children_step_threaded_batches_while_a_parent_thread_does():
     _run(_COMMON.format(repo=str(REPO)) + _FORK)
+
+
+def test_every_parallel_kernel_is_one_whose_callers_take_the_lock():
+    """A new ``parallel=True`` kernel needs its call wrapped in ``with PARALLEL_LOCK:`` (as
+    ``_compiled.advance_batch`` and ``TetherTask.step`` do); then add it here."""
+    from tether_gym.envs import _kernel
+
+    found = {
+        f"{module.__name__}.{name}"
+        for module in (_compiled, _kernel)
+        for name, obj in vars(module).items()
+        if getattr(obj, "targetoptions", {}).get("parallel")
+    }
+    assert found == {
+        "tether_gym.physics._compiled._advance_parallel",
+        "tether_gym.envs._kernel._step_parallel",
+    }
