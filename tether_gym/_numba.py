@@ -1,15 +1,13 @@
 """The package's entry to numba: every kernel module takes ``njit``/``prange`` from here.
 
-Importing this module first registers the package's cache locators (see
-:mod:`tether_gym._numba_cache`), which must be in place before any kernel is decorated.
+``njit(cache=True)`` is :func:`tether_gym._numba_cache.njit`: kernels are cached under a stamp
+of all the kernel files, and an unusable cache is a warning, never an error.
 """
 
 from __future__ import annotations
 
-from numba import njit, prange
+from numba import prange
 
-from tether_gym import _numba_cache
-
-_numba_cache.install()
+from tether_gym._numba_cache import njit
 
 __all__ = ["njit", "prange"]

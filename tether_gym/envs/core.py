@@ -26,6 +26,7 @@ from tether_gym.physics import (
     WindProfile,
     _compiled,
 )
+from tether_gym.physics._threads import PARALLEL_LOCK
 from tether_gym.physics._validate import check_int_range, check_range
 
 TASKS = ("deploy", "retrieve")
@@ -357,6 +358,7 @@ class TetherTask:
             start = float(options["initial_cable_length_m"])
             self._check_start_length(start)
         y, aux, gust, rows = self._initial_rows(start, widx, helium)
+        self.sim.check_packed(y, aux, widx, gust)  # the fused step itself checks nothing
         k = self.sim.params.n_segments
         if not self._started:  # every row gets a valid state before the first step
             self._y[:], self._aux[:], self._gust[:], self._diag[:] = y[0], aux[0], gust[0], rows[0]
@@ -438,8 +440,7 @@ class TetherTask:
             self._gust = self.sim.advance_gusts(self._gust, dt, rngs)
         sim = self.sim
         if sim.backend == "numba":
-            step = _kernel._step_parallel if self._parallel else _kernel._step_serial
-            step(
+            args = (
                 self._tp,
                 *sim.kernel_tables(),
                 self._widx,
@@ -458,6 +459,11 @@ class TetherTask:
                 self._truncated,
                 self._carry,
             )
+            if self._parallel:
+                with PARALLEL_LOCK:  # one parallel region at a time in a process
+                    _kernel._step_parallel(*args)
+            else:
+                _kernel._step_serial(*args)
             return self._outputs(copy)
         _kernel.commands(self._tp, actions, self._aux, self._ep, self._cmd, self._vent)
         self.sim.step_packed(
