@@ -73,11 +73,16 @@ def _balloon_forces(cfg: SystemConfig, z: float, helium: float) -> tuple[float, 
 
 
 def _external_forces(cfg: SystemConfig, length: float, diag) -> tuple[np.ndarray, np.ndarray]:
-    """External forces (K, 2) and their points of application (K, 2): N link weights, N link
-    normal drags (at the link centres), and the balloon's buoyancy, weight and drag."""
+    """External forces (K, 2) and their points of application (K, 2): N link weights (at the
+    link midpoints, or at their centres of mass, found here by fine sampling of the mass per
+    length), the links' normal drag (at the link centres, or at each point of the configured
+    quadrature with the local air, wind and diameter), and the balloon's buoyancy, weight and
+    drag."""
     n = cfg.n_links
     tether = cfg.tether
     hinges = diag.hinge_positions[0]  # (N+1, 2), winch first
+    u_q, w_q, weight_at_cm = cfg.load_quadrature
+    assert sum(w_q) == pytest.approx(1.0, rel=1e-12)
     forces, points = [], []
     for i in range(n):  # link i+1 from the winch spans s in [L(N-i-1)/N, L(N-i)/N]
         s_lo, s_hi = length * (n - i - 1) / n, length * (n - i) / n
@@ -88,18 +93,27 @@ def _external_forces(cfg: SystemConfig, length: float, diag) -> tuple[np.ndarray
             f"link {i + 1}: hinge distance {link} m != L/N = {length / n} m"
         )
         u = seg / link
-        centre = 0.5 * (a + b)
         mass = float(tether.cumulative_mass(s_hi) - tether.cumulative_mass(s_lo))
+        u_cm = 0.5
+        if weight_at_cm:
+            s = np.linspace(s_lo, s_hi, 4001)
+            mp = tether.mass_per_length(s)
+            moment, total = (
+                float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(s))) for f in (mp * (s_hi - s), mp)
+            )
+            u_cm = moment / total / link
         forces.append(np.array([0.0, -mass * cfg.gravity]))
-        points.append(centre)
-        zc = float(centre[1])
-        rho = float(atmosphere(zc).density)
-        wind = np.array([float(cfg.wind.speed(zc)), 0.0])  # relative air velocity (cable at rest)
-        u_n = wind - (wind @ u) * u
-        d = float(tether.diameter(0.5 * (s_lo + s_hi)))
-        cd_n = tether.normal_drag_coefficient
-        forces.append(0.5 * rho * cd_n * d * link * float(np.hypot(*u_n)) * u_n)
-        points.append(centre)
+        points.append(a + u_cm * seg)
+        for uq, wq in zip(u_q, w_q, strict=True):
+            point = a + uq * seg  # fraction uq of the link from its lower hinge
+            zc = float(point[1])
+            rho = float(atmosphere(zc).density)
+            wind = np.array([float(cfg.wind.speed(zc)), 0.0])  # relative air (cable at rest)
+            u_n = wind - (wind @ u) * u
+            d = float(tether.diameter(s_hi - uq * link))
+            cd_n = tether.normal_drag_coefficient
+            forces.append(0.5 * rho * cd_n * d * link * wq * float(np.hypot(*u_n)) * u_n)
+            points.append(point)
     zb = float(diag.balloon_position[0, 1])
     drag, buoyancy, weight = _balloon_forces(cfg, zb, cfg.balloon.helium_mass_kg)
     for f in ((drag, 0.0), (0.0, buoyancy), (0.0, -weight)):
@@ -156,18 +170,19 @@ def _check_force_and_moment_balance(cfg: SystemConfig, length: float, d, label: 
     )
 
 
+@pytest.mark.parametrize("load_rule", ["gauss", "centre"])
 @pytest.mark.parametrize("pitch_dof", [False, True], ids=["pitch_held", "pitch_free"])
 @pytest.mark.parametrize("n_links", [3, 10])
 @pytest.mark.parametrize(
     ("wind_name", "length"), [("summer_i_75", 20_000.0), ("uniform_20", 5_000.0)]
 )
 def test_force_and_moment_balance(
-    wind_name: str, length: float, n_links: int, pitch_dof: bool
+    wind_name: str, length: float, n_links: int, pitch_dof: bool, load_rule: str
 ) -> None:
     wind = WindProfile.summer_i(75) if wind_name == "summer_i_75" else WindProfile.uniform(20.0)
-    cfg = dataclasses.replace(_config(n_links, wind), pitch_dof=pitch_dof)
+    cfg = dataclasses.replace(_config(n_links, wind), pitch_dof=pitch_dof, load_rule=load_rule)
     _state, d = _solve(cfg, length)
-    label = f"{wind_name}, L={length:.0f} m, N={n_links}, pitch_dof={pitch_dof}"
+    label = f"{wind_name}, L={length:.0f} m, N={n_links}, pitch_dof={pitch_dof}, {load_rule}"
     _check_force_and_moment_balance(cfg, length, d, label)
 
 

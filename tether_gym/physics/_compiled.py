@@ -63,7 +63,7 @@ _R_AIR = R_AIR
 _SRE = np.ascontiguousarray(_LOG_SPHERE_RE)
 _SCD = np.ascontiguousarray(_SPHERE_CD)
 
-WK_ROWS = 30
+WK_ROWS = 33
 
 
 @njit(cache=True)
@@ -77,7 +77,9 @@ P_N, P_PITCH, P_G, P_RHOC, P_SIGMA, P_CDN, P_CFT = 0, 1, 2, 3, 4, 5, 6
 P_VD, P_MS, P_LH, P_MH, P_CD, P_SMOOTH, P_CA, P_WDZ = 7, 8, 9, 10, 11, 12, 13, 14
 P_COURANT, P_CMAX, P_DRAGF, P_HMAX = 15, 16, 17, 18
 P_AMAX, P_LMIN, P_LMAX, P_RIN, P_ROUT, P_VMAX, P_HWINCH, P_RFLOOR = 19, 20, 21, 22, 23, 24, 25, 26
-N_PARAMS = 27
+P_NQ, P_WCM = 27, 28
+N_PARAMS = 29
+"""Fixed entries; the load quadrature's Q fractions u_q and then its Q weights w_q follow."""
 
 
 @njit(cache=True, inline="always")
@@ -203,8 +205,7 @@ def evaluate_one(
     m[:] = 0.0
     md = wk[24, :k]
     md[:] = 0.0
-    diam = wk[27, :n]
-    amid = wk[28, :n]
+    ctop = wk[27, :n]  # cumulative mass (from the balloon end) at each link's top
     a_prev, c_prev = _cable(nodes, area, cum, rho_c, length)  # hinge 0 at s = L
     frac_prev = 1.0
     area_h = wk[29, : n + 1]
@@ -215,9 +216,7 @@ def evaluate_one(
         area_h[i + 1] = a_top
         m[i] = c_prev - c_top
         md[i] = rate * (rho_c * a_prev * frac_prev - rho_c * a_top * frac)
-        a_mid, _c = _cable(nodes, area, cum, rho_c, length * 0.5 * (frac + frac_prev))
-        amid[i] = a_mid
-        diam[i] = math.sqrt(4.0 * a_mid / math.pi)
+        ctop[i] = c_top
         a_prev, c_prev, frac_prev = a_top, c_top, frac
     if pitch:
         m[n] = prm[P_MH]
@@ -273,32 +272,70 @@ def evaluate_one(
     qvx, qvz = vx[k - 1], vz[k - 1]
     qax, qaz = ax[k - 1], az[k - 1]
 
-    # External forces at link centres.
+    # External forces on the links, integrated along each link: at the quadrature points u_q
+    # (fractions of the link from its lower hinge, weights w_q) with the local air, wind,
+    # diameter and velocity (linear along the link). fx, fz: each segment's total force;
+    # gx, gz: its first moment sum_q u_q F_q, which enters the segment's own generalised force
+    # (a point at fraction u moves with the lower hinge plus u times the link's motion). The
+    # paper's centre rule is the single point u = 1/2.
     fx = wk[25, :k]
     fx[:] = 0.0
     fz = wk[26, :k]
     fz[:] = 0.0
+    gx = wk[30, :k]
+    gx[:] = 0.0
+    gz = wk[31, :k]
+    gz[:] = 0.0
+    arm = wk[32, :k]  # where the weight acts, as a fraction of the segment
+    arm[:] = 0.5
     drag_rate = 0.0
     wdz = prm[P_WDZ]
     cdn = prm[P_CDN]
     cft = prm[P_CFT]
+    nq = int(prm[P_NQ])
+    wcm = prm[P_WCM] > 0.5
     for j in range(n):
-        _t, _p, rho = _atmos(cz[j])
-        wnd = _wind(wrow, wdz, cz[j]) * gustf
-        rx = wnd - cvx[j]
-        rz = -cvz[j]
-        ut = rx * cs[j] + rz * sn[j]
-        rnx = rx - ut * cs[j]
-        rnz = rz - ut * sn[j]
-        un = math.sqrt(rnx * rnx + rnz * rnz)
-        qf = 0.5 * rho * diam[j] * link
-        fx[j] = qf * cdn * un * rnx + qf * cft * math.pi * abs(ut) * ut * cs[j]
-        fz[j] = qf * cdn * un * rnz + qf * cft * math.pi * abs(ut) * ut * sn[j]
-        rate_j = rho * cdn * diam[j] * (un + abs(ut)) / (rho_c * amid[j])
-        if rate_j > drag_rate:
-            drag_rate = rate_j
+        c = cs[j]
+        s = sn[j]
+        dpx = lam[j] * c
+        dpz = lam[j] * s
+        dvx = -lam[j] * psid[j] * s + lamd[j] * c
+        dvz = lam[j] * psid[j] * c + lamd[j] * s
+        hz = cz[j] - 0.5 * dpz  # the lower hinge and its velocity
+        hvx = cvx[j] - 0.5 * dvx
+        hvz = cvz[j] - 0.5 * dvz
+        s_lo = length * (n - j) / n
+        m_above = 0.0
+        for q in range(nq):
+            uq = prm[N_PARAMS + q]
+            wq = prm[N_PARAMS + nq + q]
+            zq = hz + uq * dpz
+            a_q, c_q = _cable(nodes, area, cum, rho_c, s_lo - uq * link)
+            d_q = math.sqrt(4.0 * a_q / math.pi)
+            _t, _p, rho = _atmos(zq)
+            wnd = _wind(wrow, wdz, zq) * gustf
+            rx = wnd - (hvx + uq * dvx)
+            rz = -(hvz + uq * dvz)
+            ut = rx * c + rz * s
+            rnx = rx - ut * c
+            rnz = rz - ut * s
+            un = math.sqrt(rnx * rnx + rnz * rnz)
+            qf = 0.5 * rho * d_q * link * wq
+            fqx = qf * cdn * un * rnx + qf * cft * math.pi * abs(ut) * ut * c
+            fqz = qf * cdn * un * rnz + qf * cft * math.pi * abs(ut) * ut * s
+            fx[j] += fqx
+            fz[j] += fqz
+            gx[j] += uq * fqx
+            gz[j] += uq * fqz
+            m_above += wq * (c_q - ctop[j])
+            rate_j = rho * cdn * d_q * (un + abs(ut)) / (rho_c * a_q)
+            if rate_j > drag_rate:
+                drag_rate = rate_j
+        if wcm:  # the centre of mass: u_cm = int_0^1 (mass of the link above u) du / m
+            arm[j] = m_above / m[j]
     for j in range(k):
         fz[j] -= m[j] * g
+        gz[j] -= arm[j] * m[j] * g
 
     # Balloon.
     tq, pq, rhoq = _atmos(qz)
@@ -334,10 +371,12 @@ def evaluate_one(
     sfz = eqz
     inertia = wk[16, :k]
     for j in range(k - 1, -1, -1):
-        efx = fx[j] - m[j] * cax[j] - md[j] * cvx[j]
-        efz = fz[j] - m[j] * caz[j] - md[j] * cvz[j]
-        rx = 0.5 * efx + sfx
-        rz = 0.5 * efz + sfz
+        ix = m[j] * cax[j] + md[j] * cvx[j]  # inertial terms, at the segment's centre
+        iz = m[j] * caz[j] + md[j] * cvz[j]
+        efx = fx[j] - ix
+        efz = fz[j] - iz
+        rx = gx[j] - 0.5 * ix + sfx
+        rz = gz[j] - 0.5 * iz + sfz
         rhs[j] = lam[j] * (-sn[j] * rx + cs[j] * rz)
         sfx += efx
         sfz += efz
@@ -416,7 +455,7 @@ def evaluate_one(
         pe = (ms + he) * qz
         for j in range(k):
             ke += m[j] * (cvx[j] * cvx[j] + cvz[j] * cvz[j]) + inertia[j] * psid[j] * psid[j]
-            pe += m[j] * cz[j]
+            pe += m[j] * (cz[j] + (arm[j] - 0.5) * lam[j] * sn[j])  # where the weight acts
         out[base + 2 * (n + 1)] = 0.5 * ke
         out[base + 2 * (n + 1) + 1] = g * pe
         for i in range(n + 1):
@@ -872,7 +911,8 @@ def diagnose_batch(prm, nodes, area, cum, wtables, widx, gustf, ys, accel, peak,
 
 def pack_params(p, cfg) -> np.ndarray:
     """The kernel's parameter vector from ChainParams ``p`` and a SystemConfig ``cfg``."""
-    out = np.zeros(N_PARAMS)
+    nq = len(p.load_u)
+    out = np.zeros(N_PARAMS + 2 * nq)
     out[P_N] = p.n_links
     out[P_PITCH] = 1.0 if p.pitch else 0.0
     out[P_G] = p.gravity
@@ -901,4 +941,8 @@ def pack_params(p, cfg) -> np.ndarray:
     out[P_VMAX] = cfg.balloon.max_vent_rate_kg_s
     out[P_HWINCH] = cfg.max_substep_winch_s
     out[P_RFLOOR] = cfg.wave_tension_floor
+    out[P_NQ] = nq
+    out[P_WCM] = 1.0 if p.weight_at_cm else 0.0
+    out[N_PARAMS : N_PARAMS + nq] = p.load_u
+    out[N_PARAMS + nq :] = p.load_w
     return out

@@ -14,8 +14,15 @@ alpha in {0, 1/2, 1}, so its velocity is linear in the angle rates (paper Eqs. 3
 
     v = J(psi) psi_dot + b(psi) L_dot.
 
-External forces on a link act at its centre (the paper's Fig. 3); the distributed drag's moment
-about the centre is neglected, as in the paper.
+External loads on a link (``ChainParams.load_u``/``load_w``, from ``SystemConfig.load_rule``):
+either all at the link's centre (the paper's Fig. 3; the distributed drag's moment about the
+centre neglected), or integrated along the straight link by Gauss-Legendre quadrature. A point
+at fraction u of link j from its lower hinge moves with that hinge plus u times the link's own
+motion, so a force F there contributes lambda_i u'_i . F to the generalized force of every
+link i < j below it and u lambda_j u'_j . F to link j's own (1/2 at the centre). The link's
+weight acts at its centre of mass with the quadrature rule (its midpoint with the centre rule);
+the kinetic energy keeps each link's mass at its midpoint with inertia m l^2 / 12 (the paper's
+Eq. 5), which is exact for an untapered link and leaves statics untouched.
 
 Equations of motion
 -------------------
@@ -40,13 +47,15 @@ Forces
 ------
 * Gravity on every link and on the balloon's structure, payload and helium.
 * Cable drag on each link by the cross-flow principle (see :mod:`tether_gym.physics.tether`),
-  with the diameter at the link's middle and the air and wind at the link's centre.
+  at each load point with the local diameter, air density, wind and cable velocity (the
+  velocity varies linearly along the link).
 * Balloon: buoyancy, drag and added mass per :mod:`tether_gym.physics.balloon`.
 
 Tension (paper Eq. 16)
 ----------------------
 The force on the hinge at the bottom of segment k is the sum, over everything above it, of
-m a + m_dot v - F (Newton's law for that subsystem); the tension is its magnitude. At the top
+m a + m_dot v - F (Newton's law for that subsystem; F a link's total load, the sum of its
+quadrature forces); the tension is its magnitude. At the top
 of the cable the same sum covers only the balloon (and harness): the balloon's force balance.
 
 Everything here is pure numpy over a leading batch dimension and has no Gymnasium import; each
@@ -94,6 +103,11 @@ class ChainParams:
     # wind: tables on a uniform altitude grid, one row per registered profile
     wind_dz: float
     wind_tables: np.ndarray  # (P, G) m/s
+    # loads along a link: quadrature points at fractions u of the link from its lower hinge,
+    # weights summing to 1 (the paper's centre rule: u = 1/2 alone), and where the weight acts
+    load_u: tuple[float, ...] = (0.5,)
+    load_w: tuple[float, ...] = (1.0,)
+    weight_at_cm: bool = False  # at the link's centre of mass (else its midpoint)
 
     @property
     def n_segments(self) -> int:
@@ -206,9 +220,6 @@ def evaluate(
     m_link = cum_h[:, :-1] - cum_h[:, 1:]  # (B, N)
     mprime_h = p.cable_density * area_h
     m_link_dot = length_rate[:, None] * (mprime_h[:, :-1] * frac[:-1] - mprime_h[:, 1:] * frac[1:])
-    s_mid = 0.5 * (s_hinge[:, :-1] + s_hinge[:, 1:])
-    area_mid, _ = _interp_cable(p, s_mid)
-    diam = np.sqrt(4.0 * area_mid / np.pi)
 
     # Segment masses at centres (links; harness rod) and rates.
     m_seg = np.zeros((bsz, k_seg))
@@ -241,30 +252,55 @@ def evaluate(
     vel_q = vel_end[:, -1]
     acc_q_bias = acc_end[:, -1]
 
-    # Air at link centres and at the balloon.
-    z_all = np.concatenate((pos_c[:, :n, 1], pos_q[:, 1:2]), axis=1)  # (B, N+1)
-    temp, pres, rho = temperature_pressure_density(z_all)
-    wind = wind_at(p, wind_index, z_all) * gust_factor[:, None]
-
-    # Cable drag on links (cross-flow principle).
-    rel = np.stack((wind[:, :n] - vel_c[:, :n, 0], -vel_c[:, :n, 1]), axis=-1)
-    ut = np.einsum("bki,bki->bk", rel, u[:, :n])
-    rel_n = rel - ut[..., None] * u[:, :n]
-    un_mag = np.sqrt(np.einsum("bki,bki->bk", rel_n, rel_n))
-    qfac = 0.5 * rho[:, :n] * diam * link[:, None]
-    f_c = np.zeros((bsz, k_seg, 2))
-    f_c[:, :n] = (qfac * p.cd_normal * un_mag)[..., None] * rel_n + (
+    # Cable drag on the links (cross-flow principle), integrated along each link: at the
+    # quadrature points u_q (fractions of the link from its lower hinge, weights w_q) with the
+    # local air, wind, diameter and velocity (which is linear along the link). f_c is each
+    # segment's total force, mom_c its first moment sum_q u_q F_q: a force at fraction u moves
+    # with the lower hinge plus u times the link's own motion, so it enters the generalized
+    # force of its own link weighted by u, and those of the links below in full.
+    nq = len(p.load_u)
+    uq = np.asarray(p.load_u, dtype=float)
+    wq = np.asarray(p.load_w, dtype=float)
+    lo_pos = pos_end[:, :n] - dpos[:, :n]  # lower hinges (B, N, 2)
+    lo_vel = vel_end[:, :n] - dvel[:, :n]
+    pts = lo_pos[:, :, None, :] + uq[:, None] * dpos[:, :n, None, :]  # (B, N, Q, 2)
+    vel_pts = lo_vel[:, :, None, :] + uq[:, None] * dvel[:, :n, None, :]
+    s_pts = s_hinge[:, :-1, None] - uq * link[:, None, None]  # (B, N, Q)
+    area_pts, cum_pts = _interp_cable(p, s_pts)
+    diam = np.sqrt(4.0 * area_pts / np.pi)
+    _t, _p, rho = temperature_pressure_density(pts[..., 1])
+    wind = wind_at(p, wind_index, pts[..., 1].reshape(bsz, n * nq)).reshape(bsz, n, nq)
+    wind = wind * gust_factor[:, None, None]
+    u_l = u[:, :n, None, :]
+    rel = np.stack((wind - vel_pts[..., 0], -vel_pts[..., 1]), axis=-1)
+    ut = np.einsum("bkqi,bkqi->bkq", rel, u_l)
+    rel_n = rel - ut[..., None] * u_l
+    un_mag = np.sqrt(np.einsum("bkqi,bkqi->bkq", rel_n, rel_n))
+    qfac = 0.5 * rho * diam * link[:, None, None] * wq
+    f_pts = (qfac * p.cd_normal * un_mag)[..., None] * rel_n + (
         qfac * (p.cf_tangential * np.pi) * np.abs(ut) * ut
-    )[..., None] * u[:, :n]
+    )[..., None] * u_l
+    f_c = np.zeros((bsz, k_seg, 2))
+    mom_c = np.zeros((bsz, k_seg, 2))
+    f_c[:, :n] = f_pts.sum(axis=2)
+    mom_c[:, :n] = np.einsum("q,bkqi->bki", uq, f_pts)
+    # Weight: the link's mass (the integral of the cable's mass per length) at its midpoint,
+    # or at its centre of mass u_cm = int_0^1 (mass of the link above u) du / m.
+    arm = np.full((bsz, k_seg), 0.5)
+    if p.weight_at_cm:
+        above_u = np.einsum("q,bkq->bk", wq, cum_pts - cum_h[:, 1:, None])
+        arm[:, :n] = above_u / m_link
     f_c[:, :, 1] -= m_seg * g
+    mom_c[:, :, 1] -= arm * m_seg * g
 
     # Balloon.
-    t_q, p_q, rho_q = temp[:, n], pres[:, n], rho[:, n]
+    t_q, p_q, rho_q = temperature_pressure_density(pos_q[:, 1])
+    wind_q = wind_at(p, wind_index, pos_q[:, 1:2])[:, 0] * gust_factor
     cap = helium_capacity_kg(p.design_volume, p_q, t_q)
     he = np.minimum(helium, cap)
     vol = he * R_HELIUM * t_q / p_q
     radius = np.cbrt(3.0 * vol / (4.0 * np.pi))
-    rel_q = np.stack((wind[:, n] - vel_q[:, 0], -vel_q[:, 1]), axis=-1)
+    rel_q = np.stack((wind_q - vel_q[:, 0], -vel_q[:, 1]), axis=-1)
     speed_q = np.sqrt(np.einsum("bi,bi->b", rel_q, rel_q))
     if p.smooth_sphere_drag:
         _t, _p, _r = t_q, p_q, rho_q
@@ -279,11 +315,14 @@ def evaluate(
     f_q[:, 1] += buoy - (p.structural_mass + he) * g
     m_q = p.structural_mass + he + p.added_mass_coefficient * rho_q * vol
 
-    # Generalized forces G_j = lambda_j u'_j . (f_cj / 2 + sum_{i>j} f_ci + f_q) - I_dot psi_dot.
-    eff_c = f_c - m_seg[..., None] * acc_c - m_seg_dot[..., None] * vel_c
+    # Generalized forces G_j = lambda_j u'_j . (mom_cj - inert_j / 2 + sum_{i>j} eff_ci + eff_q)
+    # - I_dot psi_dot, with the inertial terms inert = m a + m_dot v at the segment's centre
+    # and eff = f - inert (mom_cj = f_cj / 2 with the centre rule).
+    inert_c = m_seg[..., None] * acc_c + m_seg_dot[..., None] * vel_c
+    eff_c = f_c - inert_c
     eff_q = f_q - m_q[:, None] * acc_q_bias
     suffix = np.cumsum(eff_c[:, ::-1], axis=1)[:, ::-1] - eff_c  # sum over i > j
-    r = 0.5 * eff_c + suffix + eff_q[:, None, :]
+    r = mom_c - 0.5 * inert_c + suffix + eff_q[:, None, :]
     rhs = lam * np.einsum("bki,bki->bk", up, r)
     inertia = m_seg * lam**2 / 12.0
     inertia_dot = (m_seg_dot * lam**2 + 2.0 * m_seg * lam * lam_d) / 12.0
@@ -304,10 +343,10 @@ def evaluate(
     psi_ddot = np.linalg.solve(mass, rhs[..., None])[..., 0]
 
     # Linearised drag damping rates (for the integrator's step choice).
-    mu_link = p.cable_density * area_mid
-    rate_cable = rho[:, :n] * p.cd_normal * diam * (un_mag + np.abs(ut)) / mu_link
+    mu_pts = p.cable_density * area_pts
+    rate_cable = rho * p.cd_normal * diam * (un_mag + np.abs(ut)) / mu_pts
     rate_balloon = 2.0 * dq / m_q
-    drag_rate = np.maximum(rate_cable.max(axis=1), rate_balloon)
+    drag_rate = np.maximum(rate_cable.max(axis=(1, 2)), rate_balloon)
 
     hinge = np.concatenate((np.zeros((bsz, 1, 2)), pos_end[:, :n]), axis=1)
     ev = ChainEval(
@@ -319,7 +358,7 @@ def evaluate(
         helium_held=he,
         volume=vol,
         rho_balloon=rho_q,
-        wind_balloon=wind[:, n],
+        wind_balloon=wind_q,
         balloon_mass=m_q,
         buoyancy=buoy,
         q_balloon=0.5 * rho_q * speed_q**2,
@@ -345,7 +384,8 @@ def evaluate(
             + m_q * np.einsum("bi,bi->b", vel_q, vel_q)
         )
         ev.kinetic_energy = ke
+        z_weight = pos_c[..., 1] + (arm - 0.5) * dpos[..., 1]  # where the weight acts
         ev.potential_energy_grav = g * (
-            np.einsum("bk,bk->b", m_seg, pos_c[..., 1]) + (p.structural_mass + he) * pos_q[:, 1]
+            np.einsum("bk,bk->b", m_seg, z_weight) + (p.structural_mass + he) * pos_q[:, 1]
         )
     return ev

@@ -56,6 +56,11 @@ from tether_gym.units import FT
 PAPER_FLOAT_ALTITUDE_M = 100_000 * FT
 """The paper's float altitude: 100,000 ft (30,480 m)."""
 
+LOAD_POINT_SPACING_M = 1500.0
+"""Cable length per Gauss point of the default load quadrature, m: the equilibria of the
+paper's system stop changing (to within 0.2 % in the winch tension) at about this spacing,
+the scale of the wind profile's structure (see scripts/convergence_table.py)."""
+
 _WIND_GRID_DZ = 25.0
 _WIND_GRID_TOP = 60_000.0
 
@@ -99,6 +104,16 @@ class SystemConfig:
         gusts: optional gust model on top of the mean wind (None: steady wind).
         n_links: number of rigid links N >= 1.
         pitch_dof: include the balloon's pitch degree of freedom (the paper holds it fixed).
+        load_rule: how the cable's distributed loads enter each link. ``"gauss"``: the wind,
+            drag and weight integrated along the link by Gauss-Legendre quadrature (drag
+            with the local air, wind, diameter and velocity at each point; the weight at the
+            link's centre of mass). ``"centre"``: the paper's rule, every load at the link's
+            midpoint with the air, wind and diameter there.
+        load_points: Gauss-Legendre points per link for ``"gauss"`` (ignored for
+            ``"centre"``). None: one per ``LOAD_POINT_SPACING_M`` (1.5 km) of the longest
+            link (drum capacity / N), at least 2 and at most 16, fixed for the configuration
+            so the rule does not switch during a launch (N = 3 on the paper's 32.7 km drum:
+            8; N = 5: 5; N = 10: 3; N = 20: 2).
         float_altitude_m: the design float altitude (balloon centre), m.
         gravity: gravitational acceleration, m/s^2 (constant; flat earth).
         max_substep_s: longest RK4 sub-step, s.
@@ -116,6 +131,8 @@ class SystemConfig:
     gusts: GustModel | None = None
     n_links: int = 3
     pitch_dof: bool = False
+    load_rule: str = "centre"
+    load_points: int | None = None
     float_altitude_m: float = PAPER_FLOAT_ALTITUDE_M
     gravity: float = G0
     max_substep_s: float = 2.5
@@ -126,6 +143,10 @@ class SystemConfig:
 
     def __post_init__(self) -> None:
         check_int_range("n_links", self.n_links, 1, 200)
+        if self.load_rule not in ("gauss", "centre"):
+            raise ValueError(f"load_rule must be 'gauss' or 'centre', got {self.load_rule!r}")
+        if self.load_points is not None:
+            check_int_range("load_points", self.load_points, 1, 64)
         check_range("float_altitude_m", self.float_altitude_m, 0.0, 50_000.0, low_open=True)
         check_range("gravity", self.gravity, 0.0, 100.0, low_open=True, unit="m/s^2")
         check_range("max_substep_s", self.max_substep_s, 0.0, 100.0, low_open=True, unit="s")
@@ -139,6 +160,19 @@ class SystemConfig:
             self.winch.drum_capacity_m <= self.winch.min_length_m
         ):
             raise ValueError("winch.drum_capacity_m must exceed winch.min_length_m")
+
+    @property
+    def load_quadrature(self) -> tuple[tuple[float, ...], tuple[float, ...], bool]:
+        """The loads' quadrature on a link: fractions u of the link from its lower hinge,
+        weights (summing to 1), and whether the weight acts at the centre of mass."""
+        if self.load_rule == "centre":
+            return (0.5,), (1.0,), False
+        points = self.load_points
+        if points is None:
+            longest = self.drum_capacity_m / self.n_links
+            points = min(max(math.ceil(longest / LOAD_POINT_SPACING_M - 1e-9), 2), 16)
+        x, w = np.polynomial.legendre.leggauss(points)
+        return tuple(0.5 * (1.0 + x)), tuple(0.5 * w), True
 
     @property
     def drum_capacity_m(self) -> float:
@@ -404,6 +438,7 @@ class Simulator:
         self._grid = np.arange(0.0, _WIND_GRID_TOP + 0.5 * _WIND_GRID_DZ, _WIND_GRID_DZ)
         nodes, area, cum = cfg.tether._table
         b = cfg.balloon
+        load_u, load_w, weight_at_cm = cfg.load_quadrature
         self.params = chain.ChainParams(
             n_links=cfg.n_links,
             pitch=cfg.pitch_dof,
@@ -424,6 +459,9 @@ class Simulator:
             added_mass_coefficient=b.added_mass_coefficient,
             wind_dz=_WIND_GRID_DZ,
             wind_tables=np.zeros((0, self._grid.size)),
+            load_u=load_u,
+            load_w=load_w,
+            weight_at_cm=weight_at_cm,
         )
         self._packed = _compiled.pack_params(self.params, cfg)
         self._ones = np.ones(batch_size)
