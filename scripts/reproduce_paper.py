@@ -10,7 +10,9 @@ numbers for each of the seven findings listed in DESIGN.md, and every parameter 
     python scripts/reproduce_paper.py --out out/quick --quick    # reduced set (about 6 s)
     python scripts/reproduce_paper.py --out out/paper --docs docs  # also the README figures
 
-Nothing is tuned: the system is ``SystemConfig.paper(...)`` as documented. Where a finding is not
+Nothing is tuned: the system is ``SystemConfig.paper(...)`` as documented, with the paper's own
+load rule (every load at the link centres, ``load_rule="centre"``; the library's default
+integrates the loads along each link, see ``PAPER_LOAD_RULE``). Where a finding is not
 reproduced with the chosen cases, an extra case with a stated change (a different winching rate)
 is run, labelled "extra" in the figures and the report.
 """
@@ -38,6 +40,11 @@ from tether_gym.units import FT, LBF, PSF
 LAUNCH_START_M = 200.0  # cable deployed at the start of a launch (static equilibrium), m
 LAUNCH_HOLD_S = 3000.0  # time held at the full length after a launch (the balloon settles), s
 RETRIEVAL_END_M = 250.0  # a retrieval stops at this deployed length, m
+# The paper's model puts every load at the link centres. SystemConfig's default ("gauss")
+# integrates them along each link and converges faster with N; with it (or with N >= 5 under
+# either rule) the valved 1 m/s retrieval in the 90 % wind of finding 7 breaks the cable (peak
+# T/S 1.16 at N = 3, 1.27 at N = 10), so that finding holds only for the paper's N = 3 model.
+PAPER_LOAD_RULE = "centre"
 VENT_FRACTION = 0.20  # helium valved off during a retrieval (the paper's 20 percent)
 SLOW, INTERMEDIATE, FAST = 2.5, 5.0, 10.0  # launch winching rates, m/s
 EXTRA_FAST = 15.0  # extra case: the winch's largest pay-out rate, m/s
@@ -115,14 +122,16 @@ class Trace:
 
 def paper_config(n_links: int = 3) -> SystemConfig:
     """The documented defaults: ``SystemConfig.paper`` with the 75-percentile wind at index 0."""
-    return SystemConfig.paper(wind_percentile=75.0, n_links=n_links)
+    return SystemConfig.paper(wind_percentile=75.0, n_links=n_links, load_rule=PAPER_LOAD_RULE)
 
 
 def check_batching_equivalence(cfg: SystemConfig) -> None:
     """The batched runs share one configuration with per-system winds and helium; make sure
     that is the same as ``SystemConfig.paper(wind_percentile=p, helium_ratio=h)``."""
     for p, h in ((90.0, 1.0), (95.0, 1.0), (75.0, EXCESS_HELIUM)):
-        other = SystemConfig.paper(wind_percentile=p, n_links=cfg.n_links, helium_ratio=h)
+        other = SystemConfig.paper(
+            wind_percentile=p, n_links=cfg.n_links, helium_ratio=h, load_rule=cfg.load_rule
+        )
         same = dataclasses.replace(
             other,
             wind=cfg.wind,
@@ -1399,8 +1408,8 @@ def findings(traces: dict[str, Trace], m: dict[str, dict], qs: dict, quick: bool
 def system_parameters(cfg: SystemConfig) -> dict:
     b, t, w = cfg.balloon, cfg.tether, cfg.winch
     return {
-        "constructor": "SystemConfig.paper(wind_percentile=p, n_links=N, helium_ratio=h) "
-        "(documented defaults, nothing changed)",
+        "constructor": "SystemConfig.paper(wind_percentile=p, n_links=N, helium_ratio=h, "
+        f"load_rule={cfg.load_rule!r}) (documented defaults, the paper's load rule)",
         "balloon": {
             "design_volume_m3": _r(b.design_volume_m3, 0),
             "design_volume_ft3": _r(b.design_volume_m3 / FT**3, -3),

@@ -130,8 +130,9 @@ def simulate(
     """A batch of launches (from equilibrium at 200 m, paying out) or retrievals (from
     equilibrium at full length, reeling in, valving ``vent_fraction`` of the helium at 1 kg/s).
     Stops at ``t_end``, when every balloon has reached ``z_stop_ft``, or when every retrieval
-    is down to ``end_length_m``."""
-    cfg = SystemConfig.paper(75.0)
+    is down to ``end_length_m``. The paper's model: loads at the link centres (finding 7 holds
+    only for it, see scripts/reproduce_paper.py PAPER_LOAD_RULE)."""
+    cfg = SystemConfig.paper(75.0, load_rule="centre")
     size = len(winds)
     sim = Simulator(cfg, batch_size=size)
     idx = np.array([sim.register_wind(WindProfile.summer_i(p)) for p in winds])
@@ -214,7 +215,7 @@ def test_90_percentile_launch_breaks_at_the_winch_75_does_not():
 
 
 def test_95_percentile_wind_holds_the_balloon_lower_at_full_length():
-    cfg = SystemConfig.paper(75.0)
+    cfg = SystemConfig.paper(75.0, load_rule="centre")
     sim = Simulator(cfg)
     idx = np.array([sim.register_wind(WindProfile.summer_i(p)) for p in (75.0, 95.0)])
     state = sim.equilibrium(np.full(2, cfg.drum_capacity_m), wind_index=idx)

@@ -452,6 +452,52 @@ def test_chain_converges_to_continuous_cable(case: str) -> None:
         )
 
 
+# The paper's system (designed tether, C_f = 0.01) with its default load rule (Gauss
+# quadrature along each link) against the continuous cable at p75, p90 and p95, full cable
+# and 20 km deployed. Measured (scripts/convergence_table.py), worst over these cases: N = 3
+# within 1.9 % in altitude, 3.0 % in winch tension, 1.4 % in top tension and 1.5 deg in winch
+# angle; N = 5 within 0.6 %, 1.3 %, 0.5 %, 0.5 deg. The centre rule fails these limits (N = 3:
+# up to 5.8 %, 12 %, 3.1 %, 10.6 deg; N = 5: 1.6 %, 5.2 %, 1.6 %, 3.4 deg). N = 3 cannot reach
+# 2 % in the winch tension at p75 with any load rule: with the loads integrated exactly the
+# straight links' geometry is what remains.
+_PAPER_LIMITS = {  # N: (altitude %, winch tension %, top tension %, winch angle deg)
+    3: (2.5, 3.5, 2.0, 2.0),
+    5: (1.0, 2.0, 1.0, 1.0),
+}
+
+
+@pytest.mark.parametrize("full_length", [True, False], ids=["full_cable", "L20km"])
+@pytest.mark.parametrize("percentile", [75, 90, 95])
+def test_paper_chain_matches_continuous_cable(percentile: int, full_length: bool) -> None:
+    base = SystemConfig.paper(wind_percentile=percentile)
+    assert base.load_rule == "gauss"
+    length = base.tether.length_m if full_length else 20_000.0
+    rows, cont = [], None
+    for n, limits in _PAPER_LIMITS.items():
+        cfg = dataclasses.replace(base, n_links=n)
+        _state, d = _solve(cfg, length)
+        z = float(d.balloon_position[0, 1])
+        if cont is None:
+            cont = _continuous_equilibrium(cfg, length, z - cfg.balloon.harness_length_m)
+        prof = cont.profile
+        fx, fz = d.hinge_forces[0, 0]  # the cable's pull on the winch is -(fx, fz)
+        errs = (
+            100.0 * (z / cont.balloon[1] - 1.0),
+            100.0 * (float(d.tensions[0, 0]) / prof.tension[-1] - 1.0),
+            100.0 * (float(d.tensions[0, -1]) / prof.tension[0] - 1.0),
+            math.degrees(math.atan2(-fz, -fx) - prof.phi[-1]),
+        )
+        rows.append((n, errs, limits))
+    table = "\n".join(
+        f"N = {n}: altitude {e[0]:+.3f} %, T winch {e[1]:+.3f} %, T top {e[2]:+.3f} %, "
+        f"winch angle {e[3]:+.3f} deg (limits {lim})"
+        for n, e, lim in rows
+    )
+    print(f"\np{percentile}, L = {length:.0f} m:\n{table}")
+    for _n, errs, limits in rows:
+        assert all(abs(e) < lim for e, lim in zip(errs, limits, strict=True)), table
+
+
 # ---------------------------------------------------------------------------------------------
 # 3. The designed tether at its design condition
 # ---------------------------------------------------------------------------------------------

@@ -104,11 +104,17 @@ class SystemConfig:
         gusts: optional gust model on top of the mean wind (None: steady wind).
         n_links: number of rigid links N >= 1.
         pitch_dof: include the balloon's pitch degree of freedom (the paper holds it fixed).
-        load_rule: how the cable's distributed loads enter each link. ``"gauss"``: the wind,
-            drag and weight integrated along the link by Gauss-Legendre quadrature (drag
-            with the local air, wind, diameter and velocity at each point; the weight at the
-            link's centre of mass). ``"centre"``: the paper's rule, every load at the link's
-            midpoint with the air, wind and diameter there.
+        load_rule: how the cable's distributed loads enter each link. ``"gauss"`` (the
+            default): the wind, drag and weight integrated along the link by Gauss-Legendre
+            quadrature (drag with the local air, wind, diameter and velocity at each point;
+            the weight at the link's centre of mass, some 3 % of the link above its midpoint
+            on the designed taper at N = 3, which moves the winch tension by 0.3-0.8 %).
+            ``"centre"``: the paper's rule, every load at the link's midpoint with the air,
+            wind and diameter there. Against the continuous cable (p75-p95 wind, full cable
+            and 20 km, scripts/convergence_table.py) the quadrature brings the worst error
+            at N = 3 from 5.8 % to 1.9 % in balloon altitude, 12 % to 3.0 % in winch tension
+            and 3.1 % to 1.4 % in top tension; N = 5 is within 1.3 % in all three. It costs
+            about twice the time per RK4 sub-step.
         load_points: Gauss-Legendre points per link for ``"gauss"`` (ignored for
             ``"centre"``). None: one per ``LOAD_POINT_SPACING_M`` (1.5 km) of the longest
             link (drum capacity / N), at least 2 and at most 16, fixed for the configuration
@@ -131,7 +137,7 @@ class SystemConfig:
     gusts: GustModel | None = None
     n_links: int = 3
     pitch_dof: bool = False
-    load_rule: str = "centre"
+    load_rule: str = "gauss"
     load_points: int | None = None
     float_altitude_m: float = PAPER_FLOAT_ALTITUDE_M
     gravity: float = G0
