@@ -81,7 +81,7 @@ def _external_forces(cfg: SystemConfig, length: float, diag) -> tuple[np.ndarray
     n = cfg.n_links
     tether = cfg.tether
     hinges = diag.hinge_positions[0]  # (N+1, 2), winch first
-    u_q, w_q, weight_at_cm = cfg.load_quadrature
+    u_q, w_q, weight_at_cm = cfg.load_quadrature(length / n)
     assert sum(w_q) == pytest.approx(1.0, rel=1e-12)
     forces, points = [], []
     for i in range(n):  # link i+1 from the winch spans s in [L(N-i-1)/N, L(N-i)/N]

@@ -14,6 +14,7 @@ import os
 
 import numpy as np
 
+from tether_gym.physics import chain
 from tether_gym.physics.atmosphere import (
     _GMR,
     _LAYER_BASE_H,
@@ -77,9 +78,36 @@ P_N, P_PITCH, P_G, P_RHOC, P_SIGMA, P_CDN, P_CFT = 0, 1, 2, 3, 4, 5, 6
 P_VD, P_MS, P_LH, P_MH, P_CD, P_SMOOTH, P_CA, P_WDZ = 7, 8, 9, 10, 11, 12, 13, 14
 P_COURANT, P_CMAX, P_DRAGF, P_HMAX = 15, 16, 17, 18
 P_AMAX, P_LMIN, P_LMAX, P_RIN, P_ROUT, P_VMAX, P_HWINCH, P_RFLOOR = 19, 20, 21, 22, 23, 24, 25, 26
-P_NQ, P_WCM = 27, 28
-N_PARAMS = 29
-"""Fixed entries; the load quadrature's Q fractions u_q and then its Q weights w_q follow."""
+P_NQ, P_WCM, P_QSPACING, P_QMAX, P_QBLEND, P_QTAB = 27, 28, 29, 30, 31, 32
+N_PARAMS = 33
+"""Fixed entries; then the Gauss-Legendre tables for q = 1 .. prm[P_QTAB] points (see
+:func:`gauss_offset`): q fractions u, then q weights summing to 1."""
+
+
+@njit(cache=True, inline="always")
+def gauss_offset(q):
+    """Where the q-point Gauss-Legendre table starts in the parameter vector."""
+    return N_PARAMS + q * (q - 1)
+
+
+@njit(cache=True, inline="always")
+def load_rules(prm, link):
+    """chain.load_rules: up to two Gauss rules (q_a, factor_a, q_b, factor_b; q_b = 0 when
+    there is one) for a link of length ``link``."""
+    fixed = int(prm[P_NQ])
+    if fixed > 0:
+        return fixed, 1.0, 0, 0.0
+    x = link / prm[P_QSPACING]
+    qmax = int(prm[P_QMAX])
+    k = math.ceil(x - 1e-12)
+    hi = min(max(k, 2), qmax)
+    lo = min(max(k - 1, 2), qmax)
+    alpha = (x - (k - 1)) / prm[P_QBLEND]
+    if lo == hi or alpha >= 1.0:
+        return hi, 1.0, 0, 0.0
+    if alpha <= 0.0:
+        return lo, 1.0, 0, 0.0
+    return lo, 1.0 - alpha, hi, alpha
 
 
 @njit(cache=True, inline="always")
@@ -292,8 +320,8 @@ def evaluate_one(
     wdz = prm[P_WDZ]
     cdn = prm[P_CDN]
     cft = prm[P_CFT]
-    nq = int(prm[P_NQ])
     wcm = prm[P_WCM] > 0.5
+    q_a, f_a, q_b, f_b = load_rules(prm, link)
     for j in range(n):
         c = cs[j]
         s = sn[j]
@@ -306,9 +334,15 @@ def evaluate_one(
         hvz = cvz[j] - 0.5 * dvz
         s_lo = length * (n - j) / n
         m_above = 0.0
-        for q in range(nq):
-            uq = prm[N_PARAMS + q]
-            wq = prm[N_PARAMS + nq + q]
+        for t in range(q_a + q_b):
+            if t < q_a:
+                off = gauss_offset(q_a)
+                uq = prm[off + t]
+                wq = f_a * prm[off + q_a + t]
+            else:
+                off = gauss_offset(q_b)
+                uq = prm[off + t - q_a]
+                wq = f_b * prm[off + q_b + t - q_a]
             zq = hz + uq * dpz
             a_q, c_q = _cable(nodes, area, cum, rho_c, s_lo - uq * link)
             d_q = math.sqrt(4.0 * a_q / math.pi)
@@ -911,8 +945,8 @@ def diagnose_batch(prm, nodes, area, cum, wtables, widx, gustf, ys, accel, peak,
 
 def pack_params(p, cfg) -> np.ndarray:
     """The kernel's parameter vector from ChainParams ``p`` and a SystemConfig ``cfg``."""
-    nq = len(p.load_u)
-    out = np.zeros(N_PARAMS + 2 * nq)
+    qtab = max(p.load_points, p.load_max_points)
+    out = np.zeros(gauss_offset(qtab + 1))
     out[P_N] = p.n_links
     out[P_PITCH] = 1.0 if p.pitch else 0.0
     out[P_G] = p.gravity
@@ -941,8 +975,15 @@ def pack_params(p, cfg) -> np.ndarray:
     out[P_VMAX] = cfg.balloon.max_vent_rate_kg_s
     out[P_HWINCH] = cfg.max_substep_winch_s
     out[P_RFLOOR] = cfg.wave_tension_floor
-    out[P_NQ] = nq
+    out[P_NQ] = p.load_points
     out[P_WCM] = 1.0 if p.weight_at_cm else 0.0
-    out[N_PARAMS : N_PARAMS + nq] = p.load_u
-    out[N_PARAMS + nq :] = p.load_w
+    out[P_QSPACING] = p.load_spacing
+    out[P_QMAX] = p.load_max_points
+    out[P_QBLEND] = chain.LOAD_BLEND
+    out[P_QTAB] = qtab
+    for q in range(1, qtab + 1):
+        u, w = chain.gauss_legendre(q)
+        off = gauss_offset(q)
+        out[off : off + q] = u
+        out[off + q : off + 2 * q] = w
     return out

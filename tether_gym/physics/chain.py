@@ -64,6 +64,8 @@ system's arithmetic is element-wise, so its result does not depend on the rest o
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,16 +105,60 @@ class ChainParams:
     # wind: tables on a uniform altitude grid, one row per registered profile
     wind_dz: float
     wind_tables: np.ndarray  # (P, G) m/s
-    # loads along a link: quadrature points at fractions u of the link from its lower hinge,
-    # weights summing to 1 (the paper's centre rule: u = 1/2 alone), and where the weight acts
-    load_u: tuple[float, ...] = (0.5,)
-    load_w: tuple[float, ...] = (1.0,)
+    # loads along a link (see load_quadrature): a fixed number of Gauss-Legendre points per
+    # link (1: the paper's centre rule), or 0: by the link's length, one per load_spacing m;
+    # and where the weight acts
+    load_points: int = 1
+    load_spacing: float = 1500.0
+    load_max_points: int = 16
     weight_at_cm: bool = False  # at the link's centre of mass (else its midpoint)
 
     @property
     def n_segments(self) -> int:
         """Number of generalized coordinates (links, plus the harness with pitch on)."""
         return self.n_links + (1 if self.pitch else 0)
+
+
+LOAD_BLEND = 0.25
+"""Width, in units of the point spacing, over which the adaptive load rule blends from q - 1 to
+q Gauss points as a link grows (so that the loads stay continuous in the link length)."""
+
+
+@functools.lru_cache(maxsize=128)
+def gauss_legendre(q: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes on [0, 1] (as fractions of a link) and weights summing to 1."""
+    x, w = np.polynomial.legendre.leggauss(q)
+    return 0.5 * (1.0 + x), 0.5 * w
+
+
+def load_rules(link: float, points: int, spacing: float, max_points: int):
+    """The Gauss rules ((q, factor), ...) whose blend integrates the loads on a link of length
+    ``link``: ``points`` of them when ``points`` > 0; otherwise q = ceil(link / spacing) (at
+    least 2, at most ``max_points``), blended linearly with q - 1 points over the first
+    LOAD_BLEND of each step in q, so that the loads are continuous in the link length."""
+    if points > 0:
+        return ((points, 1.0),)
+    x = link / spacing
+    k = math.ceil(x - 1e-12)
+    hi = min(max(k, 2), max_points)
+    lo = min(max(k - 1, 2), max_points)
+    alpha = (x - (k - 1)) / LOAD_BLEND
+    if lo == hi or alpha >= 1.0:
+        return ((hi, 1.0),)
+    if alpha <= 0.0:
+        return ((lo, 1.0),)
+    return ((lo, 1.0 - alpha), (hi, alpha))
+
+
+def load_quadrature(link: float, points: int, spacing: float, max_points: int):
+    """Fractions u (from the link's lower hinge) and weights (summing to 1) of the points at
+    which the loads on a link of length ``link`` are sampled (see :func:`load_rules`)."""
+    us, ws = [], []
+    for q, factor in load_rules(link, points, spacing, max_points):
+        u, w = gauss_legendre(q)
+        us.append(u)
+        ws.append(factor * w)
+    return np.concatenate(us), np.concatenate(ws)
 
 
 def _interp_cable(p: ChainParams, s: np.ndarray):
@@ -258,14 +304,21 @@ def evaluate(
     # segment's total force, mom_c its first moment sum_q u_q F_q: a force at fraction u moves
     # with the lower hinge plus u times the link's own motion, so it enters the generalized
     # force of its own link weighted by u, and those of the links below in full.
-    nq = len(p.load_u)
-    uq = np.asarray(p.load_u, dtype=float)
-    wq = np.asarray(p.load_w, dtype=float)
+    # The points (B, Q) of each system's rule, padded with zero weights to a common Q.
+    rules = [
+        load_quadrature(float(lb), p.load_points, p.load_spacing, p.load_max_points) for lb in link
+    ]
+    nq = max(r[0].size for r in rules)
+    uq = np.full((bsz, nq), 0.5)
+    wq = np.zeros((bsz, nq))
+    for b, (ub, wb) in enumerate(rules):
+        uq[b, : ub.size] = ub
+        wq[b, : wb.size] = wb
     lo_pos = pos_end[:, :n] - dpos[:, :n]  # lower hinges (B, N, 2)
     lo_vel = vel_end[:, :n] - dvel[:, :n]
-    pts = lo_pos[:, :, None, :] + uq[:, None] * dpos[:, :n, None, :]  # (B, N, Q, 2)
-    vel_pts = lo_vel[:, :, None, :] + uq[:, None] * dvel[:, :n, None, :]
-    s_pts = s_hinge[:, :-1, None] - uq * link[:, None, None]  # (B, N, Q)
+    pts = lo_pos[:, :, None, :] + uq[:, None, :, None] * dpos[:, :n, None, :]  # (B, N, Q, 2)
+    vel_pts = lo_vel[:, :, None, :] + uq[:, None, :, None] * dvel[:, :n, None, :]
+    s_pts = s_hinge[:, :-1, None] - uq[:, None, :] * link[:, None, None]  # (B, N, Q)
     area_pts, cum_pts = _interp_cable(p, s_pts)
     diam = np.sqrt(4.0 * area_pts / np.pi)
     _t, _p, rho = temperature_pressure_density(pts[..., 1])
@@ -276,19 +329,19 @@ def evaluate(
     ut = np.einsum("bkqi,bkqi->bkq", rel, u_l)
     rel_n = rel - ut[..., None] * u_l
     un_mag = np.sqrt(np.einsum("bkqi,bkqi->bkq", rel_n, rel_n))
-    qfac = 0.5 * rho * diam * link[:, None, None] * wq
+    qfac = 0.5 * rho * diam * link[:, None, None] * wq[:, None, :]
     f_pts = (qfac * p.cd_normal * un_mag)[..., None] * rel_n + (
         qfac * (p.cf_tangential * np.pi) * np.abs(ut) * ut
     )[..., None] * u_l
     f_c = np.zeros((bsz, k_seg, 2))
     mom_c = np.zeros((bsz, k_seg, 2))
     f_c[:, :n] = f_pts.sum(axis=2)
-    mom_c[:, :n] = np.einsum("q,bkqi->bki", uq, f_pts)
+    mom_c[:, :n] = np.einsum("bq,bkqi->bki", uq, f_pts)
     # Weight: the link's mass (the integral of the cable's mass per length) at its midpoint,
     # or at its centre of mass u_cm = int_0^1 (mass of the link above u) du / m.
     arm = np.full((bsz, k_seg), 0.5)
     if p.weight_at_cm:
-        above_u = np.einsum("q,bkq->bk", wq, cum_pts - cum_h[:, 1:, None])
+        above_u = np.einsum("bq,bkq->bk", wq, cum_pts - cum_h[:, 1:, None])
         arm[:, :n] = above_u / m_link
     f_c[:, :, 1] -= m_seg * g
     mom_c[:, :, 1] -= arm * m_seg * g
@@ -345,6 +398,7 @@ def evaluate(
     # Linearised drag damping rates (for the integrator's step choice).
     mu_pts = p.cable_density * area_pts
     rate_cable = rho * p.cd_normal * diam * (un_mag + np.abs(ut)) / mu_pts
+    rate_cable = np.where(wq[:, None, :] > 0.0, rate_cable, 0.0)  # padding points excluded
     rate_balloon = 2.0 * dq / m_q
     drag_rate = np.maximum(rate_cable.max(axis=(1, 2)), rate_balloon)
 

@@ -56,11 +56,6 @@ from tether_gym.units import FT
 PAPER_FLOAT_ALTITUDE_M = 100_000 * FT
 """The paper's float altitude: 100,000 ft (30,480 m)."""
 
-LOAD_POINT_SPACING_M = 1500.0
-"""Cable length per Gauss point of the default load quadrature, m: the equilibria of the
-paper's system stop changing (to within 0.2 % in the winch tension) at about this spacing,
-the scale of the wind profile's structure (see scripts/convergence_table.py)."""
-
 _WIND_GRID_DZ = 25.0
 _WIND_GRID_TOP = 60_000.0
 
@@ -116,10 +111,15 @@ class SystemConfig:
             and 3.1 % to 1.4 % in top tension; N = 5 is within 1.3 % in all three. It costs
             about twice the time per RK4 sub-step.
         load_points: Gauss-Legendre points per link for ``"gauss"`` (ignored for
-            ``"centre"``). None: one per ``LOAD_POINT_SPACING_M`` (1.5 km) of the longest
-            link (drum capacity / N), at least 2 and at most 16, fixed for the configuration
-            so the rule does not switch during a launch (N = 3 on the paper's 32.7 km drum:
-            8; N = 5: 5; N = 10: 3; N = 20: 2).
+            ``"centre"``). None (the default): by the link's present length, one point per
+            ``load_point_spacing_m``, at least 2 and at most 16, blended between q - 1 and q
+            points over a quarter of the spacing so the loads stay continuous as the winch
+            changes the length (the full 32.7 km cable: 8 points at N = 3, 5 at N = 5, 3 at
+            N = 10, 2 at N = 20; a short cable at launch: 2).
+        load_point_spacing_m: link length per Gauss point of the adaptive rule, m. At 1.5 km
+            the paper system's equilibria have converged in the quadrature (to within 0.2 %
+            in the winch tension; see scripts/convergence_table.py), the scale of the wind
+            profile's structure.
         float_altitude_m: the design float altitude (balloon centre), m.
         gravity: gravitational acceleration, m/s^2 (constant; flat earth).
         max_substep_s: longest RK4 sub-step, s.
@@ -139,6 +139,7 @@ class SystemConfig:
     pitch_dof: bool = False
     load_rule: str = "gauss"
     load_points: int | None = None
+    load_point_spacing_m: float = 1500.0
     float_altitude_m: float = PAPER_FLOAT_ALTITUDE_M
     gravity: float = G0
     max_substep_s: float = 2.5
@@ -153,6 +154,7 @@ class SystemConfig:
             raise ValueError(f"load_rule must be 'gauss' or 'centre', got {self.load_rule!r}")
         if self.load_points is not None:
             check_int_range("load_points", self.load_points, 1, 64)
+        check_range("load_point_spacing_m", self.load_point_spacing_m, 1.0, 1e6, unit="m")
         check_range("float_altitude_m", self.float_altitude_m, 0.0, 50_000.0, low_open=True)
         check_range("gravity", self.gravity, 0.0, 100.0, low_open=True, unit="m/s^2")
         check_range("max_substep_s", self.max_substep_s, 0.0, 100.0, low_open=True, unit="s")
@@ -168,17 +170,21 @@ class SystemConfig:
             raise ValueError("winch.drum_capacity_m must exceed winch.min_length_m")
 
     @property
-    def load_quadrature(self) -> tuple[tuple[float, ...], tuple[float, ...], bool]:
-        """The loads' quadrature on a link: fractions u of the link from its lower hinge,
-        weights (summing to 1), and whether the weight acts at the centre of mass."""
+    def _load_rule_args(self) -> tuple[int, float, int, bool]:
+        """(fixed points or 0 for the adaptive rule, spacing, most points, weight at the
+        centre of mass) of the load quadrature, as chain.ChainParams holds them."""
         if self.load_rule == "centre":
-            return (0.5,), (1.0,), False
-        points = self.load_points
-        if points is None:
-            longest = self.drum_capacity_m / self.n_links
-            points = min(max(math.ceil(longest / LOAD_POINT_SPACING_M - 1e-9), 2), 16)
-        x, w = np.polynomial.legendre.leggauss(points)
-        return tuple(0.5 * (1.0 + x)), tuple(0.5 * w), True
+            return 1, self.load_point_spacing_m, 16, False
+        fixed = 0 if self.load_points is None else self.load_points
+        return fixed, self.load_point_spacing_m, 16, True
+
+    def load_quadrature(self, link_length_m: float) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The loads' quadrature on a link of the given length: fractions u of the link from
+        its lower hinge, weights (summing to 1), and whether the weight acts at the link's
+        centre of mass (else at its midpoint)."""
+        fixed, spacing, most, at_cm = self._load_rule_args
+        u, w = chain.load_quadrature(float(link_length_m), fixed, spacing, most)
+        return u, w, at_cm
 
     @property
     def drum_capacity_m(self) -> float:
@@ -444,7 +450,7 @@ class Simulator:
         self._grid = np.arange(0.0, _WIND_GRID_TOP + 0.5 * _WIND_GRID_DZ, _WIND_GRID_DZ)
         nodes, area, cum = cfg.tether._table
         b = cfg.balloon
-        load_u, load_w, weight_at_cm = cfg.load_quadrature
+        fixed, spacing, most, weight_at_cm = cfg._load_rule_args
         self.params = chain.ChainParams(
             n_links=cfg.n_links,
             pitch=cfg.pitch_dof,
@@ -465,8 +471,9 @@ class Simulator:
             added_mass_coefficient=b.added_mass_coefficient,
             wind_dz=_WIND_GRID_DZ,
             wind_tables=np.zeros((0, self._grid.size)),
-            load_u=load_u,
-            load_w=load_w,
+            load_points=fixed,
+            load_spacing=spacing,
+            load_max_points=most,
             weight_at_cm=weight_at_cm,
         )
         self._packed = _compiled.pack_params(self.params, cfg)
