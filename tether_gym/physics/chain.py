@@ -14,9 +14,11 @@ alpha in {0, 1/2, 1}, so its velocity is linear in the angle rates (paper Eqs. 3
 
     v = J(psi) psi_dot + b(psi) L_dot.
 
-External loads on a link (``ChainParams.load_u``/``load_w``, from ``SystemConfig.load_rule``):
-either all at the link's centre (the paper's Fig. 3; the distributed drag's moment about the
-centre neglected), or integrated along the straight link by Gauss-Legendre quadrature. A point
+External loads on a link (``SystemConfig.load_rule``; see :func:`load_rules`): either all at
+the link's centre (the paper's Fig. 3; the distributed drag's moment about the centre
+neglected), or integrated along the straight link by Gauss-Legendre quadrature (by default one
+point per 1.5 km of the link's present length, at least 2, blended between counts so that the
+loads stay continuous in the length). A point
 at fraction u of link j from its lower hinge moves with that hinge plus u times the link's own
 motion, so a force F there contributes lambda_i u'_i . F to the generalized force of every
 link i < j below it and u lambda_j u'_j . F to link j's own (1/2 at the centre). The link's
