@@ -145,10 +145,11 @@ def test_balloon_out_of_lift_comes_down_and_ends_the_episode():
 
 
 def test_lower_target_altitude_makes_the_strong_wind_launch_succeed():
-    """In the 90-percentile wind the balloon settles near 26.5 km on the full cable: a target
-    there is reachable, the default 30,480 m is not (the paper's finding 2)."""
+    """In the 90-percentile wind the balloon settles near 28.8 km on the full cable (the
+    continuous cable: 28.4 km; the paper's centre rule put the 3-link balloon at 26.8 km): a
+    target there is reachable, the default 30,480 m is not (the paper's finding 2)."""
     results = {}
-    for target in (None, 26_500.0):
+    for target in (None, 28_500.0):
         env = gym.make(
             "tether_gym/Deploy-v0",
             wind_percentile=90,
@@ -163,7 +164,7 @@ def test_lower_target_altitude_makes_the_strong_wind_launch_succeed():
                 break
         results[target] = (info["is_success"], info["broken"], info["altitude_m"], scale_obs)
     assert not results[None][0] and not results[None][1], results
-    assert results[26_500.0][0] and not results[26_500.0][1], results
-    assert results[None][3] == results[26_500.0][3], "the observation scale must not change"
+    assert results[28_500.0][0] and not results[28_500.0][1], results
+    assert results[None][3] == results[28_500.0][3], "the observation scale must not change"
     with pytest.raises(ValueError, match=r"target_altitude_m must be in \[1000, 40000\]"):
         gym.make("tether_gym/Deploy-v0", target_altitude_m=90_000.0)
