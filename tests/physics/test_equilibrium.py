@@ -73,11 +73,16 @@ def _balloon_forces(cfg: SystemConfig, z: float, helium: float) -> tuple[float, 
 
 
 def _external_forces(cfg: SystemConfig, length: float, diag) -> tuple[np.ndarray, np.ndarray]:
-    """External forces (K, 2) and their points of application (K, 2): N link weights, N link
-    normal drags (at the link centres), and the balloon's buoyancy, weight and drag."""
+    """External forces (K, 2) and their points of application (K, 2): N link weights (at the
+    link midpoints, or at their centres of mass, found here by fine sampling of the mass per
+    length), the links' normal drag (at the link centres, or at each point of the configured
+    quadrature with the local air, wind and diameter), and the balloon's buoyancy, weight and
+    drag."""
     n = cfg.n_links
     tether = cfg.tether
     hinges = diag.hinge_positions[0]  # (N+1, 2), winch first
+    u_q, w_q, weight_at_cm = cfg.load_quadrature(length / n)
+    assert sum(w_q) == pytest.approx(1.0, rel=1e-12)
     forces, points = [], []
     for i in range(n):  # link i+1 from the winch spans s in [L(N-i-1)/N, L(N-i)/N]
         s_lo, s_hi = length * (n - i - 1) / n, length * (n - i) / n
@@ -88,18 +93,27 @@ def _external_forces(cfg: SystemConfig, length: float, diag) -> tuple[np.ndarray
             f"link {i + 1}: hinge distance {link} m != L/N = {length / n} m"
         )
         u = seg / link
-        centre = 0.5 * (a + b)
         mass = float(tether.cumulative_mass(s_hi) - tether.cumulative_mass(s_lo))
+        u_cm = 0.5
+        if weight_at_cm:
+            s = np.linspace(s_lo, s_hi, 4001)
+            mp = tether.mass_per_length(s)
+            moment, total = (
+                float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(s))) for f in (mp * (s_hi - s), mp)
+            )
+            u_cm = moment / total / link
         forces.append(np.array([0.0, -mass * cfg.gravity]))
-        points.append(centre)
-        zc = float(centre[1])
-        rho = float(atmosphere(zc).density)
-        wind = np.array([float(cfg.wind.speed(zc)), 0.0])  # relative air velocity (cable at rest)
-        u_n = wind - (wind @ u) * u
-        d = float(tether.diameter(0.5 * (s_lo + s_hi)))
-        cd_n = tether.normal_drag_coefficient
-        forces.append(0.5 * rho * cd_n * d * link * float(np.hypot(*u_n)) * u_n)
-        points.append(centre)
+        points.append(a + u_cm * seg)
+        for uq, wq in zip(u_q, w_q, strict=True):
+            point = a + uq * seg  # fraction uq of the link from its lower hinge
+            zc = float(point[1])
+            rho = float(atmosphere(zc).density)
+            wind = np.array([float(cfg.wind.speed(zc)), 0.0])  # relative air (cable at rest)
+            u_n = wind - (wind @ u) * u
+            d = float(tether.diameter(s_hi - uq * link))
+            cd_n = tether.normal_drag_coefficient
+            forces.append(0.5 * rho * cd_n * d * link * wq * float(np.hypot(*u_n)) * u_n)
+            points.append(point)
     zb = float(diag.balloon_position[0, 1])
     drag, buoyancy, weight = _balloon_forces(cfg, zb, cfg.balloon.helium_mass_kg)
     for f in ((drag, 0.0), (0.0, buoyancy), (0.0, -weight)):
@@ -156,18 +170,19 @@ def _check_force_and_moment_balance(cfg: SystemConfig, length: float, d, label: 
     )
 
 
+@pytest.mark.parametrize("load_rule", ["gauss", "centre"])
 @pytest.mark.parametrize("pitch_dof", [False, True], ids=["pitch_held", "pitch_free"])
 @pytest.mark.parametrize("n_links", [3, 10])
 @pytest.mark.parametrize(
     ("wind_name", "length"), [("summer_i_75", 20_000.0), ("uniform_20", 5_000.0)]
 )
 def test_force_and_moment_balance(
-    wind_name: str, length: float, n_links: int, pitch_dof: bool
+    wind_name: str, length: float, n_links: int, pitch_dof: bool, load_rule: str
 ) -> None:
     wind = WindProfile.summer_i(75) if wind_name == "summer_i_75" else WindProfile.uniform(20.0)
-    cfg = dataclasses.replace(_config(n_links, wind), pitch_dof=pitch_dof)
+    cfg = dataclasses.replace(_config(n_links, wind), pitch_dof=pitch_dof, load_rule=load_rule)
     _state, d = _solve(cfg, length)
-    label = f"{wind_name}, L={length:.0f} m, N={n_links}, pitch_dof={pitch_dof}"
+    label = f"{wind_name}, L={length:.0f} m, N={n_links}, pitch_dof={pitch_dof}, {load_rule}"
     _check_force_and_moment_balance(cfg, length, d, label)
 
 
@@ -435,6 +450,52 @@ def test_chain_converges_to_continuous_cable(case: str) -> None:
         assert errors[n1] <= errors[n0] * 1.02 + 2e-5, (
             f"error grows from N = {n0} ({errors[n0]:.3e}) to N = {n1} ({errors[n1]:.3e})\n{table}"
         )
+
+
+# The paper's system (designed tether, C_f = 0.01) with its default load rule (Gauss
+# quadrature along each link) against the continuous cable at p75, p90 and p95, full cable
+# and 20 km deployed. Measured (scripts/convergence_table.py), worst over these cases: N = 3
+# within 1.9 % in altitude, 3.0 % in winch tension, 1.4 % in top tension and 1.5 deg in winch
+# angle; N = 5 within 0.6 %, 1.3 %, 0.5 %, 0.5 deg. The centre rule fails these limits (N = 3:
+# up to 5.8 %, 12 %, 3.1 %, 10.6 deg; N = 5: 1.6 %, 5.2 %, 1.6 %, 3.4 deg). N = 3 cannot reach
+# 2 % in the winch tension at p75 with any load rule: with the loads integrated exactly the
+# straight links' geometry is what remains.
+_PAPER_LIMITS = {  # N: (altitude %, winch tension %, top tension %, winch angle deg)
+    3: (2.5, 3.5, 2.0, 2.0),
+    5: (1.0, 2.0, 1.0, 1.0),
+}
+
+
+@pytest.mark.parametrize("full_length", [True, False], ids=["full_cable", "L20km"])
+@pytest.mark.parametrize("percentile", [75, 90, 95])
+def test_paper_chain_matches_continuous_cable(percentile: int, full_length: bool) -> None:
+    base = SystemConfig.paper(wind_percentile=percentile)
+    assert base.load_rule == "gauss"
+    length = base.tether.length_m if full_length else 20_000.0
+    rows, cont = [], None
+    for n, limits in _PAPER_LIMITS.items():
+        cfg = dataclasses.replace(base, n_links=n)
+        _state, d = _solve(cfg, length)
+        z = float(d.balloon_position[0, 1])
+        if cont is None:
+            cont = _continuous_equilibrium(cfg, length, z - cfg.balloon.harness_length_m)
+        prof = cont.profile
+        fx, fz = d.hinge_forces[0, 0]  # the cable's pull on the winch is -(fx, fz)
+        errs = (
+            100.0 * (z / cont.balloon[1] - 1.0),
+            100.0 * (float(d.tensions[0, 0]) / prof.tension[-1] - 1.0),
+            100.0 * (float(d.tensions[0, -1]) / prof.tension[0] - 1.0),
+            math.degrees(math.atan2(-fz, -fx) - prof.phi[-1]),
+        )
+        rows.append((n, errs, limits))
+    table = "\n".join(
+        f"N = {n}: altitude {e[0]:+.3f} %, T winch {e[1]:+.3f} %, T top {e[2]:+.3f} %, "
+        f"winch angle {e[3]:+.3f} deg (limits {lim})"
+        for n, e, lim in rows
+    )
+    print(f"\np{percentile}, L = {length:.0f} m:\n{table}")
+    for _n, errs, limits in rows:
+        assert all(abs(e) < lim for e, lim in zip(errs, limits, strict=True)), table
 
 
 # ---------------------------------------------------------------------------------------------

@@ -36,7 +36,7 @@ FLOAT_FIELDS = [
 
 @pytest.fixture(scope="module")
 def cfg():
-    return SystemConfig.paper(wind_percentile=75.0)
+    return SystemConfig.paper(wind_percentile=75.0, integrator="rk4")  # both backends
 
 
 @pytest.fixture(scope="module")
@@ -113,7 +113,8 @@ def test_packed_check_names_the_field_for_every_column(cfg, state):
     with pytest.raises(ValueError, match=r"^gust\[0\] must be finite, got inf"):
         sim.check_packed(y, aux, state.wind_index, np.array([np.inf, 0.0]))
     assert _validate.N_AUX == _compiled.N_AUX == aux.shape[1]
-    checked = {name for name, _ in FLOAT_FIELDS} | {"wind_index", "diverged"}
+    # (solver is the integrator's memory: one of another shape or not finite is ignored)
+    checked = {name for name, _ in FLOAT_FIELDS} | {"wind_index", "diverged", "solver"}
     assert checked == {f.name for f in dataclasses.fields(SimState)}
 
 

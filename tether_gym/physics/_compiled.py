@@ -16,7 +16,7 @@ import numba
 import numpy as np
 
 from tether_gym._numba import njit, prange
-from tether_gym.physics import winch
+from tether_gym.physics import chain, winch
 from tether_gym.physics._threads import PARALLEL_LOCK
 from tether_gym.physics.atmosphere import (
     _GMR,
@@ -50,7 +50,7 @@ _R_AIR = R_AIR
 _SRE = np.ascontiguousarray(_LOG_SPHERE_RE)
 _SCD = np.ascontiguousarray(_SPHERE_CD)
 
-WK_ROWS = 30
+WK_ROWS = 33
 
 
 @njit(cache=True)
@@ -65,10 +65,39 @@ P_VD, P_MS, P_LH, P_MH, P_CD, P_SMOOTH, P_CA, P_WDZ = 7, 8, 9, 10, 11, 12, 13, 1
 P_COURANT, P_CMAX, P_DRAGF, P_HMAX = 15, 16, 17, 18
 P_AMAX, P_LMIN, P_LMAX, P_RIN, P_ROUT, P_VMAX, P_HWINCH, P_RFLOOR = 19, 20, 21, 22, 23, 24, 25, 26
 P_INTEG, P_HSTEP, P_HRAMP, P_JAGE, P_JLEN, P_JPSI, P_SWING = 27, 28, 29, 30, 31, 32, 33
-N_PARAMS = 34
+P_NQ, P_WCM, P_QSPACING, P_QMAX, P_QBLEND, P_QTAB = 34, 35, 36, 37, 38, 39
+N_PARAMS = 40
+"""Fixed entries; then the Gauss-Legendre tables for q = 1 .. prm[P_QTAB] points (see
+:func:`gauss_offset`): q fractions u, then q weights summing to 1."""
 
 INTEGRATORS = ("rk4", "ros34pw2")
 """Integrator codes of P_INTEG: 0 classic RK4 with the sub-step rule, 1 ROS34PW2."""
+
+
+@njit(cache=True, inline="always")
+def gauss_offset(q):
+    """Where the q-point Gauss-Legendre table starts in the parameter vector."""
+    return N_PARAMS + q * (q - 1)
+
+
+@njit(cache=True, inline="always")
+def load_rules(prm, link):
+    """chain.load_rules: up to two Gauss rules (q_a, factor_a, q_b, factor_b; q_b = 0 when
+    there is one) for a link of length ``link``."""
+    fixed = int(prm[P_NQ])
+    if fixed > 0:
+        return fixed, 1.0, 0, 0.0
+    x = link / prm[P_QSPACING]
+    qmax = int(prm[P_QMAX])
+    k = math.ceil(x - 1e-12)
+    hi = min(max(k, 2), qmax)
+    lo = min(max(k - 1, 2), qmax)
+    alpha = (x - (k - 1)) / prm[P_QBLEND]
+    if lo == hi or alpha >= 1.0:
+        return hi, 1.0, 0, 0.0
+    if alpha <= 0.0:
+        return lo, 1.0, 0, 0.0
+    return lo, 1.0 - alpha, hi, alpha
 
 
 @njit(cache=True, inline="always")
@@ -194,8 +223,7 @@ def evaluate_one(
     m[:] = 0.0
     md = wk[24, :k]
     md[:] = 0.0
-    diam = wk[27, :n]
-    amid = wk[28, :n]
+    ctop = wk[27, :n]  # cumulative mass (from the balloon end) at each link's top
     a_prev, c_prev = _cable(nodes, area, cum, rho_c, length)  # hinge 0 at s = L
     frac_prev = 1.0
     area_h = wk[29, : n + 1]
@@ -206,9 +234,7 @@ def evaluate_one(
         area_h[i + 1] = a_top
         m[i] = c_prev - c_top
         md[i] = rate * (rho_c * a_prev * frac_prev - rho_c * a_top * frac)
-        a_mid, _c = _cable(nodes, area, cum, rho_c, length * 0.5 * (frac + frac_prev))
-        amid[i] = a_mid
-        diam[i] = math.sqrt(4.0 * a_mid / math.pi)
+        ctop[i] = c_top
         a_prev, c_prev, frac_prev = a_top, c_top, frac
     if pitch:
         m[n] = prm[P_MH]
@@ -264,32 +290,76 @@ def evaluate_one(
     qvx, qvz = vx[k - 1], vz[k - 1]
     qax, qaz = ax[k - 1], az[k - 1]
 
-    # External forces at link centres.
+    # External forces on the links, integrated along each link: at the quadrature points u_q
+    # (fractions of the link from its lower hinge, weights w_q) with the local air, wind,
+    # diameter and velocity (linear along the link). fx, fz: each segment's total force;
+    # gx, gz: its first moment sum_q u_q F_q, which enters the segment's own generalised force
+    # (a point at fraction u moves with the lower hinge plus u times the link's motion). The
+    # paper's centre rule is the single point u = 1/2.
     fx = wk[25, :k]
     fx[:] = 0.0
     fz = wk[26, :k]
     fz[:] = 0.0
+    gx = wk[30, :k]
+    gx[:] = 0.0
+    gz = wk[31, :k]
+    gz[:] = 0.0
+    arm = wk[32, :k]  # where the weight acts, as a fraction of the segment
+    arm[:] = 0.5
     drag_rate = 0.0
     wdz = prm[P_WDZ]
     cdn = prm[P_CDN]
     cft = prm[P_CFT]
+    wcm = prm[P_WCM] > 0.5
+    q_a, f_a, q_b, f_b = load_rules(prm, link)
     for j in range(n):
-        _t, _p, rho = _atmos(cz[j])
-        wnd = _wind(wrow, wdz, cz[j]) * gustf
-        rx = wnd - cvx[j]
-        rz = -cvz[j]
-        ut = rx * cs[j] + rz * sn[j]
-        rnx = rx - ut * cs[j]
-        rnz = rz - ut * sn[j]
-        un = math.sqrt(rnx * rnx + rnz * rnz)
-        qf = 0.5 * rho * diam[j] * link
-        fx[j] = qf * cdn * un * rnx + qf * cft * math.pi * abs(ut) * ut * cs[j]
-        fz[j] = qf * cdn * un * rnz + qf * cft * math.pi * abs(ut) * ut * sn[j]
-        rate_j = rho * cdn * diam[j] * (un + abs(ut)) / (rho_c * amid[j])
-        if rate_j > drag_rate:
-            drag_rate = rate_j
+        c = cs[j]
+        s = sn[j]
+        dpx = lam[j] * c
+        dpz = lam[j] * s
+        dvx = -lam[j] * psid[j] * s + lamd[j] * c
+        dvz = lam[j] * psid[j] * c + lamd[j] * s
+        hz = cz[j] - 0.5 * dpz  # the lower hinge and its velocity
+        hvx = cvx[j] - 0.5 * dvx
+        hvz = cvz[j] - 0.5 * dvz
+        s_lo = length * (n - j) / n
+        m_above = 0.0
+        for t in range(q_a + q_b):
+            if t < q_a:
+                off = gauss_offset(q_a)
+                uq = prm[off + t]
+                wq = f_a * prm[off + q_a + t]
+            else:
+                off = gauss_offset(q_b)
+                uq = prm[off + t - q_a]
+                wq = f_b * prm[off + q_b + t - q_a]
+            zq = hz + uq * dpz
+            a_q, c_q = _cable(nodes, area, cum, rho_c, s_lo - uq * link)
+            d_q = math.sqrt(4.0 * a_q / math.pi)
+            _t, _p, rho = _atmos(zq)
+            wnd = _wind(wrow, wdz, zq) * gustf
+            rx = wnd - (hvx + uq * dvx)
+            rz = -(hvz + uq * dvz)
+            ut = rx * c + rz * s
+            rnx = rx - ut * c
+            rnz = rz - ut * s
+            un = math.sqrt(rnx * rnx + rnz * rnz)
+            qf = 0.5 * rho * d_q * link * wq
+            fqx = qf * cdn * un * rnx + qf * cft * math.pi * abs(ut) * ut * c
+            fqz = qf * cdn * un * rnz + qf * cft * math.pi * abs(ut) * ut * s
+            fx[j] += fqx
+            fz[j] += fqz
+            gx[j] += uq * fqx
+            gz[j] += uq * fqz
+            m_above += wq * (c_q - ctop[j])
+            rate_j = rho * cdn * d_q * (un + abs(ut)) / (rho_c * a_q)
+            if rate_j > drag_rate:
+                drag_rate = rate_j
+        if wcm:  # the centre of mass: u_cm = int_0^1 (mass of the link above u) du / m
+            arm[j] = m_above / m[j]
     for j in range(k):
         fz[j] -= m[j] * g
+        gz[j] -= arm[j] * m[j] * g
 
     # Balloon.
     tq, pq, rhoq = _atmos(qz)
@@ -325,10 +395,12 @@ def evaluate_one(
     sfz = eqz
     inertia = wk[16, :k]
     for j in range(k - 1, -1, -1):
-        efx = fx[j] - m[j] * cax[j] - md[j] * cvx[j]
-        efz = fz[j] - m[j] * caz[j] - md[j] * cvz[j]
-        rx = 0.5 * efx + sfx
-        rz = 0.5 * efz + sfz
+        ix = m[j] * cax[j] + md[j] * cvx[j]  # inertial terms, at the segment's centre
+        iz = m[j] * caz[j] + md[j] * cvz[j]
+        efx = fx[j] - ix
+        efz = fz[j] - iz
+        rx = gx[j] - 0.5 * ix + sfx
+        rz = gz[j] - 0.5 * iz + sfz
         rhs[j] = lam[j] * (-sn[j] * rx + cs[j] * rz)
         sfx += efx
         sfz += efz
@@ -407,7 +479,7 @@ def evaluate_one(
         pe = (ms + he) * qz
         for j in range(k):
             ke += m[j] * (cvx[j] * cvx[j] + cvz[j] * cvz[j]) + inertia[j] * psid[j] * psid[j]
-            pe += m[j] * cz[j]
+            pe += m[j] * (cz[j] + (arm[j] - 0.5) * lam[j] * sn[j])  # where the weight acts
         out[base + 2 * (n + 1)] = 0.5 * ke
         out[base + 2 * (n + 1) + 1] = g * pe
         for i in range(n + 1):
@@ -662,6 +734,7 @@ _RW_B3 = 1.5452602553351020e00
 _RW_B4 = 4.3586652150845900e-01
 _RW_C2 = _RW_A21
 _RW_C3 = _RW_A31 + _RW_A32
+ROS_OK, ROS_FAILED, ROS_GROUND = 0, 1, 2
 _RW_MAX_HALVINGS = 6
 """A failed step (non-finite, or a runaway rate) is retried with a fresh Jacobian and half
 the step, at most this many times, before the system is flagged diverged."""
@@ -787,11 +860,13 @@ def _jacobian(prm, nodes, area, cum, wrow, gustf, psi, psid, ln, ld, acc, he, f0
 
 @njit(cache=True)
 def _ros_stage_eval(prm, nodes, area, cum, wrow, gustf, yst, k, seg, i, tau, acc, he, out, wk):
-    """psi_ddot of a stage state (angles and rates in ``yst``) tau s into segment i."""
+    """psi_ddot of a stage state (angles and rates in ``yst``) tau s into segment i; returns
+    the balloon's altitude there."""
     ln, ld = winch.kinematics(seg, i, tau)
-    evaluate_one(
+    _he, _drag, _qx, qz = evaluate_one(
         prm, nodes, area, cum, wrow, gustf, yst[:k], yst[k:], ln, ld, acc, he, False, out, wk
     )
+    return qz
 
 
 @njit(cache=True)
@@ -799,8 +874,9 @@ def _ros_attempt(
     prm, nodes, area, cum, wrow, gustf, y, k, seg, i, tau, h, acc, he_at, va, f0, ja, jb, wk, ws
 ):
     """One ROS34PW2 step of the angles and rates from tau to tau + h within segment i (the
-    winch's L(t) exact); writes the new angles and rates into ws[6]. Returns whether the
-    result is finite with every link rate below 100 rad/s (else the step failed)."""
+    winch's L(t) exact); writes the new angles and rates into ws[6]. Returns ROS_OK, or
+    ROS_FAILED (a non-finite result or a link rate of 100 rad/s or more), or ROS_GROUND (a
+    stage put the balloon at or below the ground: out of lift, the model ends there)."""
     m = 2 * k
     gh = _RW_GAMMA * h
     # Iteration matrix of the angle-rate block: I - gamma h B - (gamma h)^2 A.
@@ -811,7 +887,7 @@ def _ros_attempt(
             mat[r, c] = -gh * jb[r * k + c] - gh * gh * ja[r * k + c]
         mat[r, r] += 1.0
     if not _lu_factor(mat, piv, k):
-        return False
+        return ROS_FAILED
     k1 = ws[0, :m]
     k2 = ws[1, :m]
     k3 = ws[2, :m]
@@ -840,9 +916,11 @@ def _ros_attempt(
                     yst[j] = y[j] + k3[j]
             c = _RW_C2 if s == 1 else (_RW_C3 if s == 2 else 1.0)
             he = max(he_at - va * c * h, 0.0)
-            _ros_stage_eval(
+            qz = _ros_stage_eval(
                 prm, nodes, area, cum, wrow, gustf, yst, k, seg, i, tau + c * h, acc, he, fs, wk
             )
+            if qz <= 0.0:
+                return ROS_GROUND
         # u = sum_j g_sj k_j (the J-coupling of the earlier stages).
         for j in range(m):
             if s == 0:
@@ -878,7 +956,7 @@ def _ros_attempt(
     for j in range(k):
         if abs(ynew[k + j]) >= 100.0:
             ok = False
-    return ok
+    return ROS_OK if ok else ROS_FAILED
 
 
 @njit(cache=True)
@@ -934,6 +1012,8 @@ def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h,
     steps = 0
     peak = 0.0
     slack = False
+    stop = False
+    t_stop = dt  # where the integration ended (earlier when the model's validity ends)
     failed = False
     acc = 0.0
     t_seg = 0.0  # time at the start of the segment
@@ -1021,30 +1101,40 @@ def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h,
                 for j in range(k):
                     jpsi[j] = y[j]
                 fresh = True
-            ok = jvalid and _ros_attempt(
-                prm,
-                nodes,
-                area,
-                cum,
-                wrow,
-                gustf,
-                y,
-                k,
-                seg,
-                i,
-                tau,
-                h,
-                acc,
-                he_now,
-                va,
-                f0,
-                ja,
-                jb,
-                wk,
-                ws,
-            )
+            status = ROS_FAILED
+            if jvalid:
+                status = _ros_attempt(
+                    prm,
+                    nodes,
+                    area,
+                    cum,
+                    wrow,
+                    gustf,
+                    y,
+                    k,
+                    seg,
+                    i,
+                    tau,
+                    h,
+                    acc,
+                    he_now,
+                    va,
+                    f0,
+                    ja,
+                    jb,
+                    wk,
+                    ws,
+                )
             evals += 3
-            if not ok:
+            if status == ROS_GROUND:
+                # The balloon reaches the ground (out of lift): the rigid-link model ends
+                # here; the state stays the last valid one. (A hinge in compression is only
+                # flagged: the chain may still be integrated, as the valve empties, say.)
+                slack = True
+                stop = True
+                t_stop = t_seg + tau
+                break
+            if status == ROS_FAILED:
                 if halvings >= _RW_MAX_HALVINGS:
                     failed = True
                     break
@@ -1064,7 +1154,7 @@ def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h,
             steps += 1
             carry[C_JAGE] += 1.0
             have_f = False
-        if failed:
+        if failed or stop:
             break
         t_seg += dur
         y[2 * k] = seg[i, winch.S_L1]
@@ -1095,7 +1185,7 @@ def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h,
     carry[C_JVALID] = 1.0 if jvalid else 0.0
     excess = 0.0
     if not failed:
-        y[2 * k + 2] = max(he0 - va * dt, 0.0)
+        y[2 * k + 2] = max(he0 - va * t_stop, 0.0)
         if not have_f:
             he, _drag, _qx, _qz = _evaluate_y(
                 prm, nodes, area, cum, wrow, gustf, y, k, acc, True, out, wk
@@ -1110,7 +1200,7 @@ def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h,
     res[0] = steps
     res[1] = peak
     res[2] = acc
-    res[3] = va * dt
+    res[3] = va * t_stop
     res[4] = 1.0 if failed else 0.0
     res[5] = excess
     res[6] = -1.0
@@ -1372,7 +1462,8 @@ def diagnose_batch(prm, nodes, area, cum, wtables, widx, gustf, ys, accel, peak,
 
 def pack_params(p, cfg) -> np.ndarray:
     """The kernel's parameter vector from ChainParams ``p`` and a SystemConfig ``cfg``."""
-    out = np.zeros(N_PARAMS)
+    qtab = max(p.load_points, p.load_max_points)
+    out = np.zeros(gauss_offset(qtab + 1))
     out[P_N] = p.n_links
     out[P_PITCH] = 1.0 if p.pitch else 0.0
     out[P_G] = p.gravity
@@ -1408,4 +1499,15 @@ def pack_params(p, cfg) -> np.ndarray:
     out[P_JLEN] = cfg.jacobian_length_change
     out[P_JPSI] = cfg.jacobian_angle_change_rad
     out[P_SWING] = cfg.steps_per_swing
+    out[P_NQ] = p.load_points
+    out[P_WCM] = 1.0 if p.weight_at_cm else 0.0
+    out[P_QSPACING] = p.load_spacing
+    out[P_QMAX] = p.load_max_points
+    out[P_QBLEND] = chain.LOAD_BLEND
+    out[P_QTAB] = qtab
+    for q in range(1, qtab + 1):
+        u, w = chain.gauss_legendre(q)
+        off = gauss_offset(q)
+        out[off : off + q] = u
+        out[off + q : off + 2 * q] = w
     return out

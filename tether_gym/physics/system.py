@@ -109,6 +109,27 @@ class SystemConfig:
         gusts: optional gust model on top of the mean wind (None: steady wind).
         n_links: number of rigid links N >= 1.
         pitch_dof: include the balloon's pitch degree of freedom (the paper holds it fixed).
+        load_rule: how the cable's distributed loads enter each link. ``"gauss"`` (the
+            default): the wind, drag and weight integrated along the link by Gauss-Legendre
+            quadrature (drag with the local air, wind, diameter and velocity at each point;
+            the weight at the link's centre of mass, some 3 % of the link above its midpoint
+            on the designed taper at N = 3, which moves the winch tension by 0.3-0.8 %).
+            ``"centre"``: the paper's rule, every load at the link's midpoint with the air,
+            wind and diameter there. Against the continuous cable (p75-p95 wind, full cable
+            and 20 km, scripts/convergence_table.py) the quadrature brings the worst error
+            at N = 3 from 5.8 % to 1.9 % in balloon altitude, 12 % to 3.0 % in winch tension
+            and 3.1 % to 1.4 % in top tension; N = 5 is within 1.3 % in all three. It costs
+            about twice the time per RK4 sub-step.
+        load_points: Gauss-Legendre points per link for ``"gauss"`` (ignored for
+            ``"centre"``). None (the default): by the link's present length, one point per
+            ``load_point_spacing_m``, at least 2 and at most 16, blended between q - 1 and q
+            points over a quarter of the spacing so the loads stay continuous as the winch
+            changes the length (the full 32.7 km cable: 8 points at N = 3, 5 at N = 5, 3 at
+            N = 10, 2 at N = 20; a short cable at launch: 2).
+        load_point_spacing_m: link length per Gauss point of the adaptive rule, m. At 1.5 km
+            the paper system's equilibria have converged in the quadrature (to within 0.2 %
+            in the winch tension; see scripts/convergence_table.py), the scale of the wind
+            profile's structure.
         float_altitude_m: the design float altitude (balloon centre), m.
         gravity: gravitational acceleration, m/s^2 (constant; flat earth).
         integrator: "ros34pw2" (default: the L-stable linearly implicit method, see the
@@ -138,6 +159,9 @@ class SystemConfig:
     gusts: GustModel | None = None
     n_links: int = 3
     pitch_dof: bool = False
+    load_rule: str = "gauss"
+    load_points: int | None = None
+    load_point_spacing_m: float = 1500.0
     float_altitude_m: float = PAPER_FLOAT_ALTITUDE_M
     gravity: float = G0
     integrator: str = "ros34pw2"
@@ -155,6 +179,11 @@ class SystemConfig:
 
     def __post_init__(self) -> None:
         check_int_range("n_links", self.n_links, 1, 200)
+        if self.load_rule not in ("gauss", "centre"):
+            raise ValueError(f"load_rule must be 'gauss' or 'centre', got {self.load_rule!r}")
+        if self.load_points is not None:
+            check_int_range("load_points", self.load_points, 1, 64)
+        check_range("load_point_spacing_m", self.load_point_spacing_m, 1.0, 1e6, unit="m")
         check_range("float_altitude_m", self.float_altitude_m, 0.0, 50_000.0, low_open=True)
         check_range("gravity", self.gravity, 0.0, 100.0, low_open=True, unit="m/s^2")
         if self.integrator not in INTEGRATORS:
@@ -178,6 +207,23 @@ class SystemConfig:
             self.winch.drum_capacity_m <= self.winch.min_length_m
         ):
             raise ValueError("winch.drum_capacity_m must exceed winch.min_length_m")
+
+    @property
+    def _load_rule_args(self) -> tuple[int, float, int, bool]:
+        """(fixed points or 0 for the adaptive rule, spacing, most points, weight at the
+        centre of mass) of the load quadrature, as chain.ChainParams holds them."""
+        if self.load_rule == "centre":
+            return 1, self.load_point_spacing_m, 16, False
+        fixed = 0 if self.load_points is None else self.load_points
+        return fixed, self.load_point_spacing_m, 16, True
+
+    def load_quadrature(self, link_length_m: float) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The loads' quadrature on a link of the given length: fractions u of the link from
+        its lower hinge, weights (summing to 1), and whether the weight acts at the link's
+        centre of mass (else at its midpoint)."""
+        fixed, spacing, most, at_cm = self._load_rule_args
+        u, w = chain.load_quadrature(float(link_length_m), fixed, spacing, most)
+        return u, w, at_cm
 
     @property
     def drum_capacity_m(self) -> float:
@@ -331,7 +377,8 @@ class SimState(_BatchOps):
         solver: the integrator's memory between steps (B, Simulator.carry_size()): the last
             evaluation and the Jacobian (see ``_compiled.C_*``), or None for none. It never
             changes the physics beyond the integrator's accuracy; it makes a step a pure
-            function of the state, so the same states give the same results bit for bit.
+            function of the state, so the same states give the same results bit for bit. A
+            memory of another shape or with non-finite entries is ignored.
     """
 
     psi: np.ndarray
@@ -458,6 +505,7 @@ class Simulator:
         self._grid = np.arange(0.0, _WIND_GRID_TOP + 0.5 * _WIND_GRID_DZ, _WIND_GRID_DZ)
         nodes, area, cum = cfg.tether._table
         b = cfg.balloon
+        fixed, spacing, most, weight_at_cm = cfg._load_rule_args
         self.params = chain.ChainParams(
             n_links=cfg.n_links,
             pitch=cfg.pitch_dof,
@@ -478,6 +526,10 @@ class Simulator:
             added_mass_coefficient=b.added_mass_coefficient,
             wind_dz=_WIND_GRID_DZ,
             wind_tables=np.zeros((0, self._grid.size)),
+            load_points=fixed,
+            load_spacing=spacing,
+            load_max_points=most,
+            weight_at_cm=weight_at_cm,
         )
         self._packed = _compiled.pack_params(self.params, cfg)
         self._ones = np.ones(batch_size)
@@ -872,8 +924,9 @@ class Simulator:
             widx = np.ascontiguousarray(state.wind_index, dtype=np.int64)
             diag = np.empty((state.batch_size, self.diag_size()))
             carry = np.zeros((state.batch_size, self.carry_size()))
-            if state.solver is not None and state.solver.shape == carry.shape:
-                carry[:] = state.solver
+            memory = state.solver
+            if memory is not None and memory.shape == carry.shape and np.isfinite(memory).all():
+                carry[:] = memory  # (another shape or a non-finite memory is ignored)
             _compiled.advance_batch(
                 *self.kernel_tables(),
                 widx,
