@@ -9,7 +9,8 @@ Measures (see issue "Speed"):
   3. SB3 PPO training frames/s on Deploy-v0 against CartPole-v1 with the same settings;
   4. the default integration against a reference (scipy solve_ivp, DOP853, rtol 1e-10) over a
      launch: peak winch tension and final altitude, and the speed-up;
-  5. ``import tether_gym`` time and the first step's latency (compilation included).
+  5. ``import tether_gym`` time and the first step's latency (compilation included);
+  6. the median time of an ``rgb_array`` frame (``env.render()``) of Deploy-v0.
 
     python scripts/benchmark.py [--quick] [--json PATH]
 """
@@ -35,6 +36,7 @@ TARGETS = {
     "reference_final_altitude_rel_err": 1e-3,
     "reference_speedup": 50.0,
     "import_s": 1.0,
+    "render_frame_ms": 15.0,
 }
 
 
@@ -289,6 +291,29 @@ def _first_step_latency() -> float:
     return float(out.stdout.strip())
 
 
+def _render_frame_ms(frames: int) -> float:
+    """Median wall time of ``env.render()`` over ``frames`` rgb_array frames, each after a step
+    (the figure is set up by a first frame outside the timing), in ms."""
+    import gymnasium as gym
+
+    import tether_gym  # noqa: F401
+
+    env = gym.make("tether_gym/Deploy-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    action = np.array([1.0, -1.0], np.float32)
+    for _ in range(5):
+        env.step(action)
+    env.render()
+    times = []
+    for _ in range(frames):
+        env.step(action)
+        t0 = time.perf_counter()
+        env.render()
+        times.append(time.perf_counter() - t0)
+    env.close()
+    return float(np.median(times) * 1e3)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a reduced run (under a minute)")
@@ -330,6 +355,7 @@ def main(argv: list[str] | None = None) -> int:
     res["reference_peak_tension_rel_err"] = acc["peak_tension_rel_err"]
     res["reference_final_altitude_rel_err"] = acc["final_altitude_rel_err"]
     res["reference_speedup"] = acc["speedup"]
+    res["render_frame_ms"] = _render_frame_ms(10 if q else 50)
 
     rows = [
         ("single env (gym.make) vs CartPole-v1", "single_env_vs_cartpole", ">=", "{:.3f}x"),
@@ -345,6 +371,7 @@ def main(argv: list[str] | None = None) -> int:
         ("final altitude vs DOP853", "reference_final_altitude_rel_err", "<=", "{:.1e}"),
         ("speed-up over DOP853", "reference_speedup", ">=", "{:.0f}x"),
         ("import tether_gym", "import_s", "<=", "{:.2f} s"),
+        ("rgb_array frame, Deploy-v0 (median)", "render_frame_ms", "<=", "{:.1f} ms"),
     ]
     print(f"tether_gym benchmark, {res['date']}, {res['machine']}{' (quick)' if q else ''}")
     print(f"{'measure':44} {'target':>10} {'measured':>12}  met")

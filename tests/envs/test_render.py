@@ -91,3 +91,35 @@ def test_no_render_mode_never_imports_matplotlib(tmp_path):
     assert proc.returncode == 0, f"stdout:{proc.stdout}\nstderr:{proc.stderr}"
     assert "no-pyplot" in proc.stdout, f"matplotlib.pyplot was imported: {proc.stdout}"
     assert "no-matplotlib" in proc.stdout, f"matplotlib was imported: {proc.stdout}"
+
+
+def test_reused_renderer_draws_the_frames_a_fresh_one_draws():
+    """The renderer blits onto cached backgrounds: alternating systems with different winds
+    and main-plot limits (a retrieval on the full cable in a 95-percentile wind is far
+    downrange) must give, pixel for pixel, the frames of a renderer drawing each one first."""
+    from tether_gym.envs.render import Renderer
+
+    def args(env):
+        t = env.unwrapped.task
+        return (
+            t.last_diag,
+            0,
+            t.sim.wind_profile(int(t.state.wind_index[0])),
+            t.config.dynamic_pressure_limit_pa,
+            float(t.helium0[0]),
+        )
+
+    deploy = gym.make(DEPLOY, **FAST)
+    retrieve = gym.make("tether_gym/Retrieve-v0", wind_percentile=95.0)
+    deploy.reset(seed=0)
+    retrieve.reset(seed=0)
+    assert args(retrieve)[0].balloon_position[0, 0] / 0.3048 > 50_000.0, "limits not grown"
+    reused = Renderer()
+    for step in range(3):
+        for env in (deploy, retrieve, deploy):
+            frame = reused.frame(*args(env))
+            np.testing.assert_array_equal(frame, Renderer().frame(*args(env)), err_msg=f"{step}")
+        deploy.step(np.array([1.0, -1.0], np.float32))
+        retrieve.step(np.array([-1.0, 0.5], np.float32))
+    deploy.close()
+    retrieve.close()
