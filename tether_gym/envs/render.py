@@ -240,6 +240,13 @@ class Renderer:
         extent = text.get_window_extent(self._canvas.get_renderer()).padded(2)
         self._text_regions[key] = self._canvas.copy_from_bbox(extent)
 
+    def __getstate__(self) -> dict:
+        # The figure and the cached pixels do not pickle (nor need to): a clone redraws them.
+        return {"width_px": self.width_px, "height_px": self.height_px}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__(state["width_px"], state["height_px"])
+
     def close(self) -> None:
         """Release the figure."""
         self._fig = None
