@@ -402,9 +402,9 @@ def _check_row(row, arrays, i):
             assert isinstance(value, np.ndarray) and value.shape == (n1,), key
             assert value.dtype == np.float64
             assert np.array_equal(value, arrays[key][i]), key
-        elif key in BOOL_KEYS:
-            assert type(value) is bool, (key, type(value))
+        elif key in BOOL_KEYS:  # numpy scalars of fixed dtypes, not Python numbers
+            assert type(value) is np.bool_, (key, type(value))
             assert value == bool(arrays[key][i]), key
         else:
-            assert type(value) is float, (key, type(value))
+            assert type(value) is np.float64, (key, type(value))
             assert value == float(arrays[key][i]), key

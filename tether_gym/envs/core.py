@@ -503,8 +503,9 @@ class TetherTask:
         return info
 
     def info_row(self, i: int, step: bool = True) -> dict[str, Any]:
-        """System ``i``'s info as a dict of Python numbers (and the two hinge arrays)."""
-        vals = self._info[i].tolist()
+        """System ``i``'s info: numpy scalars of fixed dtypes (``np.float64``, ``np.bool_``
+        for the flags) and the two hinge arrays."""
+        vals = self._info[i]
         info = dict(zip(_kernel.INFO_SCALARS if step else _kernel.INFO_RESET, vals, strict=False))
         for key, j in _BOOL_COLUMNS if step else _BOOL_COLUMNS_RESET:
             info[key] = vals[j] > 0.5
