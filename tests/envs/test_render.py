@@ -42,13 +42,35 @@ def test_rgb_array_frames(env_id):
     env.close()
 
 
-def test_native_vector_env_renders_sub_env_0():
+def test_native_vector_env_renders_a_frame_per_sub_env():
+    """As Gymnasium's vector envs: a tuple of frames, frame i the one of a single env played
+    with the same seed (the two draw different wind percentiles, so different backgrounds)."""
+    options = {**FAST, "wind_percentile": (75, 95)}
     vec = gym.make_vec(
-        DEPLOY, num_envs=2, vectorization_mode="vector_entry_point", render_mode="rgb_array", **FAST
+        DEPLOY,
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
+        render_mode="rgb_array",
+        **options,
     )
-    vec.reset(seed=0)
-    check_frame(vec.render(), "vector env")
+    singles = [gym.make(DEPLOY, render_mode="rgb_array", **options) for _ in range(2)]
+    _, info = vec.reset(seed=0)
+    assert info["wind_percentile"][0] != info["wind_percentile"][1], info["wind_percentile"]
+    for i, env in enumerate(singles):
+        env.reset(seed=i)
+    for step in range(2):
+        frames = vec.render()
+        assert isinstance(frames, tuple) and len(frames) == 2, type(frames)
+        for i, (frame, env) in enumerate(zip(frames, singles, strict=True)):
+            check_frame(frame, f"vector env, sub-env {i}")
+            np.testing.assert_array_equal(frame, env.render(), err_msg=f"step {step} env {i}")
+        actions = np.array([[1.0, -1.0], [0.5, -1.0]], np.float32)
+        vec.step(actions)
+        for env, a in zip(singles, actions, strict=True):
+            env.step(a)
     vec.close()
+    for env in singles:
+        env.close()
 
 
 def test_no_render_mode_returns_none_without_a_figure():

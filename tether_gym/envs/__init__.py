@@ -27,6 +27,7 @@ __all__ = [
     "RetrieveEnv",
     "RetrieveVectorEnv",
     "RewardWeights",
+    "SB3VecEnv",
     "SafetyGymnasiumWrapper",
     "TaskConfig",
     "TetherEnv",
@@ -35,3 +36,12 @@ __all__ = [
     "make_sb3_vec_env",
     "observation_names",
 ]
+
+
+def __getattr__(name: str):
+    # The SB3 adapter imports stable-baselines3 (and torch): only when asked for.
+    if name == "SB3VecEnv":
+        from tether_gym.envs.sb3 import SB3VecEnv
+
+        return SB3VecEnv
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

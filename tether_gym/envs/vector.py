@@ -1,4 +1,6 @@
-"""Native batched vector environments (Gymnasium ``VectorEnv``) and a stable-baselines3 adapter.
+"""Native batched vector environments (Gymnasium ``VectorEnv``) and the stable-baselines3
+adapter's factory (the adapter, :class:`~tether_gym.envs.sb3.SB3VecEnv`, lives in
+:mod:`tether_gym.envs.sb3` so that making an environment never imports stable-baselines3).
 
 Both step all sub-environments through one batched simulator (no loop over single envs). Each
 sub-environment owns a random generator seeded like Gymnasium's sync vector env (``seed + i``),
@@ -15,8 +17,10 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from tether_gym.envs import _kernel
 from tether_gym.envs.core import TetherTask, check_actions
-from tether_gym.envs.tether_env import DeployEnv, RetrieveEnv
+
+_STEP_ONLY = frozenset(_kernel.INFO_STEP_ONLY)  # info keys a step reports and a reset does not
 
 
 def _seeds(seed, n: int) -> list[int | None]:
@@ -30,40 +34,156 @@ def _seeds(seed, n: int) -> list[int | None]:
     return seeds
 
 
+def _autoreset_mode(mode) -> AutoresetMode:
+    if isinstance(mode, AutoresetMode):
+        return mode
+    try:
+        return AutoresetMode(mode)
+    except ValueError:
+        valid = ", ".join(f"AutoresetMode.{m.name} or {m.value!r}" for m in AutoresetMode)
+        raise ValueError(f"autoreset_mode must be {valid}; got {mode!r}") from None
+
+
 class _BatchedBase:
-    """Shared state of the batched faces: the task, generators and spaces."""
+    """Shared state of the batched faces: the task, the sub-environments' generators and
+    spaces, their frames, and the per-sub-environment attribute access of ``call``/``get_attr``
+    /``set_attr`` (Gymnasium) and ``env_method``/``get_attr``/``set_attr`` (SB3).
+
+    The sub-environments are rows of one simulator, not objects: per sub-environment there are
+    its generator ``np_random`` (and ``np_random_seed``), its single ``observation_space`` and
+    ``action_space`` and its frame ``render()``; any other attribute is the batched env's own,
+    the same for every sub-environment (``render_mode``, ``metadata``, ``spec``, ``task``...).
+    """
 
     task_name = "deploy"
+    render_mode: str | None = None
 
-    def _init_batched(self, num_envs: int, options: dict[str, Any]) -> None:
+    def _init_batched(self, num_envs: int, render_mode: str | None, options: dict) -> None:
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
+        self.render_mode = render_mode
         self.task = TetherTask(int(num_envs), task=self.task_name, **options)
         self.single_observation_space = spaces.Box(
             -np.inf, np.inf, shape=(self.task.obs_dim,), dtype=np.float32
         )
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._rngs: list[np.random.Generator | None] = [None] * int(num_envs)
+        self._rng_seeds: list[int | None] = [None] * int(num_envs)
         self._throwaway = np.random.default_rng(0)
+        self._renderer = None
 
     def _reset_systems(self, index, seeds, options) -> None:
         for i, s in zip(index, seeds, strict=True):
             if s is not None or self._rngs[i] is None:
-                self._rngs[i], _ = seeding.np_random(s)
+                self._rngs[i], self._rng_seeds[i] = seeding.np_random(s)
         self.task.reset(index, [self._rngs[i] for i in index], options)
 
     def _step_rngs(self, skip: np.ndarray) -> list[np.random.Generator]:
         # Systems about to be reset must not consume their generator in the discarded step.
         return [self._throwaway if skip[i] else self._rngs[i] for i in range(len(self._rngs))]
 
+    # ------------------------------------------------------------------ frames
+    def _frames(self, index) -> list:
+        """The rgb_array frames of the sub-environments at ``index`` (None without that
+        render mode)."""
+        if self.render_mode != "rgb_array":
+            return [None for _ in index]
+        if self._renderer is None:
+            from tether_gym.envs.render import Renderer
+
+            self._renderer = Renderer()
+        t = self.task
+        diag = t.last_diag
+        q_limit = t.config.dynamic_pressure_limit_pa
+        return [
+            self._renderer.frame(
+                diag, i, t.sim.wind_profile(int(t._widx[i])), q_limit, float(t.helium0[i])
+            )
+            for i in index
+        ]
+
+    def _close_renderer(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # ------------------------------------------------------------------ sub-environment access
+    def _sub_attr(self, name: str, index) -> list:
+        if name == "np_random":
+            return [self._rngs[i] for i in index]
+        if name == "np_random_seed":
+            return [self._rng_seeds[i] for i in index]
+        if name == "observation_space":
+            return [self.single_observation_space for _ in index]
+        if name == "action_space":
+            return [self.single_action_space for _ in index]
+        value = getattr(self, name)  # AttributeError as a missing attribute of a sub-env
+        return [value for _ in index]
+
+    def _sub_call(self, name: str, index, args: tuple, kwargs: dict) -> list:
+        if name == "render":
+            return self._frames(index)
+        if name in ("get_wrapper_attr", "has_wrapper_attr", "set_wrapper_attr"):
+            attr, *rest = args
+            if name == "get_wrapper_attr":
+                return self._sub_attr(attr, index)
+            if name == "has_wrapper_attr":
+                return [self._has_sub_attr(attr) for _ in index]
+            self._sub_set(attr, list(index), rest[0])
+            return [None for _ in index]
+        values = self._sub_attr(name, index)
+        if values and callable(values[0]):
+            raise AttributeError(
+                f"{name!r} is a method of the batched environment {type(self).__name__}, not of "
+                "one sub-environment (they are rows of one simulator); call it on the batched "
+                "environment. Per sub-environment: render, get_wrapper_attr, has_wrapper_attr, "
+                "set_wrapper_attr and the attributes np_random, np_random_seed, "
+                "observation_space, action_space."
+            )
+        return values
+
+    def _has_sub_attr(self, name: str) -> bool:
+        return name in ("np_random", "np_random_seed") or hasattr(self, name)
+
+    def _sub_set(self, name: str, index, value) -> None:
+        if name == "np_random":
+            for i in index:
+                self._rngs[i] = value
+                self._rng_seeds[i] = -1  # as gymnasium.Env's setter: the seed is unknown
+            return
+        if len(index) != self.num_envs and not (
+            hasattr(self, name) and getattr(self, name) is value
+        ):
+            raise ValueError(
+                f"{name!r} is shared by the sub-environments of {type(self).__name__} (rows of "
+                "one simulator): set it for all of them at once, to one value"
+            )
+        setattr(self, name, value)
+
 
 class TetherVectorEnv(_BatchedBase, VectorEnv):
-    """Batched deployment/retrieval environments with Gymnasium's next-step autoreset.
+    """Batched deployment/retrieval environments, a Gymnasium ``VectorEnv``.
+
+    Its outputs equal those of ``gymnasium.vector.SyncVectorEnv`` over single environments
+    with the same ``autoreset_mode``, seeds and actions (observations, rewards, flags, infos
+    with their ``_key`` masks, ``final_obs``/``final_info`` in same-step mode).
 
     Args:
         num_envs: number of sub-environments.
-        render_mode: ``"rgb_array"`` renders sub-environment 0, or None.
+        render_mode: ``"rgb_array"`` (``render()`` returns a tuple of frames, one per
+            sub-environment) or None.
+        autoreset_mode: a ``gymnasium.vector.AutoresetMode`` or its value: ``"NextStep"``
+            (default), ``"SameStep"`` or ``"Disabled"`` (reset ended sub-environments with
+            ``reset(options={"reset_mask": mask})``). Through ``gym.make_vec`` pass it as a
+            keyword (``gym.make_vec(id, n, vectorization_mode="vector_entry_point",
+            autoreset_mode=...)``): Gymnasium refuses ``vector_kwargs`` for a vector entry
+            point.
         **options: the single environment's keyword arguments (see ``DeployEnv``).
+
+    Info values are numpy arrays with fixed dtypes (float64; bool for flags; float64 arrays
+    (num_envs, n_links + 1) for ``tensions_n`` and ``strengths_n``).
     """
 
     metadata = {
@@ -72,64 +192,121 @@ class TetherVectorEnv(_BatchedBase, VectorEnv):
         "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
 
-    def __init__(self, num_envs: int = 1, render_mode: str | None = None, **options: Any):
-        self._init_batched(num_envs, options)
+    def __init__(
+        self,
+        num_envs: int = 1,
+        render_mode: str | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **options: Any,
+    ):
+        self.autoreset_mode = _autoreset_mode(autoreset_mode)
+        self._init_batched(num_envs, render_mode, options)
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         self.num_envs = int(num_envs)
-        self.render_mode = render_mode
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
-        self._renderer = None
 
     def reset(self, *, seed=None, options: dict | None = None):
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
-        index = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
-        seeds = _seeds(seed, self.num_envs)
+        n = self.num_envs
+        if mask is None:
+            rows = np.ones(n, dtype=bool)
+        else:
+            rows = np.asarray(mask, dtype=bool)
+            if rows.shape != (n,):
+                raise ValueError(
+                    f"options['reset_mask'] must have shape ({n},), got {np.shape(mask)}"
+                )
+        index = np.flatnonzero(rows)
+        seeds = _seeds(seed, n)
         self._reset_systems(index, [seeds[i] for i in index], options or None)
         self._autoreset[index] = False
-        obs = self.task.observe()
-        info = self.task.info_arrays(step=False)
-        return obs, _vector_info(info, self.num_envs)
+        # As SyncVectorEnv: the info of the sub-environments reset, masked to them. (An
+        # all-False mask, which SyncVectorEnv refuses, resets nothing: every mask is False.)
+        info = _masked(self.task.info_arrays(step=False), rows, all_rows=mask is None, keep=True)
+        return self.task.observe(), info
 
     def step(self, actions):
         a = check_actions(actions, self.num_envs)
-        resetting = self._autoreset.copy()
-        reward, terminated, truncated = self.task.step(a, self._step_rngs(resetting))
-        if np.any(resetting):
-            # The rows reset now report their fresh diagnostics and zero step terms.
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.DISABLED and self._autoreset.any():
+            raise RuntimeError(
+                f"sub-environments {np.flatnonzero(self._autoreset).tolist()} ended and were not "
+                "reset: with autoreset_mode Disabled, reset them with "
+                "reset(options={'reset_mask': mask}) before the next step"
+            )
+        resetting = self._autoreset if mode == AutoresetMode.NEXT_STEP else None
+        skip = resetting if resetting is not None else np.zeros(self.num_envs, dtype=bool)
+        reward, terminated, truncated = self.task.step(a, self._step_rngs(skip))
+        ended = terminated | truncated
+        final = None
+        if resetting is not None and resetting.any():
+            # The rows reset now report their reset observation and info, reward 0, not done.
             idx = np.flatnonzero(resetting)
             self._reset_systems(idx, [None] * idx.size, None)
             reward[idx] = 0.0
             terminated[idx] = False
             truncated[idx] = False
-        self._autoreset = terminated | truncated
-        return (
-            self.task.observe(),
-            reward,
-            terminated,
-            truncated,
-            _vector_info(self.task.info_arrays(), self.num_envs),
-        )
+            ended = terminated | truncated
+            stepped = ~resetting
+        elif mode == AutoresetMode.SAME_STEP and ended.any():
+            final = (self.task.observe(), _masked(self.task.info_arrays(), ended))
+            idx = np.flatnonzero(ended)
+            self._reset_systems(idx, [None] * idx.size, None)
+            stepped = ~ended
+        else:
+            stepped = None
+        info = _masked(self.task.info_arrays(), stepped, step_only=True)
+        if final is not None:
+            final_obs = np.full(self.num_envs, None, dtype=object)
+            for i in np.flatnonzero(ended):
+                final_obs[i] = final[0][i]
+            info["final_obs"], info["_final_obs"] = final_obs, ended.copy()
+            info["final_info"], info["_final_info"] = final[1], ended.copy()
+        self._autoreset = ended if mode != AutoresetMode.SAME_STEP else np.zeros_like(ended)
+        return self.task.observe(), reward, terminated, truncated, info
 
     def render(self):
+        """A tuple of rgb_array frames, one per sub-environment (None without a render mode)."""
         if self.render_mode != "rgb_array":
             return None
-        if self._renderer is None:
-            from tether_gym.envs.render import Renderer
+        return tuple(self._frames(range(self.num_envs)))
 
-            self._renderer = Renderer()
-        t = self.task
-        return self._renderer.frame(
-            t.last_diag,
-            0,
-            t.sim.wind_profile(int(t.state.wind_index[0])),
-            t.config.dynamic_pressure_limit_pa,
-            float(t.helium0[0]),
-        )
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple:
+        """Per sub-environment: its frame (``"render"``), the ``*_wrapper_attr`` methods, or an
+        attribute (see :class:`_BatchedBase`), as ``SyncVectorEnv.call``."""
+        return tuple(self._sub_call(name, range(self.num_envs), args, kwargs))
+
+    def get_attr(self, name: str) -> tuple:
+        """An attribute of every sub-environment, as ``SyncVectorEnv.get_attr``."""
+        return self.call(name)
+
+    def set_attr(self, name: str, values) -> None:
+        """Set an attribute of the sub-environments, as ``SyncVectorEnv.set_attr``: one value
+        for all or a list of ``num_envs`` values. Only ``np_random`` differs between
+        sub-environments; another attribute takes one value for all of them."""
+        if not isinstance(values, (list, tuple)):
+            values = [values for _ in range(self.num_envs)]
+        if len(values) != self.num_envs:
+            raise ValueError(
+                "Values must be a list or tuple with length equal to the number of environments. "
+                f"Got `{len(values)}` values for {self.num_envs} environments."
+            )
+        if name == "np_random":
+            for i, v in enumerate(values):
+                self._sub_set(name, [i], v)
+            return
+        if any(v is not values[0] for v in values[1:]):
+            raise ValueError(
+                f"{name!r} is shared by the sub-environments of {type(self).__name__} (rows of "
+                "one simulator): set it to one value for all of them"
+            )
+        self._sub_set(name, range(self.num_envs), values[0])
 
     def close_extras(self, **kwargs):
-        self._renderer = None
+        self._close_renderer()
 
 
 class DeployVectorEnv(TetherVectorEnv):
@@ -144,88 +321,37 @@ class RetrieveVectorEnv(TetherVectorEnv):
     task_name = "retrieve"
 
 
-def _vector_info(info: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
-    out = dict(info)
-    for key in info:
-        out["_" + key] = np.ones(n, dtype=bool)
+def _masked(
+    info: dict[str, np.ndarray],
+    rows: np.ndarray | None,
+    all_rows: bool = False,
+    step_only: bool = False,
+    keep: bool = False,
+) -> dict[str, np.ndarray]:
+    """The info dict as ``SyncVectorEnv`` batches it: each key with its ``_key`` mask of the
+    sub-environments that report it, zero where they do not; a key none reports is absent.
+
+    ``rows`` masks every key (or, with ``step_only``, only the keys a reset does not report);
+    None or ``all_rows`` means every sub-environment reports every key; ``keep`` keeps a key
+    none reports (all-False mask).
+    """
+    out: dict[str, np.ndarray] = {}
+    for key, value in info.items():
+        if rows is None or all_rows or (step_only and key not in _STEP_ONLY):
+            out[key], out["_" + key] = value, np.ones(value.shape[0], dtype=bool)
+            continue
+        if not (keep or rows.any()):
+            continue
+        where = rows.reshape((-1,) + (1,) * (value.ndim - 1))
+        out[key], out["_" + key] = np.where(where, value, np.zeros((), value.dtype)), rows.copy()
     return out
 
 
-def make_sb3_vec_env(task: str = "deploy", num_envs: int = 1, **options: Any):
-    """A stable-baselines3 ``VecEnv`` on the batched simulator (same-step autoreset).
+def make_sb3_vec_env(
+    task: str = "deploy", num_envs: int = 1, render_mode: str | None = None, **options: Any
+):
+    """A stable-baselines3 ``VecEnv`` on the batched simulator (same-step autoreset): an
+    :class:`~tether_gym.envs.sb3.SB3VecEnv`. See there."""
+    from tether_gym.envs.sb3 import SB3VecEnv
 
-    ``infos[i]`` holds the single env's info; at an episode's end also ``terminal_observation``
-    and ``TimeLimit.truncated``, as SB3's own vector envs do. Episode i equals a single env
-    reset with ``seed + i`` after ``vec_env.seed(seed)``.
-    """
-    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
-
-    single = {"deploy": DeployEnv, "retrieve": RetrieveEnv}
-    if task not in single:
-        raise ValueError(f"task must be 'deploy' or 'retrieve', got {task!r}")
-
-    class TetherSB3VecEnv(_BatchedBase, VecEnv):
-        task_name = task
-
-        def __init__(self) -> None:
-            self._init_batched(num_envs, options)
-            self.render_mode = None
-            VecEnv.__init__(
-                self, int(num_envs), self.single_observation_space, self.single_action_space
-            )
-            self._actions = None
-
-        def reset(self):
-            seeds = self._seeds
-            opts = self._options
-            n = self.num_envs
-            plain = [i for i in range(n) if not opts[i]]
-            if plain:
-                self._reset_systems(plain, [seeds[i] for i in plain], None)
-            for i in range(n):
-                if opts[i]:
-                    self._reset_systems([i], [seeds[i]], opts[i])
-            self._reset_seeds()
-            self._reset_options()
-            self.reset_infos = [self.task.info_row(i, step=False) for i in range(n)]
-            return self.task.observe()
-
-        def step_async(self, actions) -> None:
-            self._actions = check_actions(actions, self.num_envs)
-
-        def step_wait(self):
-            n = self.num_envs
-            reward, terminated, truncated = self.task.step(
-                self._actions, self._step_rngs(np.zeros(n, dtype=bool))
-            )
-            obs = self.task.observe()
-            dones = terminated | truncated
-            infos = [self.task.info_row(i) for i in range(n)]
-            done_idx = np.flatnonzero(dones)
-            for i in done_idx:
-                infos[i]["terminal_observation"] = obs[i].copy()
-                infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
-            if done_idx.size:
-                self._reset_systems(done_idx, [None] * done_idx.size, None)
-                obs = self.task.observe()
-            return obs, reward.astype(np.float32), dones, infos
-
-        def close(self) -> None:
-            return None
-
-        def get_attr(self, attr_name, indices=None):
-            return [getattr(self, attr_name, None) for _ in self._get_indices(indices)]
-
-        def set_attr(self, attr_name, value, indices=None) -> None:
-            setattr(self, attr_name, value)
-
-        def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
-            raise AttributeError(f"TetherSB3VecEnv has no per-env method {method_name!r}")
-
-        def env_is_wrapped(self, wrapper_class, indices=None):
-            return [False for _ in self._get_indices(indices)]
-
-        def get_images(self):
-            return [None for _ in range(self.num_envs)]
-
-    return TetherSB3VecEnv()
+    return SB3VecEnv(task, num_envs, render_mode=render_mode, **options)
