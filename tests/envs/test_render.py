@@ -107,10 +107,25 @@ def test_no_render_mode_never_imports_matplotlib(tmp_path):
         "print('pyplot' if 'matplotlib.pyplot' in sys.modules else 'no-pyplot')\n"
         "print('matplotlib' if 'matplotlib' in sys.modules else 'no-matplotlib')\n"
     )
+    import os
+    from pathlib import Path
+
+    import tether_gym
+
+    # Run the checkout under test (from tmp_path the editable install's may be another one).
+    root = str(Path(tether_gym.__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+    code += "print(tether_gym.__file__)\n"
     proc = subprocess.run(
-        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120
+        [sys.executable, "-c", code],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert proc.returncode == 0, f"stdout:{proc.stdout}\nstderr:{proc.stderr}"
+    assert proc.stdout.strip().splitlines()[-1] == tether_gym.__file__, proc.stdout
     assert "no-pyplot" in proc.stdout, f"matplotlib.pyplot was imported: {proc.stdout}"
     assert "no-matplotlib" in proc.stdout, f"matplotlib was imported: {proc.stdout}"
 

@@ -147,3 +147,36 @@ def test_eval_callback_sees_train_and_eval_envs_of_the_same_type():
     assert np.isfinite(callback.last_mean_reward), "no evaluation ran"
     evaluation.close()
     train.close()
+
+
+def test_making_gymnasium_envs_does_not_import_sb3(tmp_path):
+    import os
+    import subprocess
+    from pathlib import Path
+
+    import tether_gym
+
+    # The checkout under test, whichever one the editable install points at.
+    root = str(Path(tether_gym.__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+
+    code = (
+        "import sys, gymnasium as gym, tether_gym\n"
+        "gym.make('tether_gym/Deploy-v0')\n"
+        "gym.make_vec('tether_gym/Deploy-v0', 2, vectorization_mode='vector_entry_point')\n"
+        "import tether_gym.envs\n"
+        "print(tether_gym.__file__)\n"
+        "print(sorted(m for m in ('stable_baselines3', 'torch') if m in sys.modules))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    where, loaded = proc.stdout.strip().splitlines()
+    assert where == tether_gym.__file__, (where, tether_gym.__file__)
+    assert loaded == "[]", loaded
