@@ -42,13 +42,35 @@ def test_rgb_array_frames(env_id):
     env.close()
 
 
-def test_native_vector_env_renders_sub_env_0():
+def test_native_vector_env_renders_a_frame_per_sub_env():
+    """As Gymnasium's vector envs: a tuple of frames, frame i the one of a single env played
+    with the same seed (the two draw different wind percentiles, so different backgrounds)."""
+    options = {**FAST, "wind_percentile": (75, 95)}
     vec = gym.make_vec(
-        DEPLOY, num_envs=2, vectorization_mode="vector_entry_point", render_mode="rgb_array", **FAST
+        DEPLOY,
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
+        render_mode="rgb_array",
+        **options,
     )
-    vec.reset(seed=0)
-    check_frame(vec.render(), "vector env")
+    singles = [gym.make(DEPLOY, render_mode="rgb_array", **options) for _ in range(2)]
+    _, info = vec.reset(seed=0)
+    assert info["wind_percentile"][0] != info["wind_percentile"][1], info["wind_percentile"]
+    for i, env in enumerate(singles):
+        env.reset(seed=i)
+    for step in range(2):
+        frames = vec.render()
+        assert isinstance(frames, tuple) and len(frames) == 2, type(frames)
+        for i, (frame, env) in enumerate(zip(frames, singles, strict=True)):
+            check_frame(frame, f"vector env, sub-env {i}")
+            np.testing.assert_array_equal(frame, env.render(), err_msg=f"step {step} env {i}")
+        actions = np.array([[1.0, -1.0], [0.5, -1.0]], np.float32)
+        vec.step(actions)
+        for env, a in zip(singles, actions, strict=True):
+            env.step(a)
     vec.close()
+    for env in singles:
+        env.close()
 
 
 def test_no_render_mode_returns_none_without_a_figure():
@@ -85,9 +107,56 @@ def test_no_render_mode_never_imports_matplotlib(tmp_path):
         "print('pyplot' if 'matplotlib.pyplot' in sys.modules else 'no-pyplot')\n"
         "print('matplotlib' if 'matplotlib' in sys.modules else 'no-matplotlib')\n"
     )
+    import os
+    from pathlib import Path
+
+    import tether_gym
+
+    # Run the checkout under test (from tmp_path the editable install's may be another one).
+    root = str(Path(tether_gym.__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+    code += "print(tether_gym.__file__)\n"
     proc = subprocess.run(
-        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120
+        [sys.executable, "-c", code],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert proc.returncode == 0, f"stdout:{proc.stdout}\nstderr:{proc.stderr}"
+    assert proc.stdout.strip().splitlines()[-1] == tether_gym.__file__, proc.stdout
     assert "no-pyplot" in proc.stdout, f"matplotlib.pyplot was imported: {proc.stdout}"
     assert "no-matplotlib" in proc.stdout, f"matplotlib was imported: {proc.stdout}"
+
+
+def test_reused_renderer_draws_the_frames_a_fresh_one_draws():
+    """The renderer blits onto cached backgrounds: alternating systems with different winds
+    and main-plot limits (a retrieval on the full cable in a 95-percentile wind is far
+    downrange) must give, pixel for pixel, the frames of a renderer drawing each one first."""
+    from tether_gym.envs.render import Renderer
+
+    def args(env):
+        t = env.unwrapped.task
+        return (
+            t.last_diag,
+            0,
+            t.sim.wind_profile(int(t.state.wind_index[0])),
+            t.config.dynamic_pressure_limit_pa,
+            float(t.helium0[0]),
+        )
+
+    deploy = gym.make(DEPLOY, **FAST)
+    retrieve = gym.make("tether_gym/Retrieve-v0", wind_percentile=95.0)
+    deploy.reset(seed=0)
+    retrieve.reset(seed=0)
+    assert args(retrieve)[0].balloon_position[0, 0] / 0.3048 > 50_000.0, "limits not grown"
+    reused = Renderer()
+    for step in range(3):
+        for env in (deploy, retrieve, deploy):
+            frame = reused.frame(*args(env))
+            np.testing.assert_array_equal(frame, Renderer().frame(*args(env)), err_msg=f"{step}")
+        deploy.step(np.array([1.0, -1.0], np.float32))
+        retrieve.step(np.array([-1.0, 0.5], np.float32))
+    deploy.close()
+    retrieve.close()
