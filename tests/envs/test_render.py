@@ -132,7 +132,7 @@ def test_no_render_mode_never_imports_matplotlib(tmp_path):
 
 def test_reused_renderer_draws_the_frames_a_fresh_one_draws():
     """The renderer blits onto cached backgrounds: alternating systems with different winds
-    and main-plot limits (a retrieval on the full cable in a 95-percentile wind is far
+    and main-plot limits (a retrieval on the full cable in a 99-percentile wind is far
     downrange) must give, pixel for pixel, the frames of a renderer drawing each one first."""
     from tether_gym.envs.render import Renderer
 
@@ -147,7 +147,7 @@ def test_reused_renderer_draws_the_frames_a_fresh_one_draws():
         )
 
     deploy = gym.make(DEPLOY, **FAST)
-    retrieve = gym.make("tether_gym/Retrieve-v0", wind_percentile=95.0)
+    retrieve = gym.make("tether_gym/Retrieve-v0", wind_percentile=99.0)
     deploy.reset(seed=0)
     retrieve.reset(seed=0)
     assert args(retrieve)[0].balloon_position[0, 0] / 0.3048 > 50_000.0, "limits not grown"
