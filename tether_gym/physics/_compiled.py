@@ -65,10 +65,11 @@ P_VD, P_MS, P_LH, P_MH, P_CD, P_SMOOTH, P_CA, P_WDZ = 7, 8, 9, 10, 11, 12, 13, 1
 P_COURANT, P_CMAX, P_DRAGF, P_HMAX = 15, 16, 17, 18
 P_AMAX, P_LMIN, P_LMAX, P_RIN, P_ROUT, P_VMAX, P_HWINCH, P_RFLOOR = 19, 20, 21, 22, 23, 24, 25, 26
 P_INTEG, P_HSTEP, P_HRAMP, P_JAGE, P_JLEN, P_JPSI, P_SWING = 27, 28, 29, 30, 31, 32, 33
-P_NQ, P_WCM, P_QSPACING, P_QMAX, P_QBLEND, P_QTAB = 34, 35, 36, 37, 38, 39
-N_PARAMS = 40
+P_NQ, P_WCM, P_QSPACING, P_QMAX, P_QBLEND, P_QTAB, P_RHOOFF, P_RHON = 34, 35, 36, 37, 38, 39, 40, 41
+N_PARAMS = 42
 """Fixed entries; then the Gauss-Legendre tables for q = 1 .. prm[P_QTAB] points (see
-:func:`gauss_offset`): q fractions u, then q weights summing to 1."""
+:func:`gauss_offset`): q fractions u, then q weights summing to 1; then, from prm[P_RHOOFF],
+the air density on the wind's grid (prm[P_RHON] values, see chain.density_at)."""
 
 INTEGRATORS = ("rk4", "ros34pw2")
 """Integrator codes of P_INTEG: 0 classic RK4 with the sub-step rule, 1 ROS34PW2."""
@@ -171,6 +172,22 @@ def _cable(nodes, area, cum, rho_c, s):
     d = s - nodes[i]
     slope = (area[i + 1] - area[i]) / (nodes[i + 1] - nodes[i])
     return area[i] + slope * d, cum[i] + rho_c * (area[i] * d + 0.5 * slope * d * d)
+
+
+@njit(cache=True, inline="always")
+def _density(prm, dz, z):
+    """chain.density_at: the tabulated US76 density at z, kg/m^3."""
+    off = int(prm[P_RHOOFF])
+    g = int(prm[P_RHON])
+    fz = z / dz
+    if fz < 0.0:
+        fz = 0.0
+    top = g - 1.000001
+    if fz > top:
+        fz = top
+    i = int(fz)
+    f = fz - i
+    return prm[off + i] + f * (prm[off + i + 1] - prm[off + i])
 
 
 @njit(cache=True, inline="always")
@@ -336,7 +353,7 @@ def evaluate_one(
             zq = hz + uq * dpz
             a_q, c_q = _cable(nodes, area, cum, rho_c, s_lo - uq * link)
             d_q = math.sqrt(4.0 * a_q / math.pi)
-            _t, _p, rho = _atmos(zq)
+            rho = _density(prm, wdz, zq)
             wnd = _wind(wrow, wdz, zq) * gustf
             rx = wnd - (hvx + uq * dvx)
             rz = -(hvz + uq * dvz)
@@ -769,10 +786,14 @@ def _peak_of(prm, out, n, k, peak):
 @njit(cache=True, inline="always")
 def _out_of_lift(out, psi, n, k):
     """Whether a full evaluation shows a hinge in compression (a slack cable, which rigid links
-    cannot represent) or the balloon at or below the ground."""
+    cannot represent), or the balloon or a hinge of the cable below the winch's level (the
+    ground: the cable would lie on it)."""
     off = full_size(n, k) - 11 - n
     if out[off + 1] <= 0.0:
         return True
+    for i in range(1, n + 1):
+        if out[off - 2 * (n + 1) + 2 * i + 1] < 0.0:
+            return True
     for i in range(n + 1):
         j = i if i < n else n - 1
         if out[k + 2 * i] * math.cos(psi[j]) + out[k + 2 * i + 1] * math.sin(psi[j]) > 0.0:
@@ -861,11 +882,16 @@ def _jacobian(prm, nodes, area, cum, wrow, gustf, psi, psid, ln, ld, acc, he, f0
 @njit(cache=True)
 def _ros_stage_eval(prm, nodes, area, cum, wrow, gustf, yst, k, seg, i, tau, acc, he, out, wk):
     """psi_ddot of a stage state (angles and rates in ``yst``) tau s into segment i; returns
-    the balloon's altitude there."""
+    the lowest altitude of the balloon and the cable's hinges there."""
     ln, ld = winch.kinematics(seg, i, tau)
     _he, _drag, _qx, qz = evaluate_one(
         prm, nodes, area, cum, wrow, gustf, yst[:k], yst[k:], ln, ld, acc, he, False, out, wk
     )
+    n = int(prm[P_N])
+    z = 0.0
+    for j in range(n):
+        z += ln / n * math.sin(yst[j])
+        qz = min(qz, z)
     return qz
 
 
@@ -876,7 +902,8 @@ def _ros_attempt(
     """One ROS34PW2 step of the angles and rates from tau to tau + h within segment i (the
     winch's L(t) exact); writes the new angles and rates into ws[6]. Returns ROS_OK, or
     ROS_FAILED (a non-finite result or a link rate of 100 rad/s or more), or ROS_GROUND (a
-    stage put the balloon at or below the ground: out of lift, the model ends there)."""
+    stage put the balloon or the cable below the winch's level, the ground: out of lift, the
+    model ends there)."""
     m = 2 * k
     gh = _RW_GAMMA * h
     # Iteration matrix of the angle-rate block: I - gamma h B - (gamma h)^2 A.
@@ -1463,7 +1490,11 @@ def diagnose_batch(prm, nodes, area, cum, wtables, widx, gustf, ys, accel, peak,
 def pack_params(p, cfg) -> np.ndarray:
     """The kernel's parameter vector from ChainParams ``p`` and a SystemConfig ``cfg``."""
     qtab = max(p.load_points, p.load_max_points)
-    out = np.zeros(gauss_offset(qtab + 1))
+    rho_off = gauss_offset(qtab + 1)
+    out = np.zeros(rho_off + p.density_table.size)
+    out[P_RHOOFF] = rho_off
+    out[P_RHON] = p.density_table.size
+    out[rho_off:] = p.density_table
     out[P_N] = p.n_links
     out[P_PITCH] = 1.0 if p.pitch else 0.0
     out[P_G] = p.gravity

@@ -107,6 +107,8 @@ class ChainParams:
     # wind: tables on a uniform altitude grid, one row per registered profile
     wind_dz: float
     wind_tables: np.ndarray  # (P, G) m/s
+    # US76 air density on the same grid (kg/m^3), for the cable's loads (see density_at)
+    density_table: np.ndarray | None = None
     # loads along a link (see load_quadrature): a fixed number of Gauss-Legendre points per
     # link (1: the paper's centre rule), or 0: by the link's length, one per load_spacing m;
     # and where the weight acts
@@ -176,6 +178,21 @@ def _interp_cable(p: ChainParams, s: np.ndarray):
     area = a0 + slope * d
     cum = p.cable_cum_mass[i] + p.cable_density * (a0 * d + 0.5 * slope * d * d)
     return area, cum
+
+
+def density_at(p: ChainParams, z: np.ndarray) -> np.ndarray:
+    """Air density [kg/m^3] at altitudes z for the cable's loads: the US76 density tabulated
+    on the wind's grid and interpolated linearly (relative error below 2e-5 at the 25 m grid,
+    a fifth of the time of the full US76 formulas; the balloon uses the exact ones). Without a
+    table, the exact density."""
+    if p.density_table is None:
+        return temperature_pressure_density(z)[2]
+    g = p.density_table.size
+    fz = np.clip(z / p.wind_dz, 0.0, g - 1.000001)
+    i = fz.astype(np.intp)
+    f = fz - i
+    lo = p.density_table[i]
+    return lo + f * (p.density_table[i + 1] - lo)
 
 
 def wind_at(p: ChainParams, wind_index: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -323,7 +340,7 @@ def evaluate(
     s_pts = s_hinge[:, :-1, None] - uq[:, None, :] * link[:, None, None]  # (B, N, Q)
     area_pts, cum_pts = _interp_cable(p, s_pts)
     diam = np.sqrt(4.0 * area_pts / np.pi)
-    _t, _p, rho = temperature_pressure_density(pts[..., 1])
+    rho = density_at(p, pts[..., 1])
     wind = wind_at(p, wind_index, pts[..., 1].reshape(bsz, n * nq)).reshape(bsz, n, nq)
     wind = wind * gust_factor[:, None, None]
     u_l = u[:, :n, None, :]

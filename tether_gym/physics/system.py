@@ -526,6 +526,7 @@ class Simulator:
             added_mass_coefficient=b.added_mass_coefficient,
             wind_dz=_WIND_GRID_DZ,
             wind_tables=np.zeros((0, self._grid.size)),
+            density_table=temperature_pressure_density(self._grid)[2],
             load_points=fixed,
             load_spacing=spacing,
             load_max_points=most,
