@@ -1,10 +1,12 @@
-"""Compiled (numba) version of the hot loop: the chain's equations and the RK4 sub-steps.
+"""Compiled (numba) kernels of the hot loop: the chain's equations and both integrators.
 
-The same equations as :func:`tether_gym.physics.chain.evaluate` and the same sub-stepping as
-:meth:`tether_gym.physics.system.Simulator.step`, written as scalar loops over one system and
-run over the batch with ``numba.prange``. The plain numpy path stays the readable reference and
-the fallback when numba is unavailable; a test checks that both agree to 1e-10 over a launch.
-Each system's arithmetic depends only on its own inputs, so results never depend on the batch.
+``evaluate_one`` is the chain's equations of motion for one system (the same equations as
+:func:`tether_gym.physics.chain.evaluate`, the plain numpy reference); ``ros_step_one`` is the
+default ROS34PW2 step, ``step_one`` RK4's sub-steps (see :mod:`tether_gym.physics.system`);
+``advance_one`` is one control step of one packed system and ``advance_batch`` runs it over a
+batch (threads for 32 systems or more). Each system's arithmetic depends only on its own
+inputs, so results never depend on the batch; a test keeps the compiled RK4 within 1e-10 of
+the numpy path.
 """
 
 from __future__ import annotations

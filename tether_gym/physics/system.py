@@ -9,26 +9,35 @@ tension in equilibrium at 100,000 ft in the 75-percentile Summer I wind) and N =
 a :class:`SimState` and returns a new one with its :class:`Diagnostics`, so the same state and
 commands always give the same result, whatever else is in the batch.
 
-Integration: classic fourth-order Runge-Kutta (the paper's method) with a fixed sub-step inside
-each call to ``step``, chosen per system from the state at the start of the call:
+Integration (``SystemConfig.integrator``): by default ROS34PW2 (Rang & Angermann 2005), a
+linearly implicit, L-stable, stiffly accurate Rosenbrock-W method of order 3
+(:func:`tether_gym.physics._compiled.ros_step_one`). The winch follows exact
+constant-acceleration segments (:mod:`tether_gym.physics.winch`); each segment is integrated in
+equal steps of at most ``max_step_s`` (``max_ramp_step_s`` while the winch accelerates, and a
+1 / ``steps_per_swing`` of the balloon's swing period 2 pi sqrt(L / g) on a short cable). The
+Jacobian of the angle block comes from finite differences, is kept in the integrator's memory
+(``SimState.solver``; the environments' carry rows) and is refreshed on age, length change and
+angle change; being a W-method, the scheme keeps its order with a lagged Jacobian, and being
+L-stable it damps the unresolved fastest modes (the chain's transverse modes on a short cable,
+about 2 c / l) instead of amplifying them, whatever the step. A failed step is retried with a
+fresh Jacobian and half the step; if it still fails the system is flagged ``diverged``.
+
+``integrator="rk4"`` is classic fourth-order Runge-Kutta (the paper's method) with a fixed
+sub-step inside each call to ``step``, chosen per system from the state at the start of the
+call:
 
     h = min(h_max, courant * l / c_max, drag_step_factor / r_drag)
 
 where l = L/N is the link length, c = sqrt(max(r, r_floor)) c_max is the cable's transverse
 wave speed sqrt(T/m') at the start of the step (r the largest tension/strength ratio at the
 hinges, r_floor = ``wave_tension_floor``, c_max = sqrt(sigma_ult / rho_c)), so the fastest
-chain mode, about 2 c/l, stays well inside RK4's stability region (measured: the chain goes
-unstable at h ~ 1.3 l/c; the default courant 0.5 leaves room for the tension to grow some
-sixfold within a step), and r_drag is the largest linearised drag damping rate of a
-link or of the balloon (RK4 is stable for h r < 2.78; the default factor 2 keeps h r <= 2).
-h_max is ``max_substep_s`` (2.5 s), or ``max_substep_winch_s`` (1 s) in a step where a
-braking curve at an end of the drum may act (the winch then follows a curve in L, resolved on
-the finer grid). The winch's acceleration is constant within a sub-step; a ramp toward a new
-command that ends inside a sub-step ends that sub-step (the rest of the step is re-gridded),
-so the winch keeps exactly to its acceleration limit whatever the sub-step. With the pitch
-degree of freedom the harness mode, about c sqrt(3 / (l l_h)), bounds the step too. Short
-cables at launch therefore take short sub-steps and the full cable at float long ones; the
-number of sub-steps of a whole launch grows only with log(L).
+chain mode, about 2 c/l, stays inside RK4's stability region at the start of the step (it may
+not stay there while reeling in shortens the links within the step: RK4 is the energy tests'
+reference, not the default), and r_drag is the largest linearised drag damping rate of a link
+or of the balloon (RK4 is stable for h r < 2.78). h_max is ``max_substep_s`` (2.5 s), or
+``max_substep_winch_s`` (1 s) in a step where a braking curve at an end of the drum may act.
+A winch ramp that ends inside a sub-step ends that sub-step. The plain numpy backend
+implements RK4 only (the reference the compiled RK4 is tested against).
 """
 
 from __future__ import annotations
@@ -480,7 +489,7 @@ def _altitude_of_density(rho: np.ndarray) -> np.ndarray:
 
 
 class Simulator:
-    """Steps B independent balloon-tether systems with RK4 (see the module docstring).
+    """Steps B independent balloon-tether systems (ROS34PW2 or RK4, see the module docstring).
 
     Args:
         cfg: the system's configuration (shared by all B systems).
