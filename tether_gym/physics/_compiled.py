@@ -31,6 +31,7 @@ from tether_gym.physics.atmosphere import (
     R_AIR,
 )
 from tether_gym.physics.balloon import _LOG_SPHERE_RE, _SPHERE_CD, R_HELIUM
+from tether_gym.physics.layout import AUX, DIAG
 
 AVAILABLE = True
 """numba is a hard dependency (kept for callers that test for it)."""
@@ -1243,9 +1244,10 @@ PARALLEL_MIN_BATCH = 32
 
 # ---------------------------------------------------------------- packed hot loop
 # The environments keep each system's state packed: y = (psi, psi_dot, L, L_dot, helium) and
-# the auxiliary row below, and read a flat diagnostic row after each step (advance_batch).
-A_TIME, A_VALVE, A_DUCTS, A_DIVERGED = 0, 1, 2, 3
-N_AUX = 4
+# the auxiliary row, and read a flat diagnostic row after each step (advance_batch). Both rows
+# are declared in tether_gym.physics.layout; the constants below are checked against it.
+A_TIME, A_VALVE, A_DUCTS, A_DIVERGED = AUX.indices("time", "valve", "ducts", "diverged")
+N_AUX = AUX.size(0)
 
 (
     D_X,
@@ -1264,14 +1266,31 @@ N_AUX = 4
     D_ACCEL,
     D_VENT_RATE,
     D_NEVAL,
-) = range(16)
-D_HINGE = 16
+) = DIAG.indices(
+    "x",
+    "z",
+    "vx",
+    "vz",
+    "q",
+    "wind",
+    "net_lift",
+    "cable_mass",
+    "ratio_max",
+    "peak",
+    "slack",
+    "broken",
+    "nsub",
+    "accel",
+    "vent_rate",
+    "neval",
+)
+D_HINGE = DIAG.offset("hinge")
 """Diagnostic row: the scalars above, then the N+1 tensions and the N+1 strengths (N)."""
 
 
 def diag_size(n: int) -> int:
     """Length of a diagnostic row for N links."""
-    return D_HINGE + 2 * (n + 1)
+    return DIAG.size(n)
 
 
 @njit(cache=True)

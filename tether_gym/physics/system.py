@@ -65,6 +65,7 @@ from tether_gym.physics.balloon import (
     BalloonConfig,
     nominal_helium_mass_kg,
 )
+from tether_gym.physics.layout import DIAG
 from tether_gym.physics.tether import G0, TetherProfile, design_tapered_tether
 from tether_gym.physics.wind import GustModel, WindProfile
 from tether_gym.units import FT
@@ -1230,28 +1231,19 @@ class Simulator:
         diag[:] = self.diag_rows(d)
 
     def diag_rows(self, d: Diagnostics) -> np.ndarray:
-        """Packed diagnostic rows (B, diag_size()) of a :class:`Diagnostics`."""
-        c = _compiled
+        """Packed diagnostic rows (B, diag_size()) of a :class:`Diagnostics` (the columns of
+        ``layout.DIAG``)."""
         n = self.cfg.n_links
-        rows = np.zeros((d.time.shape[0], c.diag_size(n)))
-        rows[:, c.D_X] = d.balloon_position[:, 0]
-        rows[:, c.D_Z] = d.balloon_position[:, 1]
-        rows[:, c.D_VX] = d.balloon_velocity[:, 0]
-        rows[:, c.D_VZ] = d.balloon_velocity[:, 1]
-        rows[:, c.D_Q] = d.dynamic_pressure
-        rows[:, c.D_WIND] = d.wind_speed
-        rows[:, c.D_NET_LIFT] = d.net_lift
-        rows[:, c.D_CABLE_MASS] = d.cable_mass_deployed
-        rows[:, c.D_RATIO_MAX] = d.tension_ratio_max
-        rows[:, c.D_PEAK] = d.tension_ratio_peak
-        rows[:, c.D_SLACK] = d.slack
-        rows[:, c.D_BROKEN] = d.broken
-        rows[:, c.D_NSUB] = d.substeps
-        rows[:, c.D_NEVAL] = d.evaluations
-        rows[:, c.D_ACCEL] = d.winch_acceleration
-        rows[:, c.D_VENT_RATE] = d.vent_rate
-        rows[:, c.D_HINGE : c.D_HINGE + n + 1] = d.tensions
-        rows[:, c.D_HINGE + n + 1 :] = d.strengths
+        rows = np.zeros((d.time.shape[0], DIAG.size(n)))
+        for f in DIAG.fields:
+            value = np.asarray(getattr(d, f.attr))
+            if f.column is not None:
+                value = value[:, f.column]
+            at = DIAG.offset(f.name, n)
+            if f.width == "1":
+                rows[:, at] = value
+            else:
+                rows[:, at : at + f.size(n)] = value
         return rows
 
     def diagnostics_packed(self, y, aux, wind_index, gust, diag) -> Diagnostics:

@@ -1,0 +1,43 @@
+"""The packed layouts are declared once: the kernels' constants follow the declarations."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from tether_gym.physics import _compiled
+from tether_gym.physics.layout import AUX, DIAG, Field, Layout
+
+
+@pytest.mark.parametrize("layout", [AUX, DIAG], ids=["aux", "diag"])
+def test_kernel_constants_follow_the_declaration(layout):
+    for n in (1, 3, 20):
+        for f in layout.fields:
+            const = getattr(_compiled, layout.prefix + f.name.upper(), None)
+            if f.width == "1":
+                assert const == layout.offset(f.name, n), f.name
+            elif const is not None:  # the first hinge field's start does not depend on N
+                assert const == layout.offset(f.name, n), f.name
+    assert _compiled.D_HINGE == DIAG.offset("hinge", 3)
+    assert _compiled.D_HINGE + 3 + 1 == DIAG.offset("strength", 3)
+    for n in (1, 3, 20):
+        assert _compiled.diag_size(n) == DIAG.size(n) == 16 + 2 * (n + 1)
+    assert AUX.size(0) == _compiled.N_AUX == 4
+
+
+def test_every_diagnostic_column_names_a_diagnostics_field():
+    from tether_gym.physics import Diagnostics
+
+    names = {f.name for f in dataclasses.fields(Diagnostics)}
+    for f in DIAG.fields:
+        assert f.attr in names, f
+    table = DIAG.table()
+    assert all(f"`D_{f.name.upper()}`" in table for f in DIAG.fields)
+
+
+def test_constants_cannot_drift():
+    with pytest.raises(ValueError, match="expected the fields"):
+        AUX.indices("valve", "time", "ducts", "diverged")
+    with pytest.raises(ValueError, match="after a hinge field"):
+        Layout("bad", "B_", (Field("a", "", "", "N+1"), Field("b", "", "")))
