@@ -44,9 +44,10 @@ KERNEL_FILES = tuple(
         ("physics", "reference.py"),
         ("envs", "_kernel.py"),
         # Their constants are compiled into the kernels (atmosphere layers, helium's gas
-        # constant, the smooth-sphere drag table).
+        # constant, the smooth-sphere drag table, the packed rows' columns).
         ("physics", "atmosphere.py"),
         ("physics", "balloon.py"),
+        ("physics", "layout.py"),
     )
 )
 """The files whose code or constants the compiled kernels contain."""
