@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from tether_gym.physics.balloon import sphere_radius
 from tether_gym.units import FT
 
 _BALLOON = "#4a90d9"
@@ -181,7 +182,7 @@ class Renderer:
         ratio = diag.tensions[index] / diag.strengths[index]
         seg = np.stack((hinges[:-1], hinges[1:]), axis=1)
         bx, bz = diag.balloon_position[index] / FT
-        radius = (3.0 * diag.gas_volume[index] / (4.0 * np.pi)) ** (1.0 / 3.0) / FT
+        radius = float(sphere_radius(float(diag.gas_volume[index]))) / FT
         xmax = _grown_limit(60_000.0, bx + 10_000)
         ymax = _grown_limit(110_000.0, bz + 2 * radius)
         bg = self._background(wind_profile, xmax, ymax)

@@ -29,8 +29,9 @@ from tether_gym.physics.atmosphere import (
     _LAYER_LAPSE,
     R0_EARTH,
     R_AIR,
+    sutherland_viscosity,
 )
-from tether_gym.physics.balloon import _LOG_SPHERE_RE, _SPHERE_CD, R_HELIUM
+from tether_gym.physics.balloon import _LOG_SPHERE_RE, _SPHERE_CD, R_HELIUM, sphere_radius
 from tether_gym.physics.layout import AUX, DIAG
 
 AVAILABLE = True
@@ -386,13 +387,13 @@ def evaluate_one(
     cap = pq * prm[P_VD] / (R_HELIUM * tq)
     he = helium if helium < cap else cap
     vol = he * R_HELIUM * tq / pq
-    radius = (3.0 * vol / (4.0 * math.pi)) ** (1.0 / 3.0)
+    radius = sphere_radius(vol)
     wq = _wind(wrow, wdz, qz) * gustf
     rqx = wq - qvx
     rqz = -qvz
     spd = math.sqrt(rqx * rqx + rqz * rqz)
     if prm[P_SMOOTH] > 0.5:
-        mu = 1.458e-6 * tq**1.5 / (tq + 110.4)
+        mu = sutherland_viscosity(tq)
         re = rhoq * spd * 2.0 * radius / mu
         lre = math.log(re if re > 1.0 else 1.0)
         cd = np.interp(lre, _SRE, _SCD)

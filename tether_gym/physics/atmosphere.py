@@ -35,6 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from tether_gym._numba import njit
+
 __all__ = [
     "G0",
     "GAMMA_AIR",
@@ -78,6 +80,15 @@ Z_MAX_M: float = 86000.0
 # Sutherland's law constants (US76): mu = BETA T^1.5 / (T + S).
 _SUTHERLAND_BETA: float = 1.458e-6  # kg/(m s K^0.5)
 _SUTHERLAND_S: float = 110.4  # K
+
+
+@njit(cache=True)
+def sutherland_viscosity(temperature):
+    """Dynamic viscosity of air, kg/(m s), at ``temperature`` (K, a float or an array), by
+    Sutherland's law with the US76 constants. The one definition: the compiled kernels, the
+    balloon's static force and :func:`atmosphere` all call it."""
+    return _SUTHERLAND_BETA * temperature**1.5 / (temperature + _SUTHERLAND_S)
+
 
 # g0 M0 / R*, K/m: the hydrostatic constant that appears in every barometric exponent.
 _GMR: float = G0 * M0 / R_STAR
@@ -201,7 +212,7 @@ def atmosphere(z: ArrayLike) -> AtmosphereState:
             f"got {int(np.count_nonzero(bad))} value(s) outside it, first: {float(first)!r}"
         )
     t, p, rho = temperature_pressure_density(z_arr)
-    mu = np.asarray(_SUTHERLAND_BETA * t**1.5 / (t + _SUTHERLAND_S))
+    mu = np.asarray(sutherland_viscosity(np.asarray(t, dtype=float)))
     return AtmosphereState(temperature=t, pressure=p, density=rho, viscosity=mu)
 
 

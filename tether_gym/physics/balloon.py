@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tether_gym._numba import njit
 from tether_gym.physics._validate import check_range
 from tether_gym.physics.atmosphere import temperature_pressure_density
 from tether_gym.units import FT3
@@ -99,7 +100,14 @@ class BalloonConfig:
     @property
     def design_radius_m(self) -> float:
         """Radius of the sphere at the design volume, m."""
-        return (3.0 * self.design_volume_m3 / (4.0 * math.pi)) ** (1.0 / 3.0)
+        return float(sphere_radius(float(self.design_volume_m3)))
+
+
+@njit(cache=True)
+def sphere_radius(volume):
+    """Radius of a sphere of ``volume`` (m^3; a float or an array), m. The one definition:
+    the compiled kernels, the static force and the renderer call it."""
+    return (3.0 * volume / (4.0 * math.pi)) ** (1.0 / 3.0)
 
 
 def helium_capacity_kg(design_volume_m3, pressure, temperature):

@@ -59,11 +59,16 @@ from tether_gym.physics._validate import (
     check_shapes,
     check_state,
 )
-from tether_gym.physics.atmosphere import R_AIR, temperature_pressure_density
+from tether_gym.physics.atmosphere import (
+    R_AIR,
+    sutherland_viscosity,
+    temperature_pressure_density,
+)
 from tether_gym.physics.balloon import (
     R_HELIUM,
     BalloonConfig,
     nominal_helium_mass_kg,
+    sphere_radius,
 )
 from tether_gym.physics.layout import DIAG
 from tether_gym.physics.tether import G0, TetherProfile, design_tapered_tether
@@ -296,14 +301,14 @@ def balloon_static_force(
     cap = p * balloon.design_volume_m3 / (R_HELIUM * t)
     he = min(balloon.helium_mass_kg, cap)
     vol = he * R_HELIUM * t / p
-    radius = (3.0 * vol / (4.0 * math.pi)) ** (1.0 / 3.0)
+    radius = float(sphere_radius(vol))
     v = float(wind.speed(altitude_m))
     if balloon.drag_model == "constant":
         cd = balloon.drag_coefficient
     else:
         from tether_gym.physics.balloon import drag_coefficient
 
-        mu = 1.458e-6 * t**1.5 / (t + 110.4)
+        mu = float(sutherland_viscosity(t))
         cd = float(drag_coefficient(balloon, rho * v * 2 * radius / mu))
     drag = 0.5 * rho * cd * math.pi * radius**2 * v * v
     lift = rho * gravity * vol - (balloon.structural_mass_kg + he) * gravity
