@@ -4,14 +4,26 @@ Hyperparameters come from YAML files in RL Baselines3 Zoo's layout (``agents/hyp
 ppo.yml``, ``sac.yml``): one block per environment id with ``n_envs``, ``n_timesteps``,
 ``policy``, ``normalize`` (bool or VecNormalize's keyword arguments), ``env_kwargs``,
 ``policy_kwargs`` (a dict or the Zoo's ``"dict(...)"`` string) and the algorithm's own keyword
-arguments (``learning_rate`` may be the Zoo's ``lin_3e-4``). Three keys are tether_gym's own:
-``eval_env_kwargs`` (merged over ``env_kwargs`` for the periodic evaluation),
-``drop_observations`` (observation components the policy does not see, by name) and
-``initial_action`` (the untrained policy's mean action, set through the output layer's bias, so
-exploration starts near a sensible winch rate instead of a standing winch and a half-open valve)
-and ``residual_agent`` (a rule-based agent, by name or as ``{name: ..., kwargs: {...}}``, whose
-action the policy's action is added to: residual policy learning, see
-``agents.wrappers.ResidualActions``).
+arguments (``learning_rate`` may be the Zoo's ``lin_3e-4``), and the Zoo's ``env_wrapper``
+with the two wrappers of :mod:`agents.wrappers`, innermost first::
+
+    env_wrapper:
+      - agents.wrappers.ResidualActionsWrapper: {base: tension-limited}
+      - agents.wrappers.DropObservationsWrapper: {drop: [time_left]}
+
+(residual policy learning on a rule-based controller, ``base_kwargs`` for its constructor; the
+observation components the policy does not see, by name). The committed files hold only keys
+that RL Baselines3 Zoo knows, so ``python -m rl_zoo3.train --conf-file agents/hyperparams/
+ppo.yml`` trains the same configurations (on one Gymnasium environment per worker, with the
+Gymnasium wrappers); here the entries become the batched simulator's VecEnv wrappers
+(``ResidualActions``, ``DropObservations``), which act identically.
+
+Keys that only this module reads (a file with them is not a valid Zoo file): ``eval_env_kwargs``
+(merged over ``env_kwargs`` for the periodic evaluation), ``initial_action`` (the untrained
+policy's mean action, set through the output layer's bias, so exploration starts near a
+sensible winch rate instead of a standing winch and a half-open valve), and the older spellings
+of the wrappers, ``drop_observations`` (a list of names) and ``residual_agent`` (a rule-based
+agent, by name or as ``{name: ..., kwargs: {...}}``).
 
 Training runs on the batched simulator (``make_sb3_vec_env``) wrapped in VecMonitor and, with
 ``normalize``, VecNormalize; a frozen-statistics copy evaluates on fixed seeds every
@@ -44,6 +56,7 @@ OWN_KEYS = (
     "policy",
     "normalize",
     "env_kwargs",
+    "env_wrapper",
     "eval_env_kwargs",
     "drop_observations",
     "initial_action",
@@ -159,6 +172,72 @@ def set_initial_action(model, action) -> None:
         layer, bias = policy.actor.mu, np.arctanh(np.clip(a, -0.99, 0.99))
     with torch.no_grad():
         layer.bias.copy_(torch.as_tensor(bias, dtype=layer.bias.dtype))
+
+
+_WRAPPERS = {
+    "agents.wrappers.ResidualActionsWrapper": "residual",
+    "agents.wrappers.DropObservationsWrapper": "drop",
+}
+
+
+def wrapper_entries(value) -> list[tuple[str, dict[str, Any]]]:
+    """RL Zoo's ``env_wrapper`` (a "module.Class" string, a ``{"module.Class": kwargs}`` dict
+    or a list of them, innermost first) as ``[(name, kwargs), ...]``."""
+    if value is None:
+        return []
+    items = value if isinstance(value, list) else [value]
+    out = []
+    for item in items:
+        if isinstance(item, str):
+            out.append((item, {}))
+        elif isinstance(item, dict) and len(item) == 1:
+            ((name, kwargs),) = item.items()
+            out.append((str(name), dict(kwargs or {})))
+        else:
+            raise ValueError(
+                f"env_wrapper: expected 'module.Class' or {{'module.Class': kwargs}}, got {item!r}"
+            )
+    return out
+
+
+def block_wrappers(hp: dict[str, Any]) -> tuple[dict[str, Any] | None, list[str]]:
+    """``(residual spec or None, dropped observation names)`` of a hyperparameter block, from
+    its ``env_wrapper`` entries or the older ``residual_agent`` / ``drop_observations`` keys."""
+    residual = residual_spec(hp.get("residual_agent"))
+    drop = list(hp.get("drop_observations") or [])
+    entries = wrapper_entries(hp.get("env_wrapper"))
+    if entries and (residual is not None or drop):
+        raise ValueError("give env_wrapper or residual_agent/drop_observations, not both")
+    seen: list[str] = []
+    for name, kwargs in entries:
+        kind = _WRAPPERS.get(name)
+        if kind is None:
+            raise ValueError(
+                f"env_wrapper {name!r}: agents.training builds only {sorted(_WRAPPERS)} (on the "
+                "batched simulator); train other wrappers with python -m rl_zoo3.train"
+            )
+        if kind in seen:
+            raise ValueError(f"env_wrapper: {name} given twice")
+        if kind == "residual" and "drop" in seen:
+            raise ValueError(
+                "env_wrapper: ResidualActionsWrapper must come before DropObservationsWrapper "
+                "(its controller reads the full observation)"
+            )
+        seen.append(kind)
+        if kind == "residual":
+            unknown = set(kwargs) - {"base", "base_kwargs"}
+            if unknown:
+                raise ValueError(f"ResidualActionsWrapper: unknown argument(s) {sorted(unknown)}")
+            residual = {
+                "name": kwargs.get("base", "tension-limited"),
+                "kwargs": dict(kwargs.get("base_kwargs") or {}),
+            }
+        else:
+            unknown = set(kwargs) - {"drop"}
+            if unknown:
+                raise ValueError(f"DropObservationsWrapper: unknown argument(s) {sorted(unknown)}")
+            drop = list(kwargs.get("drop", ["time_left"]))
+    return residual, drop
 
 
 def residual_spec(value) -> dict[str, Any] | None:
@@ -333,11 +412,10 @@ def train(
     env_kwargs.update(env_overrides or {})
     eval_kwargs = {**env_kwargs, **_tuples(dict(hp.get("eval_env_kwargs") or {}))}
     eval_kwargs.update(env_overrides or {})
-    drop = list(hp.get("drop_observations") or [])
+    residual, drop = block_wrappers(hp)
     kwargs = algo_kwargs(hp)
     gamma = float(kwargs.get("gamma", 0.99))
     norm = normalize_kwargs(hp, gamma)
-    residual = residual_spec(hp.get("residual_agent"))
     if residual is not None:  # record every parameter, so later default changes do not matter
         residual["kwargs"] = agent_params(residual_base(residual, task, env_kwargs))
     env_id = ENV_IDS[task]

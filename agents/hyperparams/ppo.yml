@@ -1,7 +1,9 @@
-# PPO hyperparameters for tether_gym (RL Baselines3 Zoo layout: one block per environment id).
-# Keys besides the algorithm's own: n_envs, n_timesteps, policy, normalize, env_kwargs,
-# eval_env_kwargs (merged over env_kwargs for the periodic evaluation), drop_observations,
-# initial_action and residual_agent (see agents/training.py). The shipped policies
+# PPO hyperparameters for tether_gym: an RL Baselines3 Zoo file (one block per environment id;
+# `python -m rl_zoo3.train --algo ppo --env tether_gym/Deploy-v0 --gym-packages tether_gym
+# --conf-file agents/hyperparams/ppo.yml`), also read by scripts/train.py (agents/training.py).
+# Keys besides the algorithm's own: n_envs, n_timesteps, policy, normalize, env_kwargs and
+# env_wrapper (innermost first: the residual on a rule-based controller, then the dropped
+# observation components; see agents/wrappers.py). The shipped policies
 # agents/policies/ppo-deploy and ppo-retrieve were trained with these blocks (seed 0).
 tether_gym/Deploy-v0:
   n_envs: 16
@@ -15,12 +17,13 @@ tether_gym/Deploy-v0:
   # less. Train across the three Summer I winds with 10 % gusts; a 6,000 s limit (the default
   # is 20,000 s) cuts the idle tail of the 90/95-percentile episodes, and time_left is dropped
   # so the policy reads the same at the default limit.
-  residual_agent: tension-limited
   env_kwargs:
     wind_percentile: [75, 90, 95]
     gusts: true
     max_episode_s: 6000
-  drop_observations: [time_left]
+  env_wrapper:
+    - agents.wrappers.ResidualActionsWrapper: {base: tension-limited}
+    - agents.wrappers.DropObservationsWrapper: {drop: [time_left]}
   n_steps: 256
   batch_size: 256
   n_epochs: 10
@@ -40,7 +43,6 @@ tether_gym/Retrieve-v0:
   # A residual policy on the tension-limited controller (its action + the policy's, clipped):
   # plain PPO from a 2 m/s reel-in never found the venting that a 90-percentile retrieval needs
   # and learnt to stop above the jet and wait for the time limit (2.5M steps, two tries).
-  residual_agent: tension-limited
   # Training reward: the dynamic-pressure weight is cut from 1 to 0.1 (with the default, the
   # hours that a 90-percentile retrieval must spend with the balloon in the jet, q ~ 150-230 Pa,
   # cost more than the success bonus and progress together, so stopping above the jet pays
@@ -50,7 +52,9 @@ tether_gym/Retrieve-v0:
     wind_percentile: [75, 90]
     gusts: true
     reward_weights: {dynamic_pressure: 0.1, helium: 50.0}
-  drop_observations: [time_left]
+  env_wrapper:
+    - agents.wrappers.ResidualActionsWrapper: {base: tension-limited}
+    - agents.wrappers.DropObservationsWrapper: {drop: [time_left]}
   n_steps: 256
   batch_size: 256
   n_epochs: 10

@@ -1,4 +1,5 @@
-# SAC hyperparameters for tether_gym (RL Baselines3 Zoo layout: one block per environment id).
+# SAC hyperparameters for tether_gym: an RL Baselines3 Zoo file (one block per environment id;
+# keys as in ppo.yml), also read by scripts/train.py.
 # Smoke-tested only: no SAC policy is shipped, and these settings have not been tuned.
 tether_gym/Deploy-v0:
   n_envs: 8
@@ -9,7 +10,8 @@ tether_gym/Deploy-v0:
     wind_percentile: [75, 90, 95]
     gusts: true
     max_episode_s: 6000
-  drop_observations: [time_left]
+  env_wrapper:
+    - agents.wrappers.DropObservationsWrapper: {drop: [time_left]}
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
@@ -30,7 +32,8 @@ tether_gym/Retrieve-v0:
     wind_percentile: [75, 90]
     gusts: true
     control_interval_s: 30
-  drop_observations: [time_left]
+  env_wrapper:
+    - agents.wrappers.DropObservationsWrapper: {drop: [time_left]}
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256

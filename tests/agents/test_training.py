@@ -94,7 +94,7 @@ def test_initial_action_sets_the_untrained_mean(tmp_path, small_config):
     path = small_config("ppo")
     doc = yaml.safe_load(path.read_text())
     block = doc["tether_gym/Deploy-v0"]
-    block.pop("residual_agent", None)
+    block["env_wrapper"] = [w for w in block["env_wrapper"] if "Residual" not in str(w)]
     block["initial_action"] = [0.667, -1.0]
     path.write_text(yaml.safe_dump(doc))
     assert load_hyperparams("ppo", "deploy", path)["initial_action"][0] == pytest.approx(
