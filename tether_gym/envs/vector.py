@@ -309,13 +309,15 @@ class TetherVectorEnv(_BatchedBase, VectorEnv):
         self._close_renderer()
 
 
-class DeployVectorEnv(TetherVectorEnv):
+# VectorEnv is named again as a direct base (TetherVectorEnv already is one): skrl's
+# ``wrap_env`` recognises a Gymnasium environment by the classes in ``__bases__`` only.
+class DeployVectorEnv(TetherVectorEnv, VectorEnv):
     """Native vector version of :class:`~tether_gym.envs.DeployEnv`."""
 
     task_name = "deploy"
 
 
-class RetrieveVectorEnv(TetherVectorEnv):
+class RetrieveVectorEnv(TetherVectorEnv, VectorEnv):
     """Native vector version of :class:`~tether_gym.envs.RetrieveEnv`."""
 
     task_name = "retrieve"
