@@ -7,6 +7,8 @@ processes do not import tether_gym, so RLlib gets the ``module:id`` form.
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 pytestmark = pytest.mark.clients
@@ -17,6 +19,7 @@ def test_ppo_one_iteration_with_one_env_runner(fast):
     import ray
     from ray.rllib.algorithms.ppo import PPOConfig
 
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage report from a test
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
         config = (
