@@ -19,9 +19,10 @@ def check_range(
 ) -> None:
     """Raise ValueError naming `name` and the accepted interval if `value` falls outside it.
 
-    Works element-wise on arrays. NaN is always rejected.
+    Works element-wise on arrays. NaN is always rejected; a value that is not a real number
+    (a string, a bool, None, a complex number) raises TypeError naming `name`.
     """
-    arr = np.asarray(value, dtype=float)
+    arr = as_real(name, value)
     lo_ok = arr > low if low_open else arr >= low
     hi_ok = arr < high if high_open else arr <= high
     if not np.all(lo_ok & hi_ok):  # NaN fails both comparisons, so it lands here too
@@ -29,6 +30,28 @@ def check_range(
         rb = ")" if high_open else "]"
         u = f" {unit}" if unit else ""
         raise ValueError(f"{name} must be in {lb}{low:g}, {high:g}{rb}{u}, got {value!r}")
+
+
+def as_real(name: str, value) -> np.ndarray:
+    """``value`` as a float array; TypeError naming `name` unless it holds real numbers (bools
+    and strings are not numbers here)."""
+    if not isinstance(value, (float, int, np.floating, np.integer)) or isinstance(
+        value, (bool, np.bool_)
+    ):
+        try:
+            raw = np.asarray(value)
+            ok = raw.dtype.kind in "fiu"
+        except (TypeError, ValueError):  # ragged sequences
+            ok = False
+        if not ok:
+            raise TypeError(f"{name} must be a real number, got {value!r}")
+    return np.asarray(value, dtype=float)
+
+
+def check_bool(name: str, value) -> None:
+    """Raise TypeError unless `value` is a bool (``True``/``False``, or a numpy bool)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be a bool (True or False), got {value!r}")
 
 
 def check_int_range(name: str, value, low: int, high: int | None = None) -> None:

@@ -250,13 +250,15 @@ class SystemConfig:
             n_links: number of links (the paper: 3, with 5 as a check).
             helium_ratio: helium at launch / the nominal fill (which just fills the design
                 volume at the float altitude); the paper's excess-buoyancy case is 1.5.
-            design_wind_percentile: wind percentile of the tether's design condition.
-            factor_of_safety: strength / static tension at the design condition.
+            design_wind_percentile: wind percentile of the tether's design condition, [50, 99].
+            factor_of_safety: strength / static tension at the design condition, in (1, 100].
             balloon: balloon parameters (helium is set from ``helium_ratio``).
             **overrides: any other SystemConfig field.
         """
         check_range("wind_percentile", wind_percentile, 50.0, 99.0)
         check_range("helium_ratio", helium_ratio, 0.0, 3.0, low_open=True)
+        check_range("design_wind_percentile", design_wind_percentile, 50.0, 99.0)
+        check_range("factor_of_safety", factor_of_safety, 1.0, 100.0, low_open=True)
         base = balloon or BalloonConfig()
         float_alt = overrides.pop("float_altitude_m", PAPER_FLOAT_ALTITUDE_M)
         nominal = nominal_helium_mass_kg(base.design_volume_m3, float_alt)

@@ -232,7 +232,7 @@ def design_tapered_tether(
             the design condition, N (horizontal = balloon drag, vertical = net lift).
         top_altitude_m: altitude of the top of the cable at the design condition, m.
         wind_speed: callable z [m] -> horizontal wind speed [m/s] of the design wind.
-        factor_of_safety: strength / static tension, > 1 (the paper: 2).
+        factor_of_safety: strength / static tension, in (1, 100] (the paper: 2).
         step_m: arc-length step of the RK4 integration and of the tabulated profile, m.
 
     Returns:
@@ -243,7 +243,7 @@ def design_tapered_tether(
         ValueError: if the balloon cannot hold the cable up (the cable turns horizontal or the
             tension vanishes before it reaches the ground).
     """
-    check_range("factor_of_safety", factor_of_safety, 1.0, low_open=True)
+    check_range("factor_of_safety", factor_of_safety, 1.0, 100.0, low_open=True)
     check_range("top_altitude_m", top_altitude_m, 0.0, 50000.0, low_open=True, unit="m")
     check_range("step_m", step_m, 0.0, 1000.0, low_open=True, unit="m")
     h_force, v_force = (float(f) for f in top_force_n)
