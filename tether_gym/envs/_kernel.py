@@ -170,13 +170,13 @@ def _observe(tp, drow, y, aux, ep, obs):
     o[i + 9] = n / 10.0
     if tp[T_OBS_PCT] > 0.5:
         o[i + 10] = (ep[E_PCT] - 50.0) / 49.0
-    for j in range(o.size):  # never hand a NaN to the agent
+    for j in range(o.size):  # never hand a NaN to the agent; stay in the space's bounds
         v = o[j]
         if math.isnan(v):
             v = 0.0
-        elif v == math.inf:
+        elif v > 1e6:
             v = 1e6
-        elif v == -math.inf:
+        elif v < -1e6:
             v = -1e6
         obs[j] = v
 

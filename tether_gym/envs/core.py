@@ -10,6 +10,8 @@ Each system draws its random numbers (wind percentile, gusts) from its own gener
 from __future__ import annotations
 
 import dataclasses
+import math
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,11 +27,22 @@ from tether_gym.physics import (
     SystemConfig,
     WindProfile,
     _compiled,
+    available_sites,
 )
 from tether_gym.physics._threads import PARALLEL_LOCK
-from tether_gym.physics._validate import check_int_range, check_range
+from tether_gym.physics._validate import as_real, check_bool, check_int_range, check_range
 
 TASKS = ("deploy", "retrieve")
+
+INITIAL_HELIUM_MIN = {"deploy": 0.5, "retrieve": 0.86}
+"""Smallest ``initial_helium`` of each task (the range's top is 2). Retrieval starts with the
+full 32.7 km cable out: by bisection the balloon holds it up in the 99-percentile Summer I
+wind from 0.793 of the nominal fill with 3 links, 0.821 with 5, 0.840 with 10 and 0.855 with
+50 (less in weaker winds), so 0.86 works for every n_links and percentile. Deployment's
+200 m start works from 0.5. A longer ``initial_cable_length_m`` may need more helium."""
+
+RESET_OPTIONS = ("wind_percentile", "initial_helium", "initial_cable_length_m")
+"""Keys ``reset(options=...)`` accepts (the vector environment also ``reset_mask``)."""
 
 INFO_KEYS = (
     "altitude_m",
@@ -101,24 +114,72 @@ class TaskConfig:
     integrator: str = "ros34pw2"
 
     def __post_init__(self) -> None:
-        if self.task not in TASKS:
-            raise ValueError(f"task must be one of {TASKS}, got {self.task!r}")
-        if self.integrator not in INTEGRATORS:
-            raise ValueError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
-        pcts = np.atleast_1d(np.asarray(self.wind_percentile, dtype=float))
-        if pcts.size == 0:
-            raise ValueError("wind_percentile must hold at least one value in [50, 99]")
-        check_range("wind_percentile", pcts, 50.0, 99.0)
+        _check_choice("task", self.task, TASKS)
+        _check_choice("integrator", self.integrator, INTEGRATORS)
+        fixed = self.wind_profile is not None and not isinstance(self.wind_profile, str)
+        if isinstance(self.wind_percentile, (list, tuple, np.ndarray)):
+            pcts = as_real("wind_percentile", self.wind_percentile).reshape(-1)
+            if pcts.size == 0:
+                raise ValueError("wind_percentile must hold at least one value in [50, 99]")
+        else:
+            pcts = as_real("wind_percentile", self.wind_percentile).reshape(-1)
+        check_range("wind_percentile", pcts if pcts.size > 1 else pcts[0], 50.0, 99.0)
         if self.wind_percentile_range is not None:
-            lo, hi = self.wind_percentile_range
+            rng_ = self.wind_percentile_range
+            if isinstance(rng_, (str, bytes)) or np.shape(rng_) != (2,):
+                raise TypeError(
+                    f"wind_percentile_range must be None or a (low, high) pair in [50, 99], "
+                    f"got {rng_!r}"
+                )
+            lo, hi = (float(v) for v in as_real("wind_percentile_range", rng_))
             check_range("wind_percentile_range", [lo, hi], 50.0, 99.0)
             if lo > hi:
                 raise ValueError(f"wind_percentile_range must be (low, high), got {(lo, hi)}")
+        if self.wind_profile is not None and not isinstance(self.wind_profile, (str, WindProfile)):
+            raise TypeError(
+                "wind_profile must be None, a site name (tether_gym.physics.available_sites()) "
+                f"or a WindProfile, got {self.wind_profile!r}"
+            )
+        if isinstance(self.wind_profile, str) and self.wind_profile not in available_sites():
+            raise ValueError(
+                f"wind_profile must be one of {available_sites()} (or a WindProfile), "
+                f"got {self.wind_profile!r}"
+            )
+        if fixed and (pcts.size > 1 or self.wind_percentile_range is not None):
+            raise ValueError(
+                "wind_percentile (a tuple) and wind_percentile_range draw Summer I or a named "
+                "site's percentile; they cannot be used with a WindProfile as wind_profile"
+            )
+        if fixed and self.observe_wind_percentile:
+            raise ValueError(
+                "observe_wind_percentile needs a percentile wind (Summer I or a named site); "
+                "a WindProfile as wind_profile has none"
+            )
+        if not isinstance(self.gusts, (bool, np.bool_, GustModel)):
+            raise TypeError(f"gusts must be a bool or a GustModel, got {self.gusts!r}")
         check_int_range("n_links", self.n_links, 1, 50)
         check_range("control_interval_s", self.control_interval_s, 0.1, 600.0, unit="s")
-        check_range("initial_helium", self.initial_helium, 0.5, 2.0)
+        low_he = INITIAL_HELIUM_MIN[self.task]
+        check_range("initial_helium", self.initial_helium, low_he, 2.0)
         if self.max_episode_s is not None:
             check_range("max_episode_s", self.max_episode_s, 1.0, 1e6, unit="s")
+            steps = self.max_episode_s / self.control_interval_s
+            if round(steps) < 1 or abs(steps - round(steps)) > 1e-9 * max(steps, 1.0):
+                raise ValueError(
+                    "max_episode_s must be a whole multiple of control_interval_s (an episode "
+                    f"is a whole number of steps), got max_episode_s={self.max_episode_s!r} "
+                    f"with control_interval_s={self.control_interval_s!r}"
+                )
+        rw = self.reward_weights
+        if isinstance(rw, dict):
+            try:
+                rw = RewardWeights(**rw)
+            except TypeError as err:  # an unknown key
+                names = [f.name for f in dataclasses.fields(RewardWeights)]
+                raise TypeError(f"reward_weights keys must be among {names}: {err}") from None
+            object.__setattr__(self, "reward_weights", rw)
+        elif not isinstance(rw, RewardWeights):
+            raise TypeError(f"reward_weights must be a RewardWeights or a dict, got {rw!r}")
         check_range("tension_threshold", self.tension_threshold, 0.0, 1.0, high_open=True)
         check_range("cost_threshold", self.cost_threshold, 0.0, 1.0, low_open=True)
         check_range(
@@ -129,6 +190,9 @@ class TaskConfig:
             low_open=True,
             unit="Pa",
         )
+        check_bool("observe_wind_percentile", self.observe_wind_percentile)
+        if self.initial_cable_length_m is not None:  # the range needs the drum: TetherTask
+            as_real("initial_cable_length_m", self.initial_cable_length_m)
         if self.target_altitude_m is not None:
             check_range("target_altitude_m", self.target_altitude_m, 1000.0, 40000.0, unit="m")
         check_range("target_band_m", self.target_band_m, 0.0, 1e4, low_open=True, unit="m")
@@ -137,12 +201,36 @@ class TaskConfig:
 
     @property
     def episode_seconds(self) -> float:
-        """The time limit, s (default 20,000 s for deployment, long enough for a launch at
-        2 m/s, and 150,000 s for retrieval, long enough for the paper's slowest retrieval at
-        0.25 m/s from the full 32.7 km)."""
+        """The time limit, s: ``max_episode_s`` (a whole number of steps), or by default
+        20,000 s for deployment, long enough for a launch at 2 m/s, and 150,000 s for
+        retrieval, long enough for the paper's slowest retrieval at 0.25 m/s from the full
+        32.7 km, rounded up to a whole number of control intervals."""
+        return self.max_episode_steps * self.control_interval_s
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Steps in an episode that reaches the time limit."""
+        dt = self.control_interval_s
         if self.max_episode_s is not None:
-            return self.max_episode_s
-        return 20_000.0 if self.task == "deploy" else 150_000.0
+            return round(self.max_episode_s / dt)
+        default = 20_000.0 if self.task == "deploy" else 150_000.0
+        return math.ceil(default / dt - 1e-9)
+
+
+def _check_choice(name: str, value, choices: tuple[str, ...]) -> None:
+    if not isinstance(value, str):
+        raise TypeError(f"{name} must be one of {choices} (a str), got {value!r}")
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {choices}, got {value!r}")
+
+
+def _percentile_choices(tc: TaskConfig) -> list[float]:
+    """The percentiles a task's episodes can draw without reset options (its range's ends)."""
+    if isinstance(tc.wind_profile, WindProfile):
+        return []
+    if tc.wind_percentile_range is not None:
+        return [float(v) for v in tc.wind_percentile_range]
+    return [float(v) for v in np.atleast_1d(np.asarray(tc.wind_percentile, dtype=float))]
 
 
 def _config_for(tc: TaskConfig) -> SystemConfig:
@@ -153,10 +241,8 @@ def _config_for(tc: TaskConfig) -> SystemConfig:
         integrator=tc.integrator,
     )
     gusts = tc.gusts
-    if gusts is True:
-        gusts = GustModel()
-    elif gusts is False:
-        gusts = None
+    if not isinstance(gusts, GustModel):  # a bool (TaskConfig checks)
+        gusts = GustModel() if gusts else None
     return dataclasses.replace(base, gusts=gusts)
 
 
@@ -183,22 +269,22 @@ class TetherTask:
     """
 
     def __init__(self, batch_size: int = 1, backend: str = "auto", **options: Any) -> None:
-        if "reward_weights" in options and isinstance(options["reward_weights"], dict):
-            options["reward_weights"] = RewardWeights(**options["reward_weights"])
         self.config = TaskConfig(**options)
         self.sys_config = _config_for(self.config)
         self.sim = Simulator(self.sys_config, batch_size=batch_size, backend=backend)
         self.batch_size = batch_size
         cfg = self.sys_config
-        self._fixed_profile: WindProfile | None = None
         tc = self.config
+        # A WindProfile as wind_profile: one bank row for every episode, no percentile (NaN
+        # in info). Otherwise the percentile picks a Summer I (or the named site's) profile.
+        self._fixed_row: int | None = None
         if isinstance(tc.wind_profile, WindProfile):
-            self._fixed_profile = tc.wind_profile
-        elif isinstance(tc.wind_profile, str):
-            self._fixed_profile = WindProfile.named(
-                tc.wind_profile, float(np.atleast_1d(tc.wind_percentile)[0])
-            )
-        self._wind_cache: dict[float, int] = {}
+            self._fixed_row = self.sim.register_wind(tc.wind_profile)
+        for p in _percentile_choices(tc):  # the named site's table covers the percentiles
+            self._profile_for(p)
+        # Bounded wind bank: percentile -> bank row, least recently used first.
+        self._wind_rows: OrderedDict[float, int] = OrderedDict()
+        self._wind_bank_size = max(self._WIND_BANK_SIZE, 2 * batch_size)
         self._start_cache: dict[tuple[float, int, float], tuple] = {}
         self.n_links = cfg.n_links
         self.obs_dim = 4 + 3 * cfg.n_links + 10 + (1 if tc.observe_wind_percentile else 0)
@@ -267,7 +353,7 @@ class TetherTask:
         tp[k.T_K] = self.sim.params.n_segments
         return tp
 
-    def _check_start_length(self, length: float) -> None:
+    def _check_start_length(self, length) -> None:
         check_range(
             "initial_cable_length_m",
             length,
@@ -319,10 +405,10 @@ class TetherTask:
     # ------------------------------------------------------------------ reset
     def _draw_percentile(self, rng: np.random.Generator, options: dict | None) -> float:
         tc = self.config
+        if self._fixed_row is not None:
+            return math.nan
         if options and "wind_percentile" in options:
-            p = float(options["wind_percentile"])
-            check_range("wind_percentile", p, 50.0, 99.0)
-            return p
+            return float(options["wind_percentile"])  # checked by _check_reset_options
         if tc.wind_percentile_range is not None:
             lo, hi = tc.wind_percentile_range
             return round(float(rng.uniform(lo, hi)), 1)
@@ -331,33 +417,95 @@ class TetherTask:
             return float(choices[0])
         return float(choices[rng.integers(choices.size)])
 
-    def _wind_index(self, percentile: float) -> int:
-        if self._fixed_profile is not None:
-            return self.sim.register_wind(self._fixed_profile)
-        if percentile not in self._wind_cache:
-            self._wind_cache[percentile] = self.sim.register_wind(WindProfile.summer_i(percentile))
-        return self._wind_cache[percentile]
+    _WIND_BANK_SIZE = 64
+    """Wind-bank rows a task keeps (at least; 2 x batch_size for large batches): beyond them a
+    new percentile reuses the least recently used row that no system flies in."""
+
+    def _profile_for(self, percentile: float) -> WindProfile:
+        site = self.config.wind_profile
+        if site is None:
+            return WindProfile.summer_i(percentile)
+        try:
+            return WindProfile.named(site, percentile)
+        except ValueError as err:
+            raise ValueError(
+                f"wind_percentile {percentile!r} for wind_profile {site!r}: {err}"
+            ) from None
+
+    def _wind_index(self, percentile: float, busy: set[int]) -> int:
+        """The bank row of this percentile's profile (registered or reusing a free row);
+        ``busy`` holds the rows live systems use and gets the returned row."""
+        if self._fixed_row is not None:
+            return self._fixed_row
+        rows = self._wind_rows
+        row = rows.get(percentile)
+        if row is not None:
+            rows.move_to_end(percentile)
+            busy.add(row)
+            return row
+        profile = self._profile_for(percentile)
+        if len(rows) >= self._wind_bank_size:
+            for old, old_row in rows.items():  # least recently used first
+                if old_row not in busy and old_row != 0:  # row 0: the simulator's own wind
+                    del rows[old]
+                    self.sim.replace_wind(old_row, profile)
+                    row = old_row
+                    break
+        if row is None:
+            row = self.sim.register_wind(profile)
+        rows[percentile] = row
+        busy.add(row)
+        return row
+
+    def _check_reset_options(self, options) -> None:
+        if options is None:
+            return
+        if not isinstance(options, dict):
+            raise TypeError(f"options must be a dict or None, got {options!r}")
+        unknown = [key for key in options if key not in RESET_OPTIONS]
+        if unknown:
+            raise ValueError(
+                f"unknown reset option {unknown[0]!r}: options accepts {list(RESET_OPTIONS)}"
+            )
+        if "wind_percentile" in options:
+            p = options["wind_percentile"]
+            if self._fixed_row is not None:
+                raise ValueError(
+                    "wind_percentile cannot be set at reset with a WindProfile as wind_profile "
+                    "(the profile has no percentile)"
+                )
+            check_range("wind_percentile", p, 50.0, 99.0)
+            self._profile_for(float(p))  # a named site's own percentile range
+        if "initial_helium" in options:
+            low = INITIAL_HELIUM_MIN[self.config.task]
+            check_range("initial_helium", options["initial_helium"], low, 2.0)
+        if "initial_cable_length_m" in options:
+            self._check_start_length(options["initial_cable_length_m"])
 
     def reset(
         self, index: Sequence[int], rngs: Sequence[np.random.Generator], options: dict | None
     ) -> None:
         """Start new episodes for the systems at ``index`` (each with its own generator)."""
+        self._check_reset_options(options)
         index = np.asarray(index, dtype=np.intp)
         if index.size == 0:  # e.g. an all-False reset_mask: nothing to start
             return
         tc = self.config
         pcts = np.array([self._draw_percentile(r, options) for r in rngs])
-        widx = np.array([self._wind_index(p) for p in pcts], dtype=np.intp)
+        busy: set[int] = set()
+        if self._started:  # rows of the systems not reset now stay in use
+            keep = np.ones(self.batch_size, dtype=bool)
+            keep[index] = False
+            busy.update(int(w) for w in np.unique(self._widx[keep]))
+        widx = np.array([self._wind_index(p, busy) for p in pcts], dtype=np.intp)
         helium = self.sys_config.balloon.helium_mass_kg
         if options and "initial_helium" in options:
             ratio = float(options["initial_helium"])
-            check_range("initial_helium", ratio, 0.5, 2.0)
             helium = helium / tc.initial_helium * ratio
         start = self.deploy_start if tc.task == "deploy" else self.retrieve_start
         if options and "initial_cable_length_m" in options:
             start = float(options["initial_cable_length_m"])
-            self._check_start_length(start)
-        y, aux, gust, rows = self._initial_rows(start, widx, helium)
+        y, aux, gust, rows = self._initial_rows(start, widx, pcts, helium)
         self.sim.check_packed(y, aux, widx, gust)  # the fused step itself checks nothing
         k = self.sim.params.n_segments
         if not self._started:  # every row gets a valid state before the first step
@@ -393,23 +541,35 @@ class TetherTask:
 
     _START_CACHE_SIZE = 4096
 
-    def _initial_rows(self, start: float, widx: np.ndarray, helium: float):
+    def _initial_rows(self, start: float, widx: np.ndarray, pcts: np.ndarray, helium: float):
         """Packed equilibrium states and their diagnostic rows at the start length.
 
         The equilibrium depends only on (length, wind, helium), so it is solved once per
-        distinct triple and cached: resets are then copies, bit for bit the same state.
+        distinct triple and cached: resets are then copies, bit for bit the same state. The
+        wind is keyed by its percentile (-1 for a fixed WindProfile), not its bank row, which
+        the bounded bank may reuse for another percentile.
         """
-        keys = [(start, int(w), helium) for w in widx]
+        wkeys = [-1.0 if math.isnan(p) else float(p) for p in pcts]
+        keys = [(start, wk, helium) for wk in wkeys]
+        row_of = dict(zip(wkeys, (int(w) for w in widx), strict=True))
         missing = sorted({key for key in keys if key not in self._start_cache})
         if missing:
             if len(self._start_cache) + len(missing) > self._START_CACHE_SIZE:
                 self._start_cache.clear()
             m = len(missing)
-            new = self.sim.equilibrium(
-                np.full(m, start),
-                wind_index=np.array([key[1] for key in missing], dtype=np.intp),
-                helium_mass=np.full(m, helium),
-            )
+            try:
+                new = self.sim.equilibrium(
+                    np.full(m, start),
+                    wind_index=np.array([row_of[key[1]] for key in missing], dtype=np.intp),
+                    helium_mass=np.full(m, helium),
+                )
+            except ValueError as err:
+                ratio = helium / self.sys_config.balloon.helium_mass_kg * self.config.initial_helium
+                raise ValueError(
+                    f"no starting state for initial_cable_length_m={start:g} with "
+                    f"initial_helium={ratio:.4g} (the balloon cannot hold the cable up; use more "
+                    f"helium or a shorter cable): {err}"
+                ) from None
             y, aux = self.sim.pack(new)
             rows = np.zeros((m, self._diag.shape[1]))
             self.sim.diagnose_packed(
@@ -551,6 +711,38 @@ def observation_names(n_links: int = 3, observe_wind_percentile: bool = False) -
     if observe_wind_percentile:
         names.append("wind_percentile")
     return names
+
+
+OBS_CLIP = 1e6
+"""The observation's components are clipped to [-OBS_CLIP, OBS_CLIP] (NaN reads 0)."""
+
+
+def observation_bounds(
+    n_links: int = 3, observe_wind_percentile: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) float32 bounds of the observation (see the environments' table): the
+    quantity's own bounds where it has them, else the clip +-OBS_CLIP."""
+    big = OBS_CLIP
+    n = n_links
+    bounds = [(-big, big)] * 4  # altitude, downrange, velocities
+    bounds += [(-1.0, 1.0)] * (2 * n)  # sin, cos
+    bounds += [(-big, big)] * n  # angular rates
+    bounds += [
+        (0.0, 1.0),  # cable length / drum capacity
+        (-1.0, 1.0),  # winch rate / largest pay-out rate
+        (0.0, big),  # tension ratios
+        (0.0, big),
+        (0.0, big),  # dynamic pressure
+        (0.0, 1.0),  # helium left (the valve only vents)
+        (-big, 1.0),  # lift margin
+        (-big, big),  # wind speed
+        (0.0, 1.0),  # time left
+        (0.0, 5.0),  # number of links / 10
+    ]
+    if observe_wind_percentile:
+        bounds.append((0.0, 1.0))
+    lo, hi = np.array(bounds, dtype=np.float32).T
+    return lo.copy(), hi.copy()
 
 
 def check_actions(actions, batch_size: int) -> np.ndarray:

@@ -6,14 +6,16 @@ batched physics simulator; they only turn its diagnostics into observations, rew
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 
-from tether_gym.envs.core import TetherTask, check_actions
+from tether_gym.envs.core import TetherTask, check_actions, observation_bounds
 
 _DOC_COMMON = """
     ## Action Space
@@ -26,8 +28,12 @@ _DOC_COMMON = """
     | 1 | helium vent rate: <= 0 valve closed, 1 the valve's largest flow (1 kg/s) | -1 | 1 | kg/s |
 
     ## Observation Space
-    ``Box(-inf, inf, (obs_dim,), float32)`` with obs_dim = 14 + 3 N (+1 when
-    ``observe_wind_percentile``). N is the number of links (default 3, obs_dim 23).
+    ``Box(low, high, (obs_dim,), float32)`` with obs_dim = 14 + 3 N (+1 when
+    ``observe_wind_percentile``). N is the number of links (default 3, obs_dim 23). The bounds
+    (``tether_gym.envs.core.observation_bounds``) are finite: the quantity's own where it is
+    bounded (sin and cos [-1, 1], cable length [0, 1], winch rate [-1, 1], helium left and
+    time left [0, 1], lift margin <= 1, ratios and dynamic pressure >= 0), else +-1e6, the
+    value every component is clipped to (a NaN reads 0).
 
     | Num | Observation | Unit | Scale (value = quantity / scale) |
     |-----|-------------|------|-------|
@@ -92,19 +98,24 @@ _DOC_COMMON = """
     ### Truncation
     The time limit ``max_episode_s`` (default 20,000 s for deployment, long enough for a launch
     at 2 m/s, and 150,000 s for retrieval, long enough for the paper's slowest retrieval at
-    0.25 m/s) of simulated time; ``time left`` in the observation makes it observable.
+    0.25 m/s) of simulated time; ``time left`` in the observation makes it observable. An
+    episode is a whole number of steps and ends exactly at the limit: ``max_episode_s`` must
+    be a multiple of ``control_interval_s``, and the default limits round up to one (20,010 s
+    for deployment at 30 s steps). ``max_episode_steps`` (an attribute, and the spec's after
+    ``gymnasium.make``, which adds no ``TimeLimit``: the environment truncates itself) is the
+    step count, so ``TimeAwareObservation`` and sb3-contrib's ``TimeFeatureWrapper`` work.
 
     ## Arguments
     | Parameter | Type | Default | Description |
     |-----------|------|---------|-------------|
     | ``wind_percentile`` | float or tuple of floats | 75 | Summer I wind percentile in [50, 99]; a tuple draws one per episode |
     | ``wind_percentile_range`` | (float, float) or None | None | draw the percentile uniformly from this range (0.1 steps) |
-    | ``wind_profile`` | str, WindProfile or None | None | a named profile (``tether_gym.physics.available_sites()``) or a user profile instead of Summer I |
+    | ``wind_profile`` | str, WindProfile or None | None | a site (``tether_gym.physics.available_sites()``), whose profile at the episode's percentile replaces Summer I's (``zonal_lat_*``: percentiles in [70, 99]), or a user WindProfile: then the episodes have no percentile (``info["wind_percentile"]`` is NaN) and a percentile tuple, range, reset option or ``observe_wind_percentile`` raises |
     | ``gusts`` | bool or GustModel | False | Ornstein-Uhlenbeck gusts on top of the mean wind |
-    | ``n_links`` | int | 3 | number of cable links N |
-    | ``control_interval_s`` | float | 10 | simulated seconds per step |
-    | ``initial_helium`` | float | 1.0 | helium at the start / the nominal fill (1.5: the paper's excess-helium case) |
-    | ``max_episode_s`` | float or None | None | time limit, s (None: the task's default) |
+    | ``n_links`` | int | 3 | number of cable links N, in [1, 50] |
+    | ``control_interval_s`` | float | 10 | simulated seconds per step, in [0.1, 600] |
+    | ``initial_helium`` | float | 1.0 | helium at the start / the nominal fill (1.5: the paper's excess-helium case); deploy [0.5, 2], retrieve [0.86, 2] (below 0.86 the balloon cannot hold the full cable up in the 99-percentile wind with up to 50 links) |
+    | ``max_episode_s`` | float or None | None | time limit, s, in [1, 1e6] and a multiple of ``control_interval_s`` (None: the task's default) |
     | ``reward_weights`` | RewardWeights or dict | defaults | weights of the reward terms |
     | ``tension_threshold`` | float | 0.7 | tension/strength ratio where the overload penalty starts |
     | ``cost_threshold`` | float | 0.8 | tension/strength ratio that sets ``cost`` = 1 |
@@ -118,12 +129,22 @@ _DOC_COMMON = """
     | ``render_mode`` | str or None | None | ``"rgb_array"`` or ``"human"`` |
 
     ``reset(options=...)`` accepts ``wind_percentile``, ``initial_helium`` and
-    ``initial_cable_length_m`` for that episode.
+    ``initial_cable_length_m`` for that episode (the vector environment also ``reset_mask``, a
+    bool array of shape (num_envs,)); any other key raises ``ValueError``.
+
+    Every option is checked when the environment is made (reset options at reset): a wrong
+    type raises ``TypeError`` (bools must be bools: ``gusts=1`` or
+    ``observe_wind_percentile="no"`` raise), a value outside the range above ``ValueError``;
+    both name the parameter and what it accepts.
 
     ## Version History
     - v0: initial release (tether_gym 0.1). 2026-12-15, before any tagged release: the
       retrieval time limit rose from 50,000 s to 150,000 s, and the tension and dynamic
-      pressure penalties became rates per 10 s (unchanged at the default interval).
+      pressure penalties became rates per 10 s (unchanged at the default interval). Options
+      are validated (see Arguments); retrieval's ``initial_helium`` starts at 0.86; the time
+      limit is a whole number of steps and ``spec.max_episode_steps`` reports it; the
+      observation bounds are finite; a named-site ``wind_profile`` follows the episode's
+      percentile.
 """
 
 
@@ -132,6 +153,8 @@ class TetherEnv(gym.Env):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
     task_name = "deploy"
+    _spec: EnvSpec | None = None
+    max_episode_steps: int = 0
 
     def __init__(self, render_mode: str | None = None, **options: Any) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -142,13 +165,26 @@ class TetherEnv(gym.Env):
         self.render_mode = render_mode
         self._options = dict(options)
         self.task = TetherTask(1, task=self.task_name, **options)
-        self.observation_space = spaces.Box(
-            -np.inf, np.inf, shape=(self.task.obs_dim,), dtype=np.float32
-        )
+        low, high = observation_bounds(self.task.n_links, self.task.config.observe_wind_percentile)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.max_episode_steps = self.task.config.max_episode_steps
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._renderer = None
         self._started = False
         self._window = None
+
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The environment's spec (set by ``gymnasium.make``), its ``max_episode_steps`` the
+        steps of this environment's time limit (which the environment applies itself), so
+        wrappers such as ``TimeAwareObservation`` see the episode length."""
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        if value is not None and value.max_episode_steps != self.max_episode_steps:
+            value = dataclasses.replace(value, max_episode_steps=self.max_episode_steps)
+        self._spec = value
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -180,6 +216,8 @@ class TetherEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
+        if not self._started:
+            raise RuntimeError("call reset() before render(): there is no state to draw yet")
         if self._renderer is None:
             from tether_gym.envs.render import Renderer
 

@@ -9,16 +9,18 @@ so sub-environment i plays exactly the episodes of a single env reset with ``see
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from tether_gym.envs import _kernel
-from tether_gym.envs.core import TetherTask, check_actions
+from tether_gym.envs.core import TetherTask, check_actions, observation_bounds
 
 _STEP_ONLY = frozenset(_kernel.INFO_STEP_ONLY)  # info keys a step reports and a reset does not
 
@@ -65,9 +67,9 @@ class _BatchedBase:
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
         self.render_mode = render_mode
         self.task = TetherTask(int(num_envs), task=self.task_name, **options)
-        self.single_observation_space = spaces.Box(
-            -np.inf, np.inf, shape=(self.task.obs_dim,), dtype=np.float32
-        )
+        low, high = observation_bounds(self.task.n_links, self.task.config.observe_wind_percentile)
+        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.max_episode_steps = self.task.config.max_episode_steps
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._rngs: list[np.random.Generator | None] = [None] * int(num_envs)
         self._rng_seeds: list[int | None] = [None] * int(num_envs)
@@ -90,6 +92,8 @@ class _BatchedBase:
         render mode)."""
         if self.render_mode != "rgb_array":
             return [None for _ in index]
+        if not self.task._started:
+            raise RuntimeError("call reset() before render(): there is no state to draw yet")
         if self._renderer is None:
             from tether_gym.envs.render import Renderer
 
@@ -207,14 +211,34 @@ class TetherVectorEnv(_BatchedBase, VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
 
+    _spec: EnvSpec | None = None
+
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The spec (set by ``gymnasium.make_vec``), with ``max_episode_steps`` the steps of the
+        sub-environments' time limit, as the single environment's."""
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        if value is not None and value.max_episode_steps != self.max_episode_steps:
+            value = dataclasses.replace(value, max_episode_steps=self.max_episode_steps)
+        self._spec = value
+
     def reset(self, *, seed=None, options: dict | None = None):
+        if options is not None and not isinstance(options, dict):
+            raise TypeError(f"options must be a dict or None, got {options!r}")
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         n = self.num_envs
         if mask is None:
             rows = np.ones(n, dtype=bool)
         else:
-            rows = np.asarray(mask, dtype=bool)
+            rows = np.asarray(mask)
+            if rows.dtype != np.bool_:
+                raise TypeError(
+                    f"options['reset_mask'] must be a bool array of shape ({n},), got {mask!r}"
+                )
             if rows.shape != (n,):
                 raise ValueError(
                     f"options['reset_mask'] must have shape ({n},), got {np.shape(mask)}"

@@ -549,6 +549,20 @@ class Simulator:
         self.params = dataclasses.replace(self.params, wind_tables=tables)
         return len(self._wind_profiles) - 1
 
+    def replace_wind(self, index: int, profile: WindProfile) -> None:
+        """Overwrite bank row ``index`` with ``profile`` in place (the bank keeps its size).
+
+        Every system whose ``wind_index`` is ``index`` then flies in ``profile``: the caller
+        reuses only rows no live system references (see ``TetherTask``'s bounded wind bank).
+        """
+        if not 0 <= index < len(self._wind_profiles):
+            raise ValueError(
+                f"index must be in [0, {len(self._wind_profiles) - 1}] (a registered row), "
+                f"got {index!r}"
+            )
+        self.params.wind_tables[index] = profile.speed(self._grid)
+        self._wind_profiles[index] = profile
+
     def wind_profile(self, index: int) -> WindProfile:
         """The profile registered at ``index``."""
         return self._wind_profiles[index]
