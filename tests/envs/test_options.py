@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+import tether_gym
 from tether_gym.envs import DeployEnv, DeployVectorEnv, RetrieveEnv
 from tether_gym.envs.core import INITIAL_HELIUM_MIN, RESET_OPTIONS
 from tether_gym.physics import GustModel, SystemConfig, WindProfile
@@ -110,9 +111,9 @@ def test_bad_constructor_option_raises_naming_it(case):
 
 def test_make_keeps_the_error_type_and_name():
     with pytest.raises(TypeError, match="gusts"):
-        gym.make("tether_gym/Deploy-v0", gusts="yes")
+        gym.make(tether_gym.ENV_IDS[0], gusts="yes")
     with pytest.raises(ValueError, match="initial_helium"):
-        gym.make("tether_gym/Retrieve-v0", initial_helium=0.7)
+        gym.make(tether_gym.ENV_IDS[1], initial_helium=0.7)
 
 
 BAD_RESET = [
