@@ -265,13 +265,15 @@ class SystemConfig:
             n_links: number of links (the paper: 3, with 5 as a check).
             helium_ratio: helium at launch / the nominal fill (which just fills the design
                 volume at the float altitude); the paper's excess-buoyancy case is 1.5.
-            design_wind_percentile: wind percentile of the tether's design condition.
-            factor_of_safety: strength / static tension at the design condition.
+            design_wind_percentile: wind percentile of the tether's design condition, [50, 99].
+            factor_of_safety: strength / static tension at the design condition, in (1, 100].
             balloon: balloon parameters (helium is set from ``helium_ratio``).
             **overrides: any other SystemConfig field.
         """
         check_range("wind_percentile", wind_percentile, 50.0, 99.0)
         check_range("helium_ratio", helium_ratio, 0.0, 3.0, low_open=True)
+        check_range("design_wind_percentile", design_wind_percentile, 50.0, 99.0)
+        check_range("factor_of_safety", factor_of_safety, 1.0, 100.0, low_open=True)
         base = balloon or BalloonConfig()
         float_alt = overrides.pop("float_altitude_m", PAPER_FLOAT_ALTITUDE_M)
         nominal = nominal_helium_mass_kg(base.design_volume_m3, float_alt)
@@ -562,6 +564,20 @@ class Simulator:
         tables = np.concatenate((self.params.wind_tables, row), axis=0)
         self.params = dataclasses.replace(self.params, wind_tables=tables)
         return len(self._wind_profiles) - 1
+
+    def replace_wind(self, index: int, profile: WindProfile) -> None:
+        """Overwrite bank row ``index`` with ``profile`` in place (the bank keeps its size).
+
+        Every system whose ``wind_index`` is ``index`` then flies in ``profile``: the caller
+        reuses only rows no live system references (see ``TetherTask``'s bounded wind bank).
+        """
+        if not 0 <= index < len(self._wind_profiles):
+            raise ValueError(
+                f"index must be in [0, {len(self._wind_profiles) - 1}] (a registered row), "
+                f"got {index!r}"
+            )
+        self.params.wind_tables[index] = profile.speed(self._grid)
+        self._wind_profiles[index] = profile
 
     def wind_profile(self, index: int) -> WindProfile:
         """The profile registered at ``index``."""
