@@ -28,6 +28,7 @@ REWARD_TERMS = (
     "reward_break",
     "reward_ground",
     "reward_success",
+    "reward_time",
 )
 # Documented step-info entries beyond INFO_KEYS (see the environments' docstrings).
 EXTRA_STEP_KEYS = (
@@ -42,6 +43,9 @@ EXTRA_STEP_KEYS = (
     "vent_rate_kgps",
     "helium_vented_kg",
     "time_s",
+    "station_altitude_m",
+    "goal_altitude_m",
+    "station_time_s",
 )
 
 

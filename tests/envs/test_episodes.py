@@ -19,6 +19,7 @@ import pytest
 DEPLOY = "tether_gym/Deploy-v0"
 TARGET_M = 30_480.0
 BREAK_PENALTY = 100.0
+SUCCESS_BONUS = 100.0
 
 
 @dataclass
@@ -95,9 +96,9 @@ def test_constant_10_mps_launch_reaches_station(nominal_launch: Episode):
     assert not i["broken"] and not i["diverged"], f"cable broke or diverged: {s}"
     assert i["episode_peak_tension_ratio"] < 1.0, f"peak tension ratio >= 1: {s}"
     assert abs(i["altitude_m"] - TARGET_M) <= 600.0, f"not within 600 m of 30,480 m: {s}"
-    assert i["reward_success"] == 50.0 and i["reward_break"] == 0.0, s
+    assert i["reward_success"] == SUCCESS_BONUS and i["reward_break"] == 0.0, s
     assert i["time_s"] < 7_200.0, s
-    assert ep.ret > 50.0, f"return of a successful launch: {s}"
+    assert ep.ret > SUCCESS_BONUS - 60.0, f"return of a successful launch: {s}"
     assert ep.max_sum_error <= 1e-9, f"reward != sum of terms by {ep.max_sum_error}"
     assert not ep.cost_errors, f"cost wrong at (step, cost, ratio) {ep.cost_errors}"
 
@@ -144,27 +145,35 @@ def test_balloon_out_of_lift_comes_down_and_ends_the_episode():
     assert not info["is_success"]
 
 
-def test_lower_target_altitude_makes_the_strong_wind_launch_succeed():
-    """In the 90-percentile wind the balloon settles near 28.8 km on the full cable (the
-    continuous cable: 28.4 km; the paper's centre rule put the 3-link balloon at 26.8 km): a
-    target there is reachable, the default 30,480 m is not (the paper's finding 2)."""
+def test_strong_wind_launch_succeeds_on_station():
+    """In the 90-percentile wind the balloon settles near 28.9 km on the full cable (the
+    continuous cable: 28.4 km; the paper's centre rule put the 3-link balloon at 26.8 km), out
+    of reach of the default 30,480 m target (the paper's finding 2): success is then on station
+    at that altitude with all the cable out. A reachable lower target (28,500 m) is the goal
+    itself. The observation scale does not change."""
     results = {}
     for target in (None, 28_500.0):
         env = gym.make(
-            "tether_gym/Deploy-v0",
+            DEPLOY,
             wind_percentile=90,
             target_altitude_m=target,
             max_episode_s=8_000.0,
         )
         obs, info = env.reset(seed=0)
-        scale_obs = obs[0]
+        station, goal, scale_obs = info["station_altitude_m"], info["goal_altitude_m"], obs[0]
         while True:
             obs, _r, terminated, truncated, info = env.step(np.array([10 / 15, -1], np.float32))
             if terminated or truncated:
                 break
-        results[target] = (info["is_success"], info["broken"], info["altitude_m"], scale_obs)
-    assert not results[None][0] and not results[None][1], results
-    assert results[28_500.0][0] and not results[28_500.0][1], results
+        results[target] = (info, station, goal, scale_obs)
+    info, station, goal, _ = results[None]
+    assert 28_500.0 < station < 29_200.0 and goal == station, (station, goal)
+    assert info["is_success"] and not info["broken"], info
+    assert abs(info["altitude_m"] - station) <= 600.0
+    assert info["cable_length_m"] >= 32_650.0 and info["station_time_s"] >= 300.0
+    info, station2, goal, _ = results[28_500.0]
+    assert station2 == station and goal == 28_500.0
+    assert info["is_success"] and abs(info["altitude_m"] - 28_500.0) <= 600.0, info
     assert results[None][3] == results[28_500.0][3], "the observation scale must not change"
     with pytest.raises(ValueError, match=r"target_altitude_m must be in \[1000, 40000\]"):
-        gym.make("tether_gym/Deploy-v0", target_altitude_m=90_000.0)
+        gym.make(DEPLOY, target_altitude_m=90_000.0)

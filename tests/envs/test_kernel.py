@@ -1,11 +1,13 @@
 """The compiled task logic (envs/_kernel.py) against the former numpy implementation.
 
-``ReferenceTask`` below reproduces the task logic of ``TetherTask`` as it was before the packed
-rewrite (commit bd68844, tether_gym/envs/core.py): rewards, termination and truncation, success,
-cost, info entries and the observation, computed with numpy from the :class:`Diagnostics` of
-``Simulator.step``. It starts from the same states as the new ``TetherTask`` (taken right after
-its reset) and runs the same actions; every step's rewards, flags, observations and info entries
-must agree.
+``ReferenceTask`` below reproduces the task logic of ``TetherTask`` (first as it was before the
+packed rewrite, commit bd68844, tether_gym/envs/core.py; since v1 with the reward contract of the
+envs' docs: capped penalties normalised by the step count, a time cost, discounted potential-based
+progress with Phi(terminal) = 0, station success over a time window): rewards, termination and
+truncation, success, cost, info entries and the observation, computed with numpy from the
+:class:`Diagnostics` of ``Simulator.step``; the station altitude from its own equilibrium. It
+starts from the same states as the new ``TetherTask`` (taken right after its reset) and runs the
+same actions; every step's rewards, flags, observations and info entries must agree.
 """
 
 from __future__ import annotations
@@ -42,6 +44,11 @@ class ReferenceTask:
             else tc.target_altitude_m
         )
         self.full_length = self.sys_config.drum_capacity_m
+        steps = tc.episode_seconds / tc.control_interval_s
+        self.max_steps = max(1, int(np.ceil(steps - 1e-9)))
+        self.pot_scale = tc.reward_weights.progress / (
+            1.0 + (1.0 - tc.gamma) * (self.max_steps - 1)
+        )
 
     def start(self, task: TetherTask) -> None:
         """Begin every episode from the new task's state just after its reset."""
@@ -57,6 +64,22 @@ class ReferenceTask:
         self.length0 = task.length0.copy()
         self.elapsed = np.zeros(self.batch_size)
         self.peak_ratio = np.zeros(self.batch_size)
+        # The station: the static equilibrium on the whole cable in each episode's mean wind.
+        self.station = np.full(self.batch_size, np.nan)
+        for b in range(self.batch_size):
+            try:
+                eq = self.sim.equilibrium(
+                    np.full(1, self.full_length),
+                    wind_index=widx[b : b + 1],
+                    helium_mass=np.full(1, self.helium0[b]),
+                )
+                self.station[b] = self.sim.diagnostics(eq).altitude[0]
+            except ValueError:
+                pass
+        band = self.config.target_band_m
+        self.station_goal = np.nan_to_num(self.station, nan=np.inf) < self.target_altitude - band
+        self.goal = np.where(self.station_goal, self.station, self.target_altitude)
+        self.dwell = np.zeros(self.batch_size)
         fresh = self.sim.diagnostics(self.state)
         self.last_diag = fresh
         self.potential = self._potential(fresh)
@@ -87,25 +110,26 @@ class ReferenceTask:
         ratio = d.tension_ratio_peak
         self.peak_ratio = np.maximum(self.peak_ratio, ratio)
         w = tc.reward_weights
-        pot = self._potential(d)
-        r_progress = w.progress * (pot - self.potential)
-        self.potential = pot
+        inv_n = 1.0 / self.max_steps
         excess = np.maximum(ratio - tc.tension_threshold, 0.0) / (1.0 - tc.tension_threshold)
-        r_tension = -w.tension * excess**2
-        r_q = -w.dynamic_pressure * np.maximum(
-            d.dynamic_pressure / tc.dynamic_pressure_limit_pa - 1.0, 0.0
-        )
+        r_tension = -w.tension * np.minimum(excess, 1.0) ** 2 * inv_n
+        q_excess = np.clip(d.dynamic_pressure / tc.dynamic_pressure_limit_pa - 1.0, 0.0, 1.0)
+        r_q = -w.dynamic_pressure * q_excess * inv_n
         vented = self.state.helium_vented_valve - vented_before
-        r_helium = -w.helium * vented / self.helium0
+        r_helium = -w.helium * np.clip(vented / self.helium0, 0.0, 1.0)
+        r_time = np.full(self.batch_size, -w.time * inv_n)
         broken = d.broken
         diverged = d.diverged
         grounded = (d.slack | (d.altitude <= 0.0)) & ~broken
         success = self._success(d) & ~broken & ~diverged & ~grounded
+        terminated = broken | diverged | success | grounded
+        pot = np.where(terminated, 0.0, self._potential(d))
+        r_progress = tc.gamma * pot - self.potential
+        self.potential = pot
         r_break = np.where(broken, -w.cable_break, 0.0)
         r_ground = np.where(grounded, -w.cable_break, 0.0)
         r_success = np.where(success, w.success, 0.0)
-        reward = r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success
-        terminated = broken | diverged | success | grounded
+        reward = r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success + r_time
         truncated = ~terminated & (self.elapsed >= tc.episode_seconds - 1e-9)
         cost = (ratio >= tc.cost_threshold).astype(float)
         info = self.info_arrays(d)
@@ -117,6 +141,7 @@ class ReferenceTask:
             reward_break=r_break,
             reward_ground=r_ground,
             reward_success=r_success,
+            reward_time=r_time,
             cost=cost,
             is_success=success,
             diverged=diverged,
@@ -127,19 +152,26 @@ class ReferenceTask:
             episode_peak_tension_ratio=self.peak_ratio.copy(),
             helium_vented_kg=self.state.helium_vented_valve.copy(),
             time_s=self.elapsed.copy(),
+            station_time_s=self.dwell.copy(),
         )
         return reward, terminated, truncated, info
 
-    def _potential(self, d, index=slice(None)):
+    def _potential(self, d):
         if self.config.task == "deploy":
-            return 1.0 - np.abs(d.altitude - self.target_altitude) / self.target_altitude
-        return 1.0 - d.cable_length / np.maximum(self.length0[index], 1.0)
+            phi = 1.0 - np.abs(d.altitude - self.goal) / self.goal
+        else:
+            phi = 1.0 - d.cable_length / self.full_length
+        return self.pot_scale * np.clip(np.nan_to_num(phi, nan=0.0), 0.0, 1.0)
 
     def _success(self, d):
         tc = self.config
         if tc.task == "deploy":
-            return (np.abs(d.altitude - self.target_altitude) <= tc.target_band_m) & (
-                np.hypot(d.balloon_velocity[:, 0], d.balloon_velocity[:, 1]) <= tc.settle_speed_mps
+            here = np.abs(d.altitude - self.goal) <= tc.target_band_m
+            here &= ~self.station_goal | (d.cable_length >= self.full_length - 1.0)
+            self.dwell = np.where(here, self.dwell + tc.control_interval_s, 0.0)
+            speed = np.hypot(d.balloon_velocity[:, 0], d.balloon_velocity[:, 1])
+            return (
+                here & (self.dwell >= tc.station_window_s - 1e-9) & (speed <= tc.settle_speed_mps)
             )
         return d.cable_length <= tc.success_cable_length_m
 
@@ -158,6 +190,8 @@ class ReferenceTask:
             "wind_speed_mps": d.wind_speed.copy(),
             "broken": d.broken.copy(),
             "wind_percentile": self.percentile.copy(),
+            "station_altitude_m": self.station.copy(),
+            "goal_altitude_m": self.goal.copy(),
         }
 
     def observe(self):
@@ -203,7 +237,7 @@ def _assert_close(key, new, ref, rows, where):
         assert np.array_equal(new, ref), f"{where}: {key} {new} vs {ref}"
         return
     assert new.dtype == np.float64, f"{where}: {key} dtype {new.dtype}"
-    ok = np.isclose(new, ref, rtol=1e-12, atol=0.0) | (new == ref)
+    ok = np.isclose(new, ref, rtol=1e-12, atol=0.0, equal_nan=True) | (new == ref)
     assert ok.all(), f"{where}: {key} {new} vs {ref} (diff {new - ref})"
 
 
@@ -269,8 +303,20 @@ CASES = {
         "is_success",
     ),
     "deploy-success": (
-        {"task": "deploy", "initial_cable_length_m": 5000.0, "target_altitude_m": 5000.0},
+        {
+            "task": "deploy",
+            "initial_cable_length_m": 5000.0,
+            "target_altitude_m": 5000.0,
+            "station_window_s": 0.0,
+        },
         FULL,
+        "is_success",
+    ),
+    # Success on station (the 90-percentile wind keeps the balloon from the target): the
+    # whole cable out, the winch held at the drum's end, 30 steps in the band.
+    "deploy-station": (
+        {"task": "deploy", "wind_percentile": 90.0, "initial_cable_length_m": 32_655.5728},
+        ((0.2, -1.2), (1.2, 0.0)),
         "is_success",
     ),
     "deploy-break": (
@@ -316,7 +362,11 @@ def test_kernel_matches_reference(case):
     _assert_obs_close(task.observe(), ref.observe(), everyone, f"{case} reset")
     reset_info = task.info_arrays(step=False)
     _assert_info_matches(reset_info, ref.info_arrays(ref.last_diag), everyone, f"{case} reset")
-    assert set(reset_info) == set(INFO_KEYS) | {"wind_percentile"}
+    assert set(reset_info) == set(INFO_KEYS) | {
+        "wind_percentile",
+        "station_altitude_m",
+        "goal_altitude_m",
+    }
 
     gusty = bool(options.get("gusts"))
     rngs_new = [np.random.default_rng(1000 + i) for i in range(B)]
@@ -361,7 +411,11 @@ def test_info_row_matches_info_arrays():
     rngs = [np.random.default_rng(i) for i in range(B)]
     task.reset(np.arange(B), rngs, None)
     reset_keys = set(_kernel.INFO_RESET) | {"tensions_n", "strengths_n"}
-    assert reset_keys == set(INFO_KEYS) | {"wind_percentile"}
+    assert reset_keys == set(INFO_KEYS) | {
+        "wind_percentile",
+        "station_altitude_m",
+        "goal_altitude_m",
+    }
     step_keys = set(_kernel.INFO_SCALARS) | {"tensions_n", "strengths_n"}
     arrays_reset = task.info_arrays(step=False)
     for i in range(B):

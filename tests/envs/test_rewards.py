@@ -12,9 +12,10 @@ from tether_gym.envs.core import RewardWeights, TaskConfig
 
 
 @pytest.mark.parametrize("interval", [5.0, 10.0, 20.0])
-def test_penalties_are_rates_per_10_seconds(interval):
+def test_penalties_are_capped_and_normalised_by_the_step_count(interval):
     """Slow pay-out with 12 km out in the 95th-percentile wind overloads the cable: each step's
-    tension and dynamic-pressure penalties equal the documented rate x (interval / 10 s)."""
+    tension and dynamic-pressure penalties equal the documented capped excess x weight / N,
+    N = time limit / interval, and the time cost is -time / N."""
     env = gym.make(
         "tether_gym/Deploy-v0",
         wind_percentile=95,
@@ -25,20 +26,35 @@ def test_penalties_are_rates_per_10_seconds(interval):
     env.reset(seed=0)
     w, t = RewardWeights(), TaskConfig().tension_threshold
     q_lim = TaskConfig().dynamic_pressure_limit_pa
+    n = 3000 / interval
+    assert env.unwrapped.task.config.max_steps == n
     seen_tension = seen_q = False
-    for _ in range(int(3000 / interval)):
+    for _ in range(int(n)):
         _o, _r, term, trunc, info = env.step(np.array([0.05, -1.0], np.float32))
-        excess = max(info["tension_ratio_peak"] - t, 0.0) / (1.0 - t)
-        want_t = -w.tension * excess**2 * interval / 10.0
-        want_q = -w.dynamic_pressure * max(info["dynamic_pressure_pa"] / q_lim - 1.0, 0.0)
-        want_q *= interval / 10.0
+        excess = min(max(info["tension_ratio_peak"] - t, 0.0) / (1.0 - t), 1.0)
+        want_t = -w.tension * excess**2 / n
+        q_excess = min(max(info["dynamic_pressure_pa"] / q_lim - 1.0, 0.0), 1.0)
+        want_q = -w.dynamic_pressure * q_excess / n
         assert info["reward_tension"] == pytest.approx(want_t, rel=1e-12, abs=1e-15)
         assert info["reward_dynamic_pressure"] == pytest.approx(want_q, rel=1e-12, abs=1e-15)
+        assert info["reward_time"] == pytest.approx(-w.time / n, rel=1e-12)
         seen_tension |= want_t < 0.0
         seen_q |= want_q < 0.0
         if term or trunc:
             break
     assert seen_tension and seen_q, "the episode never reached the penalised region"
+
+
+def test_reward_options_are_checked():
+    for options, name in (
+        ({"gamma": 0.0}, "gamma"),
+        ({"gamma": 1.5}, "gamma"),
+        ({"station_window_s": -1.0}, "station_window_s"),
+        ({"reward_weights": {"time": -1}}, "reward_weights.time"),
+    ):
+        with pytest.raises(ValueError, match=name):
+            gym.make("tether_gym/Deploy-v0", **options)
+    assert RewardWeights().margin() == 140.0 and RewardWeights().budget == 60.0
 
 
 def test_returns_do_not_depend_on_the_interval():

@@ -43,14 +43,36 @@ from tether_gym.physics._compiled import njit, prange
     T_G,
     T_N,
     T_K,
-) = range(25)
-N_TASK_PARAMS = 25
+    T_GAMMA,
+    T_WINDOW,
+    T_W_TIME,
+    T_INV_N,
+    T_POT_SCALE,
+) = range(30)
+N_TASK_PARAMS = 30
+# T_INV_N: 1 / the episode's largest step count N; T_POT_SCALE: the potential's scale
+# progress / (1 + (1 - gamma) (N - 1)) (see TetherTask._task_params and the envs' docs).
 
-# Episode bookkeeping (B, 8): wind percentile, initial helium (kg), initial length (m),
+# Episode bookkeeping (B, 12): wind percentile, initial helium (kg), initial length (m),
 # potential, elapsed time (s, = steps x dt: no drift from summing dt), episode peak tension
-# ratio, valve total before the step (kg), steps taken.
-E_PCT, E_HE0, E_L0, E_POT, E_ELAPSED, E_PEAK, E_VALVE0, E_STEPS = range(8)
-N_EPISODE = 8
+# ratio, valve total before the step (kg), steps taken; deployment: station altitude (m, the
+# static equilibrium on the full cable in the episode's mean wind, NaN if none), goal altitude
+# (m), 1 when the goal is the station (the target is out of reach), time on station so far (s).
+(
+    E_PCT,
+    E_HE0,
+    E_L0,
+    E_POT,
+    E_ELAPSED,
+    E_PEAK,
+    E_VALVE0,
+    E_STEPS,
+    E_STATION,
+    E_GOAL,
+    E_STATION_GOAL,
+    E_DWELL,
+) = range(12)
+N_EPISODE = 12
 
 INFO_RESET = (
     "altitude_m",
@@ -64,6 +86,8 @@ INFO_RESET = (
     "wind_speed_mps",
     "broken",
     "wind_percentile",
+    "station_altitude_m",
+    "goal_altitude_m",
 )
 """Scalar info entries after a reset (plus the arrays tensions_n and strengths_n)."""
 
@@ -75,6 +99,7 @@ INFO_STEP_ONLY = (
     "reward_break",
     "reward_ground",
     "reward_success",
+    "reward_time",
     "cost",
     "is_success",
     "diverged",
@@ -85,6 +110,7 @@ INFO_STEP_ONLY = (
     "episode_peak_tension_ratio",
     "helium_vented_kg",
     "time_s",
+    "station_time_s",
 )
 """Scalar info entries that only a step reports."""
 
@@ -100,6 +126,7 @@ I_COST, I_SUCCESS, I_DIVERGED, I_GROUND = (
 )
 I_WINCH, I_VENT, I_PEAK_STEP = _I["winch_rate_mps"], _I["vent_rate_kgps"], _I["tension_ratio_peak"]
 I_PEAK_EP, I_VENTED, I_TIME = _I["episode_peak_tension_ratio"], _I["helium_vented_kg"], _I["time_s"]
+I_DWELL = _I["station_time_s"]
 N_INFO = len(INFO_SCALARS)
 
 
@@ -121,14 +148,22 @@ def commands(tp, actions, aux, ep, cmd, vent):
 
 
 @njit(cache=True, inline="always")
-def _potential(tp, drow, y, k, l0):
+def _potential(tp, drow, y, k, e):
+    """Phi(s) = scale x phi(s), phi in [0, 1] the fraction of the task done (deploy: 1 -
+    |altitude - goal| / goal; retrieve: 1 - L / drum capacity), clipped. Phi(terminal) = 0 is
+    the caller's."""
     if tp[T_DEPLOY] > 0.5:
-        return 1.0 - abs(drow[pc.D_Z] - tp[T_TARGET]) / tp[T_TARGET]
-    return 1.0 - y[2 * k] / max(l0, 1.0)
+        goal = e[E_GOAL]
+        phi = 1.0 - abs(drow[pc.D_Z] - goal) / goal
+    else:
+        phi = 1.0 - y[2 * k] / tp[T_FULL_L]
+    if not phi >= 0.0:  # also a NaN altitude
+        phi = 0.0
+    return tp[T_POT_SCALE] * min(phi, 1.0)
 
 
 @njit(cache=True)
-def _diag_info(tp, drow, y, k, n, pct, info):
+def _diag_info(tp, drow, y, k, n, pct, station, goal, info):
     info[0] = drow[pc.D_Z]
     info[1] = drow[pc.D_X]
     info[2] = y[2 * k]
@@ -140,6 +175,8 @@ def _diag_info(tp, drow, y, k, n, pct, info):
     info[8] = drow[pc.D_WIND]
     info[9] = drow[pc.D_BROKEN]
     info[10] = pct
+    info[11] = station
+    info[12] = goal
 
 
 @njit(cache=True)
@@ -188,53 +225,70 @@ def reset_rows(tp, index, diag, ys, aux, ep, info, obs):
     n = int(tp[T_N])
     k = int(tp[T_K])
     for b in index:
-        ep[b, E_POT] = _potential(tp, diag[b], ys[b], k, ep[b, E_L0])
+        ep[b, E_POT] = _potential(tp, diag[b], ys[b], k, ep[b])
+        ep[b, E_DWELL] = 0.0
         for j in range(info.shape[1]):
             info[b, j] = 0.0
-        _diag_info(tp, diag[b], ys[b], k, n, ep[b, E_PCT], info[b])
+        _diag_info(tp, diag[b], ys[b], k, n, ep[b, E_PCT], ep[b, E_STATION], ep[b, E_GOAL], info[b])
         _observe(tp, diag[b], ys[b], aux[b], ep[b], obs[b])
 
 
 @njit(cache=True)
 def _update_row(tp, d, y, auxb, e, row, obsb, reward, terminated, truncated, b):
-    """One system's reward, flags, info row and observation after its physics step."""
+    """One system's reward, flags, info row and observation after its physics step.
+
+    The reward contract (see the envs' docs): every per-step penalty is at most its weight / N
+    (N the episode's largest step count), so its sum over any episode is at most its weight;
+    progress is gamma Phi(s') - Phi(s) with Phi(terminal) = 0.
+    """
     n = int(tp[T_N])
     k = int(tp[T_K])
     dt = tp[T_DT]
     thr = tp[T_TENSION_THR]
+    inv_n = tp[T_INV_N]
     e[E_STEPS] += 1.0
     e[E_ELAPSED] = e[E_STEPS] * dt
     ratio = d[pc.D_PEAK]
     e[E_PEAK] = max(e[E_PEAK], ratio)
-    pot = _potential(tp, d, y, k, e[E_L0])
-    r_progress = tp[T_W_PROGRESS] * (pot - e[E_POT])
-    e[E_POT] = pot
-    excess = max(ratio - thr, 0.0) / (1.0 - thr)
-    per10 = dt / 10.0  # the penalties are rates per 10 s of simulated time
-    r_tension = -tp[T_W_TENSION] * excess**2 * per10
-    r_q = -tp[T_W_Q] * max(d[pc.D_Q] / tp[T_QLIM] - 1.0, 0.0) * per10
-    r_helium = -tp[T_W_HELIUM] * (auxb[pc.A_VALVE] - e[E_VALVE0]) / e[E_HE0]
+    excess = min(max(ratio - thr, 0.0) / (1.0 - thr), 1.0)
+    r_tension = -tp[T_W_TENSION] * excess**2 * inv_n
+    q_excess = d[pc.D_Q] / tp[T_QLIM] - 1.0
+    q_excess = min(q_excess, 1.0) if q_excess > 0.0 else 0.0
+    r_q = -tp[T_W_Q] * q_excess * inv_n
+    r_helium = -tp[T_W_HELIUM] * min(max((auxb[pc.A_VALVE] - e[E_VALVE0]) / e[E_HE0], 0.0), 1.0)
+    r_time = -tp[T_W_TIME] * inv_n
     broken = d[pc.D_BROKEN] > 0.5
     diverged = auxb[pc.A_DIVERGED] > 0.5
     # A balloon that has lost its lift comes down: a slack cable (which the rigid-link
     # model cannot represent) or the balloon at the ground ends the episode.
     grounded = (d[pc.D_SLACK] > 0.5 or d[pc.D_Z] <= 0.0) and not broken
     if tp[T_DEPLOY] > 0.5:
+        # On station: within the band of the goal altitude (the target, or where the target
+        # is out of reach the station altitude, then with the whole cable out), for
+        # T_WINDOW seconds in a row; success once settled too.
+        here = abs(d[pc.D_Z] - e[E_GOAL]) <= tp[T_BAND]
+        if e[E_STATION_GOAL] > 0.5:
+            here = here and y[2 * k] >= tp[T_FULL_L] - 1.0
+        e[E_DWELL] = e[E_DWELL] + dt if here else 0.0
         goal = (
-            abs(d[pc.D_Z] - tp[T_TARGET]) <= tp[T_BAND]
+            here
+            and e[E_DWELL] >= tp[T_WINDOW] - 1e-9
             and math.hypot(d[pc.D_VX], d[pc.D_VZ]) <= tp[T_SETTLE]
         )
     else:
         goal = y[2 * k] <= tp[T_SUCCESS_L]
     success = goal and not broken and not diverged and not grounded
+    term = broken or diverged or success or grounded
+    pot = 0.0 if term else _potential(tp, d, y, k, e)
+    r_progress = tp[T_GAMMA] * pot - e[E_POT]
+    e[E_POT] = pot
     r_break = -tp[T_W_BREAK] if broken else 0.0
     r_ground = -tp[T_W_BREAK] if grounded else 0.0
     r_success = tp[T_W_SUCCESS] if success else 0.0
-    reward[b] = r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success
-    term = broken or diverged or success or grounded
+    reward[b] = r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success + r_time
     terminated[b] = term
     truncated[b] = (not term) and e[E_ELAPSED] >= tp[T_EPISODE_S] - 1e-9
-    _diag_info(tp, d, y, k, n, e[E_PCT], row)
+    _diag_info(tp, d, y, k, n, e[E_PCT], e[E_STATION], e[E_GOAL], row)
     row[I_REWARD0] = r_progress
     row[I_REWARD0 + 1] = r_tension
     row[I_REWARD0 + 2] = r_q
@@ -242,6 +296,7 @@ def _update_row(tp, d, y, auxb, e, row, obsb, reward, terminated, truncated, b):
     row[I_REWARD0 + 4] = r_break
     row[I_REWARD0 + 5] = r_ground
     row[I_REWARD0 + 6] = r_success
+    row[I_REWARD0 + 7] = r_time
     row[I_COST] = 1.0 if ratio >= tp[T_COST_THR] else 0.0
     row[I_SUCCESS] = 1.0 if success else 0.0
     row[I_DIVERGED] = 1.0 if diverged else 0.0
@@ -252,6 +307,7 @@ def _update_row(tp, d, y, auxb, e, row, obsb, reward, terminated, truncated, b):
     row[I_PEAK_EP] = e[E_PEAK]
     row[I_VENTED] = auxb[pc.A_VALVE]
     row[I_TIME] = e[E_ELAPSED]
+    row[I_DWELL] = e[E_DWELL]
     _observe(tp, d, y, auxb, e, obsb)
 
 

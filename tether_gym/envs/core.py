@@ -10,6 +10,7 @@ Each system draws its random numbers (wind percentile, gusts) from its own gener
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -50,29 +51,48 @@ INFO_KEYS = (
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """Weights of the reward terms (see the environments' docstrings).
+    """Weights of the reward terms (see the environments' docstrings, "Reward contract").
+
+    Every shaping and penalty weight is a budget: that term's sum over any episode lies within
+    [-weight, +weight] whatever the episode's length (each penalty per step is at most
+    weight / N, N the episode's largest step count). ``success`` and ``cable_break`` are the
+    terminal rewards; the contract (a) (every success returns more than every failure) holds
+    when :meth:`margin` > 0.
 
     Attributes:
-        progress: weight of the potential-based progress term (a whole task is worth this much).
-        tension: weight of the overload penalty ((ratio - threshold) / (1 - threshold))^2 per
-            10 s of simulated time (per step at the default control interval).
-        dynamic_pressure: weight of the penalty (q / q_limit - 1) above the limit, per 10 s.
-        helium: cost per fraction of the initial helium vented.
+        progress: scale of the potential-based progress term gamma Phi(s') - Phi(s): its sum
+            over an episode lies in [-progress, +progress].
+        tension: budget of the overload penalty min((ratio - threshold) / (1 - threshold), 1)^2.
+        dynamic_pressure: budget of the penalty min(q / q_limit - 1, 1) above the limit.
+        helium: cost of venting the whole starting helium (per fraction vented).
+        time: budget of the time cost (the same cost every step), so a faster success counts more.
         cable_break: penalty when the cable breaks, or when the balloon comes down to the ground
             (either ends the episode).
         success: bonus on success.
     """
 
-    progress: float = 100.0
-    tension: float = 1.0
-    dynamic_pressure: float = 1.0
-    helium: float = 20.0
+    progress: float = 20.0
+    tension: float = 10.0
+    dynamic_pressure: float = 10.0
+    helium: float = 10.0
+    time: float = 10.0
     cable_break: float = 100.0
-    success: float = 50.0
+    success: float = 100.0
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             check_range(f"reward_weights.{f.name}", getattr(self, f.name), 0.0, 1e6)
+
+    @property
+    def budget(self) -> float:
+        """The most the shaping and penalty terms can take from an episode's return."""
+        return self.progress + self.tension + self.dynamic_pressure + self.helium + self.time
+
+    def margin(self) -> float:
+        """success + cable_break - budget: > 0 means every successful episode returns more
+        than every episode that breaks the cable or loses the balloon (contract (a)); with
+        success - budget > progress also more than every episode cut off by the time limit."""
+        return self.success + self.cable_break - self.budget
 
 
 @dataclass(frozen=True)
@@ -99,6 +119,8 @@ class TaskConfig:
     settle_speed_mps: float = 1.0
     success_cable_length_m: float = 250.0
     integrator: str = "ros34pw2"
+    gamma: float = 0.99
+    station_window_s: float = 300.0
 
     def __post_init__(self) -> None:
         if self.task not in TASKS:
@@ -134,6 +156,17 @@ class TaskConfig:
         check_range("target_band_m", self.target_band_m, 0.0, 1e4, low_open=True, unit="m")
         check_range("settle_speed_mps", self.settle_speed_mps, 0.0, 100.0, low_open=True)
         check_range("success_cable_length_m", self.success_cable_length_m, 10.0, 1e4, unit="m")
+        self._check_reward_options()
+
+    def _check_reward_options(self) -> None:
+        check_range("gamma", self.gamma, 0.0, 1.0, low_open=True)
+        check_range("station_window_s", self.station_window_s, 0.0, 1e5, unit="s")
+
+    @property
+    def max_steps(self) -> int:
+        """N, the largest number of steps of an episode (the time limit / the interval,
+        rounded up): the per-step penalties are normalised by it."""
+        return max(1, math.ceil(self.episode_seconds / self.control_interval_s - 1e-9))
 
     @property
     def episode_seconds(self) -> float:
@@ -200,6 +233,7 @@ class TetherTask:
             )
         self._wind_cache: dict[float, int] = {}
         self._start_cache: dict[tuple[float, int, float], tuple] = {}
+        self._station_cache: dict[tuple[int, float], float] = {}
         self.n_links = cfg.n_links
         self.obs_dim = 4 + 3 * cfg.n_links + 10 + (1 if tc.observe_wind_percentile else 0)
         self.obs_altitude_scale = cfg.float_altitude_m
@@ -265,6 +299,14 @@ class TetherTask:
         tp[k.T_G] = cfg.gravity
         tp[k.T_N] = cfg.n_links
         tp[k.T_K] = self.sim.params.n_segments
+        n_max = tc.max_steps
+        tp[k.T_GAMMA] = tc.gamma
+        tp[k.T_WINDOW] = tc.station_window_s
+        tp[k.T_W_TIME] = w.time
+        tp[k.T_INV_N] = 1.0 / n_max
+        # The progress term's sum over any episode stays within +-progress: the leak
+        # (1 - gamma) Phi of each of up to N - 1 steps plus Phi at the start.
+        tp[k.T_POT_SCALE] = w.progress / (1.0 + (1.0 - tc.gamma) * (n_max - 1))
         return tp
 
     def _check_start_length(self, length: float) -> None:
@@ -366,6 +408,7 @@ class TetherTask:
             self._ep[:, _kernel.E_PCT] = pcts[0]
             self._ep[:, _kernel.E_HE0] = y[0, 2 * k + 2]
             self._ep[:, _kernel.E_L0] = y[0, 2 * k]
+            self._set_goals(np.arange(self.batch_size), np.full(self.batch_size, widx[0]), helium)
             self._started = True
             _kernel.reset_rows(
                 self._tp,
@@ -387,9 +430,40 @@ class TetherTask:
         self._ep[index, _kernel.E_ELAPSED] = 0.0
         self._ep[index, _kernel.E_STEPS] = 0.0
         self._ep[index, _kernel.E_PEAK] = 0.0
+        self._set_goals(index, widx, helium)
         _kernel.reset_rows(
             self._tp, index, self._diag, self._y, self._aux, self._ep, self._info, self._obs
         )
+
+    def station_altitude(self, wind_index: int, helium: float) -> float:
+        """The static equilibrium altitude on the full cable (drum capacity) in a wind-bank
+        row's mean wind with ``helium`` kg, m (NaN where the balloon cannot hold the full cable
+        up); cached per (wind, helium)."""
+        key = (int(wind_index), float(helium))
+        if key not in self._station_cache:
+            try:
+                st = self.sim.equilibrium(
+                    np.full(1, self.full_length),
+                    wind_index=np.array([key[0]], dtype=np.intp),
+                    helium_mass=np.full(1, key[1]),
+                )
+                z = float(self.sim.diagnostics(st).altitude[0])
+            except ValueError:
+                z = math.nan
+            self._station_cache[key] = z if math.isfinite(z) and z > 0.0 else math.nan
+        return self._station_cache[key]
+
+    def _set_goals(self, index: np.ndarray, widx: np.ndarray, helium: float) -> None:
+        """Each episode's station altitude and goal: the target altitude, or where the full
+        cable cannot bring the balloon within the band of it in this wind, the station."""
+        band = self.config.target_band_m
+        for b, w in zip(index, widx, strict=True):
+            station = self.station_altitude(int(w), helium)
+            out_of_reach = not math.isnan(station) and station < self.target_altitude - band
+            self._ep[b, _kernel.E_STATION] = station
+            self._ep[b, _kernel.E_GOAL] = station if out_of_reach else self.target_altitude
+            self._ep[b, _kernel.E_STATION_GOAL] = 1.0 if out_of_reach else 0.0
+            self._ep[b, _kernel.E_DWELL] = 0.0
 
     _START_CACHE_SIZE = 4096
 

@@ -51,27 +51,60 @@ _DOC_COMMON = """
     | 14+3N | wind percentile (only with ``observe_wind_percentile``) | - | (p - 50) / 49 |
 
     ## Rewards
-    The reward is the sum of these terms, each also in ``info`` under its name:
+    The reward is the sum of these terms, each also in ``info`` under its name. N is the
+    episode's largest step count (the time limit / ``control_interval_s``, rounded up:
+    2,000 for deployment and 15,000 for retrieval at the defaults) and the weights are the
+    fields of ``reward_weights`` (:class:`~tether_gym.envs.RewardWeights`):
 
-    - ``reward_progress``: ``progress`` x the change of the task's potential (deploy:
-      1 - |altitude - target| / target, target 30,480 m by default; retrieve: 1 - L / L_start),
-      so a whole task is worth
-      ``progress`` (default 100).
-    - ``reward_tension``: -``tension`` x ((r - t) / (1 - t))^2 x (dt / 10 s) when the peak
-      tension/strength ratio r over the step exceeds the threshold t (``tension_threshold``,
-      default 0.7); dt is ``control_interval_s``.
-    - ``reward_dynamic_pressure``: -``dynamic_pressure`` x (q / q_limit - 1) x (dt / 10 s)
-      above the balloon's design limit q_limit (``dynamic_pressure_limit_pa``, default 100 Pa,
-      about 2.1 lb/ft^2).
+    | Term | Per step | Bound per step | Sum over any episode |
+    |------|----------|----------------|----------------------|
+    | ``reward_progress`` | gamma Phi(s') - Phi(s), Phi(terminal) = 0 | [-c, c] | [-``progress``, ``progress``] |
+    | ``reward_tension`` | -``tension`` x min((r - t) / (1 - t), 1)^2 / N above t | [-``tension`` / N, 0] | [-``tension``, 0] |
+    | ``reward_dynamic_pressure`` | -``dynamic_pressure`` x min(q / q_limit - 1, 1) / N above q_limit | [-``dynamic_pressure`` / N, 0] | [-``dynamic_pressure``, 0] |
+    | ``reward_helium`` | -``helium`` x the fraction of the starting helium vented this step | [-``helium``, 0] | [-``helium``, 0] |
+    | ``reward_time`` | -``time`` / N | -``time`` / N | [-``time``, 0] |
+    | ``reward_break`` | -``cable_break`` when the cable breaks | | |
+    | ``reward_ground`` | -``cable_break`` when the balloon, out of lift, comes down (slack cable or the ground, ``info["ground_contact"]``) | | |
+    | ``reward_success`` | +``success`` on success | | |
 
-    The two penalties are rates per 10 s of simulated time (per step at the default interval),
-    so a return does not depend on ``control_interval_s``; the other terms are per event or per
-    kg vented, independent of it too.
-    - ``reward_helium``: -``helium`` x the fraction of the starting helium vented this step.
-    - ``reward_break``: -``cable_break`` (default 100) when the cable breaks.
-    - ``reward_ground``: -``cable_break`` when the balloon, out of lift, comes down: the cable
-      goes slack or the balloon reaches the ground (``info["ground_contact"]``).
-    - ``reward_success``: +``success`` (default 50) on success.
+    Defaults: ``progress`` 20, ``tension`` 10, ``dynamic_pressure`` 10, ``helium`` 10,
+    ``time`` 10, ``cable_break`` 100, ``success`` 100. r is the peak tension/strength ratio
+    over the step, t ``tension_threshold`` (default 0.7), q the dynamic pressure on the
+    balloon and q_limit ``dynamic_pressure_limit_pa`` (default 100 Pa, about 2.1 lb/ft^2).
+    Because every penalty per step is normalised by N, its sum over an episode does not depend
+    on ``control_interval_s`` or on how long the episode lasts, and a sustained overload costs
+    in proportion to the share of the time limit it lasts.
+
+    The progress term is potential-based shaping under the discount ``gamma`` (default 0.99,
+    the trainers' discount): Phi(s) = c phi(s) with phi in [0, 1] the fraction of the task done
+    (deploy: 1 - |altitude - goal| / goal, clipped at 0, the goal being the target altitude or
+    the station altitude, see the Description; retrieve: 1 - L / the drum capacity, so paying
+    out lowers it) and
+    c = ``progress`` / (1 + (1 - gamma) (N - 1)), so that the term's undiscounted sum over any
+    episode (-Phi(s_0) - (1 - gamma) sum of Phi over the steps in between, plus gamma Phi at a
+    truncation) stays within +-``progress``. Phi is 0 in every terminal state (success, break,
+    ground, divergence), which makes the shaping exact: the discounted progress sum from s is
+    -Phi(s) whatever the policy does, so it changes no optimal policy of the discounted task.
+    At a truncation Phi(s') is the state's (the episode could go on).
+
+    ## Reward contract
+    With the default weights (any weights with ``RewardWeights.margin()`` > 0 for (a)):
+
+    - (a) every successful episode returns more than every episode that breaks the cable or
+      loses the balloon: a success returns at least ``success`` - budget = 40, a failure at
+      most -``cable_break`` = -100, where budget = ``progress`` + ``tension`` +
+      ``dynamic_pressure`` + ``helium`` + ``time`` = 60 is the most the shaping and penalty
+      terms can take from any episode, at any time limit (150,000 s retrievals included). An
+      episode cut off by the time limit returns within [-60, 20]: between the two.
+    - (b) doing nothing (``[0, -1]``), and any constant action that does not succeed, scores
+      below the best rule-based controller (``agents.rule_based``) wherever that controller
+      succeeds: a success returns at least 40, an episode without one at most 20. Among
+      successes the time cost and penalties rank: a faster, gentler success counts more.
+    - (c) every per-step term is bounded as in the table above.
+    - (d) progress is gamma Phi(s') - Phi(s) with Phi(terminal) = 0.
+
+    Each clause is a property test over real episodes (percentiles 50-99, gusts on and off,
+    rule-based controllers and constant actions): ``tests/envs/test_reward_contract.py``.
 
     ``info["cost"]`` is 1.0 in a step whose peak tension/strength ratio reaches
     ``cost_threshold`` (default 0.8, i.e. a safety factor below 1.25) and 0.0 otherwise: the
@@ -112,8 +145,10 @@ _DOC_COMMON = """
     | ``observe_wind_percentile`` | bool | False | append the percentile to the observation |
     | ``initial_cable_length_m`` | float or None | None | starting cable length (deploy 200 m; retrieve full length) |
     | ``target_altitude_m`` | float or None | None | deploy: target altitude, m (None: the float altitude, 30,480 m; lower it for a task that strong winds allow) |
-    | ``target_band_m`` | float | 600 | deploy: success band around the target altitude |
+    | ``target_band_m`` | float | 600 | deploy: success band around the goal altitude (the target, or the station altitude where the target is out of reach) |
     | ``settle_speed_mps`` | float | 1.0 | deploy: balloon speed below which it counts as settled |
+    | ``station_window_s`` | float | 300 | deploy: time the balloon must stay on station (in the band, and with the station as goal the cable fully out) before success; 0: one step |
+    | ``gamma`` | float | 0.99 | discount of the potential-based progress term (use the trainer's) |
     | ``success_cable_length_m`` | float | 250 | retrieve: success when the cable is this short |
     | ``render_mode`` | str or None | None | ``"rgb_array"`` or ``"human"`` |
 
@@ -121,6 +156,22 @@ _DOC_COMMON = """
     ``initial_cable_length_m`` for that episode.
 
     ## Version History
+    - v1 (tether_gym 0.2): the reward contract above. Success and failure are terminal
+      rewards that dominate (+100 / -100; v0: +50 / -100 with uncapped penalties that could
+      exceed both: a retrieval that broke its cable could return more than one that
+      succeeded, since the dynamic-pressure penalty, a rate per 10 s with no cap, summed to
+      about -426 over a 150,000 s p90 retrieval); the tension and dynamic-pressure penalties
+      are capped and normalised by the episode's step count N (v0: per 10 s, uncapped, the
+      tension one quadratic); a time cost -``time`` / N per step (new, ``reward_time``);
+      progress is gamma Phi(s') - Phi(s) with Phi(terminal) = 0 (v0: Phi(s') - Phi(s),
+      undiscounted, which is not potential-based under the trainers' discount); deployment
+      succeeds on station at the altitude each wind allows (``info["station_altitude_m"]``),
+      judged over ``station_window_s`` (v0: only within 600 m of 30,480 m, which is out of
+      reach in winds above about the 80th percentile, so success was either trivial or
+      impossible). Info gains ``reward_time``, ``station_altitude_m``, ``goal_altitude_m`` and
+      ``station_time_s``; options ``gamma`` and ``station_window_s``. Observations, actions
+      and dynamics are unchanged (policies trained on v0 run, their returns are on the new
+      scale).
     - v0: initial release (tether_gym 0.1). 2026-12-15, before any tagged release: the
       retrieval time limit rose from 50,000 s to 150,000 s, and the tension and dynamic
       pressure penalties became rates per 10 s (unchanged at the default interval).
@@ -231,12 +282,23 @@ class DeployEnv(TetherEnv):
     links paid out from a winch at the origin, in a Summer I wind profile of a chosen
     percentile. The agent sets the winch rate and the helium vent rate every
     ``control_interval_s`` seconds. Paying out slowly holds the balloon in the high winds near
-    40,000 ft and can break the cable at the winch; paying out fast lets it rise. The task
-    succeeds when the balloon is settled (speed <= ``settle_speed_mps``) within
-    ``target_band_m`` of the target altitude (``target_altitude_m``, default 100,000 ft =
-    30,480 m) without breaking the cable. With all the cable out the balloon settles near
-    30.6 km in the 75-percentile wind but only near 26.8 km in the 90th: the default target is
-    then out of reach (the paper's finding that a 90-percentile wind defeats the balloon).
+    40,000 ft and can break the cable at the winch; paying out fast lets it rise.
+
+    The task succeeds when the balloon is on station, without breaking the cable, for
+    ``station_window_s`` seconds in a row (default 300 s, so that a gust passing through the
+    band does not count and one pushing the balloon briefly out of it does not defeat a
+    launch) and is settled (speed <= ``settle_speed_mps``) at that step. On station means
+    within ``target_band_m`` (600 m) of the goal altitude. The goal is the target
+    (``target_altitude_m``, default 100,000 ft = 30,480 m) where the wind allows it; where it
+    does not, the station altitude: the static equilibrium altitude of the balloon on the
+    whole cable (drum capacity) in the episode's mean wind, ``info["station_altitude_m"]``
+    (computed at reset, cached per wind profile and helium), and then on station also needs
+    the cable fully out. The target counts as out of reach when the station altitude is below
+    the target by more than the band: the station is near 31.1 km in the 50-percentile wind,
+    30.6 km in the 75th, 28.9 km in the 90th, 27.1 km in the 95th and 22.2 km in the 99th
+    (the paper's finding that a 90-percentile wind keeps the balloon from 100,000 ft).
+    ``info["goal_altitude_m"]`` is the episode's goal and ``info["station_time_s"]`` the
+    time on station so far.
 
     ## Starting State
     Static equilibrium with ``initial_cable_length_m`` (default 200 m) deployed, the winch at
