@@ -170,9 +170,8 @@ class ReferenceTask:
             here &= ~self.station_goal | (d.cable_length >= self.full_length - 1.0)
             self.dwell = np.where(here, self.dwell + tc.control_interval_s, 0.0)
             speed = np.hypot(d.balloon_velocity[:, 0], d.balloon_velocity[:, 1])
-            return (
-                here & (self.dwell >= tc.station_window_s - 1e-9) & (speed <= tc.settle_speed_mps)
-            )
+            settled = (tc.station_window_s > 0.0) | (speed <= tc.settle_speed_mps)
+            return here & (self.dwell >= tc.station_window_s - 1e-9) & settled
         return d.cable_length <= tc.success_cable_length_m
 
     def info_arrays(self, d):

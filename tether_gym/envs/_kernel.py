@@ -265,7 +265,8 @@ def _update_row(tp, d, y, auxb, e, row, obsb, reward, terminated, truncated, b):
     if tp[T_DEPLOY] > 0.5:
         # On station: within the band of the goal altitude (the target, or where the target
         # is out of reach the station altitude, then with the whole cable out), for
-        # T_WINDOW seconds in a row; success once settled too.
+        # T_WINDOW seconds in a row; with no window (0 s), settled at that step instead (the
+        # speed of a balloon in gusts is seldom below the settle speed for long).
         here = abs(d[pc.D_Z] - e[E_GOAL]) <= tp[T_BAND]
         if e[E_STATION_GOAL] > 0.5:
             here = here and y[2 * k] >= tp[T_FULL_L] - 1.0
@@ -273,7 +274,7 @@ def _update_row(tp, d, y, auxb, e, row, obsb, reward, terminated, truncated, b):
         goal = (
             here
             and e[E_DWELL] >= tp[T_WINDOW] - 1e-9
-            and math.hypot(d[pc.D_VX], d[pc.D_VZ]) <= tp[T_SETTLE]
+            and (tp[T_WINDOW] > 0.0 or math.hypot(d[pc.D_VX], d[pc.D_VZ]) <= tp[T_SETTLE])
         )
     else:
         goal = y[2 * k] <= tp[T_SUCCESS_L]

@@ -146,7 +146,7 @@ _DOC_COMMON = """
     | ``initial_cable_length_m`` | float or None | None | starting cable length (deploy 200 m; retrieve full length) |
     | ``target_altitude_m`` | float or None | None | deploy: target altitude, m (None: the float altitude, 30,480 m; lower it for a task that strong winds allow) |
     | ``target_band_m`` | float | 600 | deploy: success band around the goal altitude (the target, or the station altitude where the target is out of reach) |
-    | ``settle_speed_mps`` | float | 1.0 | deploy: balloon speed below which it counts as settled |
+    | ``settle_speed_mps`` | float | 1.0 | deploy: balloon speed below which it counts as settled (only with ``station_window_s=0``) |
     | ``station_window_s`` | float | 300 | deploy: time the balloon must stay on station (in the band, and with the station as goal the cable fully out) before success; 0: one step |
     | ``gamma`` | float | 0.99 | discount of the potential-based progress term (use the trainer's) |
     | ``success_cable_length_m`` | float | 250 | retrieve: success when the cable is this short |
@@ -285,9 +285,10 @@ class DeployEnv(TetherEnv):
     40,000 ft and can break the cable at the winch; paying out fast lets it rise.
 
     The task succeeds when the balloon is on station, without breaking the cable, for
-    ``station_window_s`` seconds in a row (default 300 s, so that a gust passing through the
-    band does not count and one pushing the balloon briefly out of it does not defeat a
-    launch) and is settled (speed <= ``settle_speed_mps``) at that step. On station means
+    ``station_window_s`` seconds in a row (default 300 s: a balloon rising through the band
+    does not count, and gusts, which keep its speed above 1 m/s much of the time, do not
+    defeat a launch); with ``station_window_s=0`` it succeeds at the first step on station
+    with the balloon settled (speed <= ``settle_speed_mps``), v0's rule. On station means
     within ``target_band_m`` (600 m) of the goal altitude. The goal is the target
     (``target_altitude_m``, default 100,000 ft = 30,480 m) where the wind allows it; where it
     does not, the station altitude: the static equilibrium altitude of the balloon on the
