@@ -88,7 +88,8 @@ _DOC_COMMON = """
     At a truncation Phi(s') is the state's (the episode could go on).
 
     ## Reward contract
-    With the default weights (any weights with ``RewardWeights.margin()`` > 0 for (a)):
+    With the default weights (for other weights: (a) holds when ``RewardWeights.margin()`` > 0,
+    (b) when ``success`` - budget > ``progress``):
 
     - (a) every successful episode returns more than every episode that breaks the cable or
       loses the balloon: a success returns at least ``success`` - budget = 40, a failure at
