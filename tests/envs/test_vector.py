@@ -27,7 +27,9 @@ VEC = {
     "observe_wind_percentile": True,
 }
 # Without gusts: a balloon started on station settles at once (the success used to stagger).
-STAGGER = {"max_episode_s": 100.0, "initial_cable_length_m": 5000.0}
+# station_window_s=0: success at the first step on station and settled (v0's rule; v1's
+# default judges it over 300 s).
+STAGGER = {"max_episode_s": 100.0, "initial_cable_length_m": 5000.0, "station_window_s": 0.0}
 ON_STATION = {"initial_cable_length_m": 32_000.0}
 
 

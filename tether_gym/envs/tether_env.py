@@ -157,8 +157,8 @@ _DOC_COMMON = """
     ``initial_cable_length_m`` for that episode.
 
     ## Version History
-    - v1 (tether_gym 0.2): the reward contract above. Success and failure are terminal
-      rewards that dominate (+100 / -100; v0: +50 / -100 with uncapped penalties that could
+    - v1 (2026-12-15, not yet a tagged release): the reward contract above. Success and
+      failure are terminal rewards that dominate (+100 / -100; v0: +50 / -100 with uncapped penalties that could
       exceed both: a retrieval that broke its cable could return more than one that
       succeeded, since the dynamic-pressure penalty, a rate per 10 s with no cap, summed to
       about -426 over a 150,000 s p90 retrieval); the tension and dynamic-pressure penalties
