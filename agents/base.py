@@ -1,6 +1,6 @@
 """The agent interface every baseline follows, and the observation layout helpers they share.
 
-An agent maps one raw observation of ``Deploy-v0`` or ``Retrieve-v0`` (the environments' table,
+An agent maps one raw observation of ``Deploy-v1`` or ``Retrieve-v1`` (the environments' table,
 ``tether_gym.envs.observation_names``) to an action in [-1, 1]^2: ``[winch, vent]``, where
 winch -1 reels in at 5 m/s and +1 pays out at 15 m/s, and vent 1 opens the valve fully
 (1 kg/s; <= 0 closes it).
@@ -13,7 +13,7 @@ import numpy as np
 from tether_gym.envs import observation_names
 
 TASKS = ("deploy", "retrieve")
-ENV_IDS = {"deploy": "tether_gym/Deploy-v0", "retrieve": "tether_gym/Retrieve-v0"}
+ENV_IDS = {"deploy": "tether_gym/Deploy-v1", "retrieve": "tether_gym/Retrieve-v1"}
 
 # The winch and valve limits behind the action scaling (tether_gym's paper configuration).
 MAX_PAYOUT_MPS = 15.0

@@ -1,4 +1,4 @@
-"""Train PPO or SAC on ``Deploy-v0`` / ``Retrieve-v0`` (the engine of ``scripts/train.py``).
+"""Train PPO or SAC on ``Deploy-v1`` / ``Retrieve-v1`` (the engine of ``scripts/train.py``).
 
 Hyperparameters come from YAML files in RL Baselines3 Zoo's layout (``agents/hyperparams/
 ppo.yml``, ``sac.yml``): one block per environment id with ``n_envs``, ``n_timesteps``,
@@ -573,7 +573,7 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
 
     ap = argparse.ArgumentParser(
-        description="Train PPO or SAC on tether_gym's Deploy-v0 / Retrieve-v0."
+        description="Train PPO or SAC on tether_gym's Deploy-v1 / Retrieve-v1."
     )
     ap.add_argument("--algo", choices=("ppo", "sac"), required=True)
     ap.add_argument("--task", choices=("deploy", "retrieve"), required=True)

@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("out"), help="folder for the frame")
     args = ap.parse_args(argv)
 
-    env = gym.make("tether_gym/Deploy-v0", wind_percentile=args.percentile, render_mode="rgb_array")
+    env = gym.make("tether_gym/Deploy-v1", wind_percentile=args.percentile, render_mode="rgb_array")
     obs, info = env.reset(seed=args.seed)
     total, steps, peak = 0.0, 0, 0.0
     frame = None
@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
             break
     if frame is None:
         frame = env.render()
-    print(f"Deploy-v0, Summer I p{args.percentile:g} wind, seed {args.seed}")
+    print(f"Deploy-v1, Summer I p{args.percentile:g} wind, seed {args.seed}")
     print(f"  steps {steps} ({info['time_s']:.0f} s simulated), return {total:.1f}")
     print(f"  success {info['is_success']}, cable broken {info['broken']}")
     print(

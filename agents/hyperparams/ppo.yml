@@ -3,7 +3,7 @@
 # eval_env_kwargs (merged over env_kwargs for the periodic evaluation), drop_observations,
 # initial_action and residual_agent (see agents/training.py). The shipped policies
 # agents/policies/ppo-deploy and ppo-retrieve were trained with these blocks (seed 0).
-tether_gym/Deploy-v0:
+tether_gym/Deploy-v1:
   n_envs: 16
   n_timesteps: !!float 1e6
   policy: MlpPolicy
@@ -32,7 +32,7 @@ tether_gym/Deploy-v0:
   max_grad_norm: 0.5
   policy_kwargs: "dict(log_std_init=-1.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
-tether_gym/Retrieve-v0:
+tether_gym/Retrieve-v1:
   n_envs: 16
   n_timesteps: !!float 2e6
   policy: MlpPolicy

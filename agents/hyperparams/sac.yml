@@ -1,6 +1,6 @@
 # SAC hyperparameters for tether_gym (RL Baselines3 Zoo layout: one block per environment id).
 # Smoke-tested only: no SAC policy is shipped, and these settings have not been tuned.
-tether_gym/Deploy-v0:
+tether_gym/Deploy-v1:
   n_envs: 8
   n_timesteps: !!float 3e5
   policy: MlpPolicy
@@ -21,7 +21,7 @@ tether_gym/Deploy-v0:
   ent_coef: auto
   policy_kwargs: "dict(net_arch=[128, 128])"
 
-tether_gym/Retrieve-v0:
+tether_gym/Retrieve-v1:
   n_envs: 8
   n_timesteps: !!float 3e5
   policy: MlpPolicy

@@ -75,7 +75,7 @@ def test_batched_episodes_equal_single_env_episodes():
         {"gusts": True, "max_episode_s": 3000.0},
     )  # fmt: skip
     for seed, ep in zip(seeds, eps, strict=True):
-        env = gym.make("tether_gym/Deploy-v0", wind_percentile=90, gusts=True, max_episode_s=3000.0)
+        env = gym.make("tether_gym/Deploy-v1", wind_percentile=90, gusts=True, max_episode_s=3000.0)
         agent = agents.make_agent("tension-limited", "deploy")
         obs, _ = env.reset(seed=seed)
         total, peak, steps = 0.0, 0.0, 0

@@ -82,7 +82,7 @@ def test_cli_writes_a_model_card_with_an_evaluation(tmp_path, small_config):
     )  # fmt: skip
     assert rc == 0
     card = (out / "MODEL_CARD.md").read_text()
-    for text in ("PPO", "tether_gym/Deploy-v0", "| seed | 3 |", "wall time", "## Evaluation",
+    for text in ("PPO", "tether_gym/Deploy-v1", "| seed | 3 |", "wall time", "## Evaluation",
                  "python scripts/train.py --algo ppo", "success"):  # fmt: skip
         assert text in card, text
     assert json.loads((out / "agent.json").read_text())["seed"] == 3
@@ -93,7 +93,7 @@ def test_initial_action_sets_the_untrained_mean(tmp_path, small_config):
     policy) makes the untrained PPO policy act near it."""
     path = small_config("ppo")
     doc = yaml.safe_load(path.read_text())
-    block = doc["tether_gym/Deploy-v0"]
+    block = doc["tether_gym/Deploy-v1"]
     block.pop("residual_agent", None)
     block["initial_action"] = [0.667, -1.0]
     path.write_text(yaml.safe_dump(doc))

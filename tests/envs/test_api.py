@@ -1,4 +1,4 @@
-"""The Gymnasium API of Deploy-v0 and Retrieve-v0: checkers, registration, spaces, info,
+"""The Gymnasium API of Deploy-v1 and Retrieve-v1: checkers, registration, spaces, info,
 rewards, input validation and the safety-gymnasium wrapper."""
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import tether_gym
 from tether_gym.envs import INFO_KEYS, SafetyGymnasiumWrapper
 
-DEPLOY = "tether_gym/Deploy-v0"
-RETRIEVE = "tether_gym/Retrieve-v0"
+DEPLOY = "tether_gym/Deploy-v1"
+RETRIEVE = "tether_gym/Retrieve-v1"
 FAST = {"max_episode_s": 100.0, "initial_cable_length_m": 5000.0}
 REWARD_TERMS = (
     "reward_progress",
@@ -92,7 +92,7 @@ def test_make_with_module_prefix_in_a_fresh_interpreter(tmp_path):
         "import sys\n"
         "import gymnasium as gym\n"
         "assert 'tether_gym' not in sys.modules, 'tether_gym imported before make'\n"
-        "env = gym.make('tether_gym:tether_gym/Deploy-v0', max_episode_s=20, "
+        "env = gym.make('tether_gym:tether_gym/Deploy-v1', max_episode_s=20, "
         "initial_cable_length_m=5000)\n"
         "obs, info = env.reset(seed=0)\n"
         "obs, r, te, tr, info = env.step(env.action_space.sample())\n"
@@ -383,7 +383,7 @@ def test_observation_names_match_the_layout():
     from tether_gym.envs import observation_names
 
     for n_links, pct in [(1, False), (3, False), (5, True)]:
-        env = gym.make("tether_gym/Deploy-v0", n_links=n_links, observe_wind_percentile=pct)
+        env = gym.make("tether_gym/Deploy-v1", n_links=n_links, observe_wind_percentile=pct)
         names = observation_names(n_links, pct)
         obs, info = env.reset(seed=0)
         assert len(names) == env.observation_space.shape[0], (n_links, pct, len(names))

@@ -67,7 +67,7 @@ JOBS = [
     lambda: run_env(lambda: TetherVectorEnv(num_envs=B, **FAST), 0),
     lambda: run_env(
         lambda: gym.make_vec(
-            "tether_gym/Deploy-v0", num_envs=B, vectorization_mode="vector_entry_point", **FAST
+            "tether_gym/Deploy-v1", num_envs=B, vectorization_mode="vector_entry_point", **FAST
         ),
         1,
     ),

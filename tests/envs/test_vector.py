@@ -15,7 +15,7 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from tether_gym.envs import make_sb3_vec_env
 
-DEPLOY = "tether_gym/Deploy-v0"
+DEPLOY = "tether_gym/Deploy-v1"
 N_ENVS = 3
 # Episodes of 10 steps; gusts and a per-episode percentile make every sub-environment's random
 # stream matter (an extra or missing draw shows up in the next episode's wind).
@@ -291,9 +291,9 @@ def test_retrieve_vector_env_with_staggered_resets_matches_single_envs():
     """A retrieval sub-environment that resets alone keeps the others' episodes intact."""
     kwargs = {"initial_cable_length_m": 2000.0, "max_episode_s": 60.0}
     vec = gym.make_vec(
-        "tether_gym/Retrieve-v0", num_envs=2, vectorization_mode="vector_entry_point", **kwargs
+        "tether_gym/Retrieve-v1", num_envs=2, vectorization_mode="vector_entry_point", **kwargs
     )
-    singles = [gym.make("tether_gym/Retrieve-v0", **kwargs) for _ in range(2)]
+    singles = [gym.make("tether_gym/Retrieve-v1", **kwargs) for _ in range(2)]
     v_obs, _ = vec.reset(seed=3)
     for i, e in enumerate(singles):
         np.testing.assert_array_equal(v_obs[i], e.reset(seed=3 + i)[0], err_msg=f"reset env {i}")

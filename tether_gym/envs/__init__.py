@@ -1,6 +1,6 @@
-"""Gymnasium environments of tether_gym: ``tether_gym/Deploy-v0`` and ``tether_gym/Retrieve-v0``.
+"""Gymnasium environments of tether_gym: ``tether_gym/Deploy-v1`` and ``tether_gym/Retrieve-v1``.
 
-``import tether_gym`` registers them; ``gymnasium.make("tether_gym:tether_gym/Deploy-v0")`` works
+``import tether_gym`` registers them; ``gymnasium.make("tether_gym:tether_gym/Deploy-v1")`` works
 from any codebase without the import.
 """
 

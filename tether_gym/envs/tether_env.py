@@ -317,7 +317,7 @@ class RetrieveEnv(TetherEnv):
         """Bring a tethered balloon on station at 100,000 ft back down to the winch.
 
     ## Description
-    The same system as ``Deploy-v0``, starting on station; the agent reels the cable in and
+    The same system as ``Deploy-v1``, starting on station; the agent reels the cable in and
     may vent helium to lower the lift. Reeling in fast drags the balloon down through the
     wind and raises the tension (the paper had to winch an order of magnitude slower than at
     launch and valve 20 % of the helium). The task succeeds when the deployed cable is
