@@ -16,7 +16,7 @@ def test_wrap_env_detects_the_single_env(fast):
     from skrl.envs.wrappers.torch import wrap_env
     from skrl.envs.wrappers.torch.gymnasium_envs import GymnasiumWrapper
 
-    env = wrap_env(gym.make("tether_gym/Deploy-v0", **fast))
+    env = wrap_env(gym.make("tether_gym/Deploy-v1", **fast))
     assert isinstance(env, GymnasiumWrapper) and env.num_envs == 1
     assert env.observation_space.shape == (23,) and env.action_space.shape == (2,)
     obs, _ = env.reset()
