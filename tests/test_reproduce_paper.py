@@ -1,19 +1,29 @@
-"""The paper-reproduction script and the mechanisms behind the findings it reports.
+"""The paper reproduction (``tether_gym.paper``, ``scripts/reproduce_paper.py``) and the
+mechanisms behind the findings it reports.
 
-* ``scripts/reproduce_paper.py --quick`` writes report.json with all seven findings (verdict in
-  the allowed set, numbers present), REPORT.md and every figure as a real PNG;
+* the quick study (``tether_gym.paper.report.run(quick=True)``, written as by
+  ``scripts/reproduce_paper.py --quick``) gives report.json with all seven findings (verdict in
+  the allowed set, numbers present), REPORT.md with the findings, the convergence table and the
+  equilibrium branches, and every figure as a real PNG;
+* each verdict is computed from the numbers: changing a number it rests on changes it;
+* the package imports no matplotlib, the command line runs;
 * the mechanisms, computed directly with the simulator in short batched runs (dt 20 s):
   excess helium loads the cable more and breaks it sooner in the 90 % wind; a slower winch drifts
   farther downrange before 40,000 ft; the 90 % launch at 5 m/s breaks at the winch while the
   75 % one stays well below strength, and the balloon end holds in both; the 95 % wind holds the
   balloon lower at full length; valving 20 % of the helium keeps a slow 90 % retrieval within
-  strength where the unvalved one breaks; at 10 m/s the dynamic pressure up to 40,000 ft is
-  flatter and lower than at 5 or 15 m/s.
+  strength where the unvalved one breaks (the paper's 3-link model); at 10 m/s the dynamic
+  pressure up to 40,000 ft is flatter and lower than at 5 or 15 m/s.
+
+The full reproduction (``scripts/reproduce_paper.py --out DIR``) is not run here (see README).
 """
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -21,6 +31,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tether_gym.paper import findings as fmod
+from tether_gym.paper.cases import (
+    CONVERGED_N,
+    CONVERGED_RULE,
+    EXTRA_FAST,
+    FAST,
+    INTERMEDIATE,
+    PAPER_LOAD_RULE,
+    RATE_STUDY_WIND,
+    SLOW,
+    STANDARD_RATE,
+    launch,
+)
+from tether_gym.paper.figures import BRANCH_FIGURE
+from tether_gym.paper.report import run, write
 from tether_gym.physics import Diagnostics, Simulator, SystemConfig, WindProfile
 from tether_gym.units import FT, LBF, PSF
 
@@ -47,24 +72,23 @@ FIGURES = [
     "fig22_retrieval_winch_tension.png",
     "fig23_retrieval_balloon_tension.png",
     "fig24_retrieval_dynamic_pressure.png",
+    BRANCH_FIGURE,
 ]
 DOCS = ["fig09_wind_trajectory.png", "fig10_winch_tension.png", "fig14_rate_winch_tension.png"]
 DT = 20.0  # control interval of the mechanism runs, s
 
 
-# ------------------------------------------------------------------------------ the script
+# ------------------------------------------------------------------------------ the study
 @pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
+def quick_study():
+    return run(quick=True)
+
+
+@pytest.fixture(scope="module")
+def quick_run(quick_study, tmp_path_factory):
     out = tmp_path_factory.mktemp("paper")
     docs = tmp_path_factory.mktemp("docs")
-    proc = subprocess.run(
-        [sys.executable, str(SCRIPT), "--out", str(out), "--quick", "--docs", str(docs)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert proc.returncode == 0, f"reproduce_paper.py --quick failed:\n{proc.stderr[-3000:]}"
+    write(quick_study, out, docs)
     return out, docs
 
 
@@ -88,7 +112,10 @@ def test_report_has_all_seven_findings(quick_run):
     for c in report["cases"]:
         for key in ("wind_percentile", "winch_rate_mps", "winch_rate_ft_per_min", "helium_ratio"):
             assert key in c, (c["key"], key)
+        assert c["load_rule"] in ("centre", "gauss"), c["key"]
         assert c["results"]["peak_tension_ratio_if_cable_held"] > 0.0, c["key"]
+        if c["kind"] == "launch":
+            assert isinstance(c["results"]["settled"], bool), c["key"]
     system = report["system"]["n3"]
     for key in ("envelope_mass_kg", "payload_mass_kg", "drag_coefficient", "design_volume_m3"):
         assert key in system["balloon"], key
@@ -97,6 +124,35 @@ def test_report_has_all_seven_findings(quick_run):
     assert "40.0 N" in report["wind_reconstruction"]["site"]
     md = (out / "REPORT.md").read_text()
     assert "Quick mode" in md and "## Findings" in md
+
+
+def test_report_has_the_convergence_table_and_the_branches(quick_run):
+    out, _docs = quick_run
+    report = json.loads((out / "report.json").read_text())
+    md = (out / "REPORT.md").read_text()
+    assert "## Convergence of the N-link statics to the continuous cable" in md
+    assert "## Equilibrium branches" in md and f"]({BRANCH_FIGURE})" in md
+    rows = {
+        (r["wind"], r["rule"], r["n_links"])
+        for r in report["convergence"]
+        if r["errors"] is not None and r["note"] != "other branch"
+    }
+    for p in (75.0, 90.0):
+        for rule in ("centre", "gauss"):
+            for n in (3, 5, 10, 20):
+                assert (p, rule, n) in rows, (p, rule, n)
+                assert f"| p{p:g} | 32.66 | {rule} | {n} |" in md, (p, rule, n)
+    # Converged: N = 20 within 0.1 % of the continuous cable's altitude.
+    for r in report["convergence"]:
+        if r["n_links"] == 20:
+            assert abs(r["errors"]["z"]) < 0.1, r
+    b90 = report["equilibrium_branches"]["90"]
+    stable = [b["stable"] for b in b90["branches"]]
+    assert stable == [True, False, True], stable
+    lo, hi = b90["three_equilibria_length_range_m"]
+    assert 15_000.0 < lo < 22_000.0 < 27_000.0 < hi, (lo, hi)
+    assert b90["upper_altitude_at_full_ft"] > 85_000.0, b90
+    assert b90["lower_altitude_at_end_ft"] < 50_000.0, b90
 
 
 def test_every_figure_is_a_real_png(quick_run):
@@ -113,6 +169,85 @@ def test_every_figure_is_a_real_png(quick_run):
         width, height = png_size(path)
         assert (width, height) == (800, 500), f"docs/{name}: {width}x{height} px"
         assert 5_000 < path.stat().st_size < 150_000, f"docs/{name}: {path.stat().st_size} bytes"
+    assert 5_000 < (docs / BRANCH_FIGURE).stat().st_size < 200_000
+
+
+# ------------------------------------------------------------------------------ the verdicts
+def _verdict(study, fid: int) -> dict:
+    return fmod.FINDINGS[fid - 1](study)
+
+
+def _with(study, edits: dict[str, dict]):
+    """A copy of the study whose metrics have the given values changed."""
+    m = copy.deepcopy(study.m)
+    for key, vals in edits.items():
+        m[key].update(vals)
+    return dataclasses.replace(study, m=m)
+
+
+def test_finding_1_verdict_follows_the_final_altitudes(quick_study):
+    f = _verdict(quick_study, 1)
+    ok = f["numbers"]["nearly_the_same_current_defaults"]
+    expect = {2: "reproduced", 1: "partly reproduced", 0: "not reproduced"}[sum(ok.values())]
+    assert f["verdict"] == expect, (f["verdict"], ok)
+    # Move the 90 % N = 20 balloon 10 km up: the 90 % launch no longer agrees.
+    key = launch(90.0, STANDARD_RATE, n_links=20, rule=CONVERGED_RULE).key
+    z = quick_study.m[key]["final_altitude_if_cable_held_ft"]
+    g = _verdict(_with(quick_study, {key: {"final_altitude_if_cable_held_ft": z + 33_000.0}}), 1)
+    assert g["numbers"]["nearly_the_same_current_defaults"]["90"] is False
+    assert g["verdict"] != "reproduced"
+
+
+def test_finding_5_verdict_uses_the_stated_rates_only(quick_study):
+    f = _verdict(quick_study, 5)
+    trend = f["numbers"][f"trend_with_{SLOW:g}_{INTERMEDIATE:g}_{FAST:g}_mps"]
+    assert f["verdict"] == ("reproduced" if trend[f"{RATE_STUDY_WIND:g}"] else "not reproduced")
+    assert "post hoc" in f["basis"] and f"{EXTRA_FAST:g} m/s" in f["basis"]
+    # Make the intermediate rate the flattest and lowest: the verdict turns.
+    key = launch(RATE_STUDY_WIND, INTERMEDIATE).key
+    flat = {"q_max_to_40000_ft_psf": 0.1, "q_std_over_mean_2000_to_40000_ft": 0.001}
+    assert _verdict(_with(quick_study, {key: flat}), 5)["verdict"] == "reproduced"
+    # The post-hoc triple never makes it reproduced by itself.
+    steep = {"q_max_to_40000_ft_psf": 99.0, "q_std_over_mean_2000_to_40000_ft": 9.0}
+    assert _verdict(_with(quick_study, {key: steep}), 5)["verdict"] == "not reproduced"
+
+
+def test_finding_7_verdicts_follow_their_checks(quick_study):
+    f = _verdict(quick_study, 7)
+    n = f["numbers"]
+    for model, checks in n["checks"].items():
+        k = sum(checks.values())
+        expect = (
+            "reproduced"
+            if k == len(checks)
+            else ("partly reproduced" if k >= 3 else "not reproduced")
+        )
+        assert n["verdict_by_model"][model] == expect, (model, checks)
+    assert f["verdict"] == n["verdict_by_model"]["paper"]
+    by_model = n["valved_1_mps_retrieval_in_90_by_model"]
+    assert {f"{PAPER_LOAD_RULE}_N3", f"{CONVERGED_RULE}_N{CONVERGED_N}"} <= set(by_model)
+
+
+def test_final_altitudes_say_not_settled(quick_study):
+    key = launch(90.0, STANDARD_RATE).key
+    st = _with(quick_study, {key: {"settled": False}})
+    assert "not settled" in _verdict(st, 2)["summary"]
+
+
+def test_package_does_not_import_matplotlib_and_the_cli_runs():
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    code = (
+        "import sys, tether_gym, tether_gym.paper.report, tether_gym.paper.figures; "
+        "assert 'matplotlib' not in sys.modules, 'matplotlib imported'"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), "--help"], cwd=ROOT, env=env, capture_output=True, text=True
+    )
+    assert proc.returncode == 0 and "--quick" in proc.stdout, proc.stderr[-2000:]
 
 
 # ------------------------------------------------------------------------------ mechanisms
@@ -131,7 +266,7 @@ def simulate(
     equilibrium at full length, reeling in, valving ``vent_fraction`` of the helium at 1 kg/s).
     Stops at ``t_end``, when every balloon has reached ``z_stop_ft``, or when every retrieval
     is down to ``end_length_m``. The paper's model: loads at the link centres (finding 7 holds
-    only for it, see scripts/reproduce_paper.py PAPER_LOAD_RULE)."""
+    only for it, see tether_gym.paper.cases.PAPER_LOAD_RULE)."""
     cfg = SystemConfig.paper(75.0, load_rule="centre")
     size = len(winds)
     sim = Simulator(cfg, batch_size=size)
