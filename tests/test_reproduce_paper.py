@@ -187,14 +187,19 @@ def _with(study, edits: dict[str, dict]):
 
 def test_finding_1_verdict_follows_the_final_altitudes(quick_study):
     f = _verdict(quick_study, 1)
-    ok = f["numbers"]["nearly_the_same_current_defaults"]
-    expect = {2: "reproduced", 1: "partly reproduced", 0: "not reproduced"}[sum(ok.values())]
-    assert f["verdict"] == expect, (f["verdict"], ok)
-    # Move the 90 % N = 20 balloon 10 km up: the 90 % launch no longer agrees.
-    key = launch(90.0, STANDARD_RATE, n_links=20, rule=CONVERGED_RULE).key
-    z = quick_study.m[key]["final_altitude_if_cable_held_ft"]
-    g = _verdict(_with(quick_study, {key: {"final_altitude_if_cable_held_ft": z + 33_000.0}}), 1)
-    assert g["numbers"]["nearly_the_same_current_defaults"]["90"] is False
+    for rule, ok in f["numbers"]["nearly_the_same"].items():
+        expect = {2: "reproduced", 1: "partly reproduced", 0: "not reproduced"}[sum(ok.values())]
+        assert f["numbers"]["verdict_by_rule"][rule] == expect, (rule, ok)
+    assert f["verdict"] == f["numbers"]["verdict_by_rule"][PAPER_LOAD_RULE]
+    # Move the 90 % N = 20 balloons 10 km up: the 90 % launch no longer agrees.
+    edits = {}
+    for rule in (PAPER_LOAD_RULE, CONVERGED_RULE):
+        key = launch(90.0, STANDARD_RATE, n_links=20, rule=rule).key
+        z = quick_study.m[key]["final_altitude_if_cable_held_ft"]
+        edits[key] = {"final_altitude_if_cable_held_ft": z + 33_000.0}
+    g = _verdict(_with(quick_study, edits), 1)
+    for rule in (PAPER_LOAD_RULE, CONVERGED_RULE):
+        assert g["numbers"]["nearly_the_same"][rule]["90"] is False
     assert g["verdict"] != "reproduced"
 
 

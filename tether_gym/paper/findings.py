@@ -218,14 +218,18 @@ def finding_1(st: Study) -> dict:
         for p in (75.0, 90.0)
         for rule in (PAPER_LOAD_RULE, CONVERGED_RULE)
     }
-    default = {p: checks[f"{p:g}_{CONVERGED_RULE}"] for p in (75.0, 90.0)}
-    ok = {p: default[p]["nearly_the_same"] for p in default}
-    if all(ok.values()):
-        v1 = "reproduced"
-    elif any(ok.values()):
-        v1 = "partly reproduced"
-    else:
-        v1 = "not reproduced"
+    ok = {
+        rule: {p: checks[f"{p:g}_{rule}"]["nearly_the_same"] for p in (75.0, 90.0)}
+        for rule in (PAPER_LOAD_RULE, CONVERGED_RULE)
+    }
+
+    def verdict(flags: dict) -> str:
+        if all(flags.values()):
+            return "reproduced"
+        return "partly reproduced" if any(flags.values()) else "not reproduced"
+
+    verdicts = {rule: verdict(flags) for rule, flags in ok.items()}
+    v1 = verdicts[PAPER_LOAD_RULE]
 
     def line(c: dict) -> str:
         fz = "/".join(f"{v:,.0f}" for v in c["final_altitude_ft"].values())
@@ -237,45 +241,51 @@ def finding_1(st: Study) -> dict:
             f" ft{'; not settled: ' + ', '.join(unsettled) if unsettled else ''})"
         )
 
-    holds = [f"{p:g} %" for p in ok if ok[p]]
-    fails = [f"{p:g} %" for p in ok if not ok[p]]
+    def where(rule: str) -> str:
+        holds = [f"{p:g} %" for p, v in ok[rule].items() if v]
+        fails = [f"{p:g} %" for p, v in ok[rule].items() if not v]
+        text = f"in the {' and '.join(holds)} wind" if holds else "in neither wind"
+        if fails:
+            c = checks[f"{fails[0].split()[0]}_{rule}"]
+            text += (
+                f", not in the {' and '.join(fails)} wind (final altitudes at N = 3/5/20 "
+                f"spread over {c['final_altitude_spread_ft']:,.0f} ft, positions 3 vs 5 up to "
+                f"{100 * c['max_position_difference_3_vs_5_over_extent']:.1f} % of the extent)"
+            )
+        return text
+
+    after = {
+        rule: "/".join(
+            _fmt(v)
+            for v in checks[f"90_{rule}"][f"altitude_after_{LAUNCH_HOLD_S:g}_s_hold_ft"].values()
+        )
+        for rule in ok
+    }
     return {
         "id": 1,
         "statement": "A three-link tether gives nearly the same trajectory and profiles as a "
         "five-link one.",
         "verdict": v1,
         "basis": f"launches at {sr:g} m/s in the 75 and 90 % winds with N = 3, 5 and 20 under "
-        f"the current default load rule ({CONVERGED_RULE!r}) and the paper's ({PAPER_LOAD_RULE!r})"
-        f" ({mode}); 'nearly the same' = balloon positions of N = 3 and 5 at equal times, and the "
-        "final altitudes at N = 3/5/20, within 5 % of the trajectory's extent; the verdict uses "
-        "the current defaults",
+        f"the paper's load rule ({PAPER_LOAD_RULE!r}, the verdict) and the current default "
+        f"({CONVERGED_RULE!r}, beside it) ({mode}); 'nearly the same' = balloon positions of "
+        "N = 3 and 5 at equal times, and the settled final altitudes at N = 3/5/20, within 5 % "
+        "of the trajectory's extent",
         "numbers": {
             "by_wind_and_rule": checks,
-            "nearly_the_same_current_defaults": {f"{p:g}": ok[p] for p in ok},
+            "nearly_the_same": {r: {f"{p:g}": v for p, v in f.items()} for r, f in ok.items()},
+            "verdict_by_rule": verdicts,
         },
-        "summary": "; ".join(line(c) for c in checks.values()),
+        "summary": "; ".join(line(c) for c in checks.values())
+        + f". Verdict with {CONVERGED_RULE!r}: {verdicts[CONVERGED_RULE]}",
         "comment": (
-            (
-                f"with the current defaults it holds in the {' and '.join(holds)} wind"
-                if holds
-                else "with the current defaults it holds in neither wind"
-            )
-            + (f", not in the {' and '.join(fails)} wind. " if fails else ". ")
-            + "Final altitudes are taken once the hold has settled; after the least hold of "
-            f"{LAUNCH_HOLD_S:g} s the 90 % balloons were at "
-            + "/".join(
-                _fmt(v)
-                for v in default[90.0][f"altitude_after_{LAUNCH_HOLD_S:g}_s_hold_ft"].values()
-            )
-            + " ft (N = 3/5/20). "
-            + (
-                "In the 90 % wind the final altitudes at N = 3, 5 and 20 differ by "
-                f"{default[90.0]['final_altitude_spread_ft']:,.0f} ft: there the launch's path "
-                "passes near the folds of the equilibrium branches (see the branch figure), where "
-                "a small difference in the chain's statics decides where the balloon ends."
-                if not ok[90.0]
-                else ""
-            )
+            f"with the paper's model it holds {where(PAPER_LOAD_RULE)}; with the current "
+            f"defaults it holds {where(CONVERGED_RULE)}. Final altitudes are taken once the hold "
+            f"has settled; after the least hold of {LAUNCH_HOLD_S:g} s the 90 % balloons were at "
+            f"{after[PAPER_LOAD_RULE]} ft ({PAPER_LOAD_RULE}) and {after[CONVERGED_RULE]} ft "
+            f"({CONVERGED_RULE}) at N = 3/5/20. The settled 90 % altitudes are on the upper "
+            "equilibrium branch, where the 3-link statics with the loads at the link centres are "
+            "furthest from the continuous cable (convergence table)."
         ),
     }
 
@@ -305,6 +315,7 @@ def finding_2(st: Study) -> dict:
         "final_altitude_if_cable_held_ft",
         "final_downrange_if_cable_held_ft",
         "max_dynamic_pressure_altitude_ft",
+        "break_length_m",
     )
     nums2: dict = {f"{p:g}": _pick(w[p], keys2) for p in w}
     other = {}
@@ -324,7 +335,7 @@ def finding_2(st: Study) -> dict:
     nums2["static_equilibrium_at_full_length_ft"] = {
         p: qs[p]["equilibrium_altitude_at_full_length_ft"] for p in qs
     }
-    conv = {f"{p:g}": _pick(st.C(launch(p, sr)), (*keys2, "settled")) for p in w}
+    conv = {f"{p:g}": _pick(st.C(launch(p, sr)), (*keys2, "settled", "hold_s")) for p in w}
     nums2[f"converged_{CONVERGED_RULE}_N{CONVERGED_N}"] = conv
     br = {p: branch_summary(st.branches, p) for p in (75.0, 90.0, 95.0)}
     nums2["equilibrium_branches"] = br
@@ -364,6 +375,14 @@ def finding_2(st: Study) -> dict:
                 else ""
             )
         )
+        x = w[90.0]
+        if x["broken"] and b["lower_breaks_at_length_m"] is not None:
+            explain += (
+                f" The {sr:g} m/s launch (N = 3) breaks at {_fmt(x.get('break_length_m'))} m of "
+                f"cable and {_fmt(x.get('break_altitude_ft'))} ft, in the jet; held intact it "
+                f"leaves the lower branch and ends at {_final(x)} (N = {CONVERGED_N}: "
+                f"{_final(conv['90'])}), on the upper branch."
+            )
     else:
         explain = ""
     c90, c95 = conv["90"], conv["95"]
