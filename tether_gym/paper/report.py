@@ -94,7 +94,7 @@ def system_parameters(cfg: SystemConfig) -> dict:
         "gravity": cfg.gravity,
         "pitch_dof": cfg.pitch_dof,
         "integration": {
-            "method": "RK4 with automatic sub-steps",
+            "method": cfg.integrator,
             "max_substep_s": cfg.max_substep_s,
             "courant": cfg.courant,
             "drag_step_factor": cfg.drag_step_factor,
@@ -168,7 +168,8 @@ def case_parameters(c: Case, cfg: SystemConfig, dt: float) -> dict:
         ),
         "start_length_m": LAUNCH_START_M if c.kind == "launch" else _r(cfg.drum_capacity_m, 1),
         "end": (
-            f"full length {cfg.drum_capacity_m:.0f} m, then held {LAUNCH_HOLD_S:g} s"
+            f"full length {cfg.drum_capacity_m:.0f} m, then held at least {LAUNCH_HOLD_S:g} s "
+            f"and until settled (at most {MAX_HOLD_S:g} s)"
             if c.kind == "launch"
             else f"{RETRIEVAL_END_M:g} m of cable left"
         ),
@@ -418,7 +419,7 @@ def write(study: Study, out: Path, docs: Path | None = None) -> dict:
         f"from t = 0 until {100 * VENT_FRACTION:.0f} % of the helium at the start is gone, then "
         f"closed; reel in at a constant rate to {RETRIEVAL_END_M:g} m of cable",
         "launch": f"from static equilibrium at {LAUNCH_START_M:g} m of cable, constant pay-out to "
-        f"the full length, then held {LAUNCH_HOLD_S:g} s",
+        f"the full length, then held (see 'holds')",
         "excess helium": f"helium ratio {EXCESS_HELIUM:g} (SystemConfig.paper(helium_ratio=1.5)); "
         "the tether is the same (designed with the nominal fill)",
         "links": f"the paper's model: N = 3 with the loads at the link centres "

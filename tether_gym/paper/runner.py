@@ -204,8 +204,8 @@ def run_study(quick: bool, progress: bool) -> tuple[dict[str, Trace], dict]:
 
 
 def dt_check(traces: dict[str, Trace], check: dict[str, Trace], dt: float) -> dict:
-    """Key numbers of the wind-profile launches at dt and dt/2 (the RK4 sub-steps are chosen
-    automatically inside each interval; dt is the control and output interval)."""
+    """Key numbers of the wind-profile launches at dt and dt/2 (the integrator's sub-steps are
+    chosen automatically inside each interval; dt is the control and output interval)."""
     keys = (
         "peak_tension_ratio_if_cable_held",
         "time_to_break_s",
