@@ -455,6 +455,13 @@ def branch_summary(branches: dict, p: float) -> dict:
         if upper is None or upper["length_range_m"][1] < full - 5.0
         else _r(float(np.interp(full, upper["length_m"], upper["balloon_altitude_m"])) / FT, 0),
         "at_full_length": at_full,
+        "n_link_solutions_on_each_branch": {
+            model: [
+                f"{sum(q['on_branch'] for q in seg['points'])}/{len(seg['points'])}"
+                for seg in segs_nl
+            ]
+            for model, segs_nl in b["n_link"].items()
+        },
     }
 
 

@@ -265,6 +265,18 @@ def write_markdown(path: Path, report: dict) -> None:
         "| --- | --- | --- | --- | --- |",
         *[_branch_row(p, b) for p, b in report["equilibrium_branches"].items()],
         "",
+        "N-link solutions started from the chords of each branch (lowest branch first) that "
+        "converged on it / lengths tried (the unstable branch is the middle one):",
+        "",
+        *[
+            f"- {p} %: "
+            + "; ".join(
+                f"{m}: {', '.join(v)}" for m, v in b["n_link_solutions_on_each_branch"].items()
+            )
+            for p, b in report["equilibrium_branches"].items()
+            if b
+        ],
+        "",
         "## Numerical check (the wind-profile launches with half the control interval)",
         "",
         "```json",
