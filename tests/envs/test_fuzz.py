@@ -45,7 +45,7 @@ def _actions(kind: str, rng: np.random.Generator) -> np.ndarray:
 
 def _run(case) -> None:
     task, options, kind, seed = case
-    env = gym.make(f"tether_gym/{task}-v0", **options)
+    env = gym.make(f"tether_gym/{task}-v1", **options)
     obs, info = env.reset(seed=seed)
     assert np.all(np.isfinite(obs)), (case, obs)
     for a in _actions(kind, np.random.default_rng(seed)):

@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from tether_gym.physics import _compiled as pc
-from tether_gym.physics._compiled import njit, prange
+from tether_gym.physics import kernels as pc
+from tether_gym.physics.kernels import njit, prange
 
 # Task parameter vector (floats), built by TetherTask.
 (

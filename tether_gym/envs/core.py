@@ -26,10 +26,9 @@ from tether_gym.physics import (
     Simulator,
     SystemConfig,
     WindProfile,
-    _compiled,
     available_sites,
+    kernels,
 )
-from tether_gym.physics._threads import PARALLEL_LOCK
 from tether_gym.physics._validate import as_real, check_bool, check_int_range, check_range
 
 TASKS = ("deploy", "retrieve")
@@ -335,7 +334,7 @@ class TetherTask:
         if tc.initial_cable_length_m is not None:
             self._check_start_length(tc.initial_cable_length_m)
         self._tp = self._task_params()
-        self._parallel = batch_size >= _compiled.PARALLEL_MIN_BATCH  # as the physics kernel
+        self._parallel = batch_size >= kernels.PARALLEL_MIN_BATCH  # as the physics kernel
         # Packed state and per-step buffers (filled by the first reset).
         b = batch_size
         k = self.sim.params.n_segments
@@ -693,7 +692,7 @@ class TetherTask:
                 self._carry,
             )
             if self._parallel:
-                with PARALLEL_LOCK:  # one parallel region at a time in a process
+                with kernels.PARALLEL_LOCK:  # one parallel region at a time in a process
                     _kernel._step_parallel(*args)
             else:
                 _kernel._step_serial(*args)
@@ -732,7 +731,7 @@ class TetherTask:
     # ------------------------------------------------------------------ info and observation
     def _hinge(self, i=slice(None)) -> tuple[np.ndarray, np.ndarray]:
         n1 = self.n_links + 1
-        h = _compiled.D_HINGE
+        h = kernels.D_HINGE
         return self._diag[i, h : h + n1].copy(), self._diag[i, h + n1 : h + 2 * n1].copy()
 
     def info_arrays(self, step: bool = True) -> dict[str, np.ndarray]:
@@ -753,7 +752,7 @@ class TetherTask:
         info = dict(zip(_kernel.INFO_SCALARS if step else _kernel.INFO_RESET, vals, strict=False))
         for key, j in _BOOL_COLUMNS if step else _BOOL_COLUMNS_RESET:
             info[key] = vals[j] > 0.5
-        h, n1 = _compiled.D_HINGE, self.n_links + 1
+        h, n1 = kernels.D_HINGE, self.n_links + 1
         hinge = self._diag[i, h : h + 2 * n1].copy()
         info["tensions_n"], info["strengths_n"] = hinge[:n1], hinge[n1:]
         return info
