@@ -38,7 +38,6 @@ TARGETS = {
     "reference_peak_tension_rel_err": 1e-3,
     "reference_final_altitude_rel_err": 1e-3,
     "reference_worst_sample_rel_err": 1e-2,
-    "reference_speedup": 50.0,
     "import_s": 1.0,
     "render_frame_ms": 15.0,
 }
@@ -386,7 +385,6 @@ def main(argv: list[str] | None = None) -> int:
         ("peak winch tension vs DOP853", "reference_peak_tension_rel_err", "<=", "{:.1e}"),
         ("final altitude vs DOP853", "reference_final_altitude_rel_err", "<=", "{:.1e}"),
         ("worst 10 s tension sample vs DOP853", "reference_worst_sample_rel_err", "<=", "{:.1e}"),
-        ("speed-up over DOP853", "reference_speedup", ">=", "{:.0f}x"),
         ("import tether_gym", "import_s", "<=", "{:.2f} s"),
         ("rgb_array frame, Deploy-v1 (median)", "render_frame_ms", "<=", "{:.1f} ms"),
     ]

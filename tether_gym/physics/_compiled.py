@@ -806,6 +806,21 @@ def _out_of_lift(out, psi, n, k):
 
 
 @njit(cache=True)
+def scratch_layout(n: int, k: int):
+    """Offsets of ros_step_one's work arrays in one scratch row: the evaluation workspace, the
+    stage vectors, the winch segments, f0, the iteration matrix and its pivots, a full
+    evaluation for the Jacobian; then advance_one's result and backup vectors; the end."""
+    o_wk = 0
+    o_ws = o_wk + (WK_ROWS + k) * (k + 1)
+    o_seg = o_ws + 9 * 2 * k
+    o_f0 = o_seg + winch.MAX_SEGMENTS * winch.N_SEG_COLS
+    o_mat = o_f0 + k
+    o_piv = o_mat + k * k
+    o_tmp = o_piv + k
+    return o_wk, o_ws, o_seg, o_f0, o_mat, o_piv, o_tmp, o_tmp + full_size(n, k)
+
+
+@njit(cache=True)
 def _lu_factor(m, piv, k):
     """In-place LU factorisation with partial pivoting of m[:k, :k]; False if singular."""
     for c in range(k):
@@ -817,7 +832,7 @@ def _lu_factor(m, piv, k):
                 p = r
         if not (big > 0.0 and math.isfinite(big)):
             return False
-        piv[c] = p
+        piv[c] = float(p)
         if p != c:
             for j in range(k):
                 tmp = m[c, j]
@@ -837,7 +852,7 @@ def _lu_factor(m, piv, k):
 def _lu_solve(m, piv, k, x):
     """Solve in place with the factors of :func:`_lu_factor`."""
     for c in range(k):
-        p = piv[c]
+        p = int(piv[c])
         if p != c:
             tmp = x[c]
             x[c] = x[p]
@@ -855,12 +870,11 @@ def _lu_solve(m, piv, k, x):
 
 
 @njit(cache=True)
-def _jacobian(prm, nodes, area, cum, wrow, gustf, psi, psid, ln, ld, acc, he, f0, ja, jb, wk):
+def _jacobian(prm, nodes, area, cum, wrow, gustf, psi, psid, ln, ld, acc, he, f0, ja, jb, wk, tmp):
     """Forward-difference Jacobian of psi_ddot in the angles (A) and their rates (B), K x K
     each, row-major into ``ja``/``jb``; 2K evaluations. Returns whether it is finite."""
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
-    tmp = np.empty(full_size(n, k))
     ok = True
     for j in range(k):
         save = psi[j]
@@ -901,7 +915,28 @@ def _ros_stage_eval(prm, nodes, area, cum, wrow, gustf, yst, k, seg, i, tau, acc
 
 @njit(cache=True)
 def _ros_attempt(
-    prm, nodes, area, cum, wrow, gustf, y, k, seg, i, tau, h, acc, he_at, va, f0, ja, jb, wk, ws
+    prm,
+    nodes,
+    area,
+    cum,
+    wrow,
+    gustf,
+    y,
+    k,
+    seg,
+    i,
+    tau,
+    h,
+    acc,
+    he_at,
+    va,
+    f0,
+    ja,
+    jb,
+    wk,
+    ws,
+    mat,
+    piv,
 ):
     """One ROS34PW2 step of the angles and rates from tau to tau + h within segment i (the
     winch's L(t) exact); writes the new angles and rates into ws[6]. Returns ROS_OK, or
@@ -911,8 +946,6 @@ def _ros_attempt(
     m = 2 * k
     gh = _RW_GAMMA * h
     # Iteration matrix of the angle-rate block: I - gamma h B - (gamma h)^2 A.
-    mat = np.empty((k, k))
-    piv = np.empty(k, dtype=np.int64)
     for r in range(k):
         for c in range(k):
             mat[r, c] = -gh * jb[r * k + c] - gh * gh * ja[r * k + c]
@@ -991,7 +1024,9 @@ def _ros_attempt(
 
 
 @njit(cache=True)
-def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, carry):
+def ros_step_one(
+    prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, carry, scratch
+):
     """Advance one system by dt in place with ROS34PW2 (y = psi, psi_dot, L, L_dot, helium).
 
     The winch follows its exact segments (:func:`tether_gym.physics.winch.segments`); each
@@ -1021,9 +1056,14 @@ def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h,
     ja = carry[off_a:off_b]
     jb = carry[off_b : off_b + k * k]
     jpsi = carry[off_b + k * k : off_b + k * k + k]  # the angles the Jacobian was taken at
-    wk = workspace(k)
-    ws = np.empty((9, m))
-    seg = np.empty((winch.MAX_SEGMENTS, winch.N_SEG_COLS))
+    # Every work array is a view of one scratch row (see scratch_layout): no allocation here.
+    o_wk, o_ws, o_seg, o_f0, o_mat, o_piv, o_tmp, _end = scratch_layout(n, k)
+    wk = scratch[o_wk:o_ws].reshape((WK_ROWS + k, k + 1))
+    ws = scratch[o_ws:o_seg].reshape((9, m))
+    seg = scratch[o_seg:o_f0].reshape((winch.MAX_SEGMENTS, winch.N_SEG_COLS))
+    mat = scratch[o_mat:o_piv].reshape((k, k))
+    piv = scratch[o_piv:o_tmp]
+    tmp = scratch[o_tmp:_end]
     nseg = winch.segments(
         y[2 * k], y[2 * k + 1], cmd, dt, prm[P_AMAX], prm[P_LMIN], prm[P_LMAX], seg
     )
@@ -1038,7 +1078,7 @@ def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h,
                 break
     have_f = False
     first = True
-    f0 = np.empty(k)
+    f0 = scratch[o_f0:o_mat]
     evals = 0
     steps = 0
     peak = 0.0
@@ -1125,6 +1165,7 @@ def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h,
                     ja,
                     jb,
                     wk,
+                    tmp,
                 )
                 evals += 2 * k
                 carry[C_JLEN] = ln
@@ -1155,6 +1196,8 @@ def ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h,
                     jb,
                     wk,
                     ws,
+                    mat,
+                    piv,
                 )
             evals += 3
             if status == ROS_GROUND:
@@ -1374,9 +1417,13 @@ def advance_one(
     off_y, off_out, off_a, _off_b, _size = carry_offsets(n, k)
     cmd = min(max(cmd, -prm[P_RIN]), prm[P_ROUT])
     vent = min(max(vent, 0.0), prm[P_VMAX])
-    res = np.zeros(9)
+    end = scratch_layout(n, k)[7]
+    scratch = np.empty(end + 9 + nv)  # the step's one allocation: every work array
+    res = scratch[end : end + 9]
+    res[:] = 0.0
+    ybk = scratch[end + 9 : end + 9 + nv]
+    ybk[:] = y
     alive = aux[A_DIVERGED] < 0.5
-    ybk = y.copy()
     out = carry[off_out:off_a]
     rk4 = prm[P_INTEG] < 0.5
     if alive and rk4:
@@ -1393,7 +1440,9 @@ def advance_one(
         )
         res[7] = -1.0  # not counted by the RK4 path
     elif alive:
-        ros_step_one(prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, carry)
+        ros_step_one(
+            prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, carry, scratch
+        )
     failed = res[4] > 0.5
     accel = 0.0
     vent_rate = 0.0
@@ -1418,7 +1467,8 @@ def advance_one(
             for j in range(nv):
                 carry[off_y + j] = y[j]
     if failed or not alive:  # otherwise the step left the final state's evaluation in out
-        _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, accel, True, out, workspace(k))
+        wk = scratch[: (WK_ROWS + k) * (k + 1)].reshape((WK_ROWS + k, k + 1))
+        _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, accel, True, out, wk)
     diagnose_one(prm, out, y[:k], res[1], drow)
     if res[8] > 0.5 and not failed:  # out of lift inside the step (ROS34PW2 checks each stage 1)
         drow[D_SLACK] = 1.0
