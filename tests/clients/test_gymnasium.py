@@ -26,11 +26,6 @@ def test_record_video_writes_an_episode(tmp_path, fast):
     assert videos[0].stat().st_size > 1000
 
 
-@pytest.mark.xfail(
-    reason="the registered ids have no max_episode_steps (the limit is in simulated seconds); "
-    "being fixed in the environment registration",
-    strict=False,
-)
 def test_time_aware_observation(fast):
     env = gym.wrappers.TimeAwareObservation(gym.make("tether_gym/Deploy-v1", **fast))
     obs, _ = env.reset(seed=0)
