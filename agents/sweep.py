@@ -1,0 +1,317 @@
+"""Training and evaluation grids on Ray: Tune trials train, Ray tasks evaluate.
+
+A grid is algorithm x training seed x learning rate x task; every trial trains a stable-baselines3
+agent on the batched simulator (``tether_gym.envs.make_sb3_vec_env``) in chunks, reporting and
+checkpointing after each chunk (so a failed trial is retried from its last checkpoint, up to
+``max_failures`` times, and an interrupted sweep resumes with ``resume=True``). When the trials
+are done, each trained model is evaluated at every wind percentile (and site) as one Ray task,
+and everything is gathered into ``results.json``, ``results.csv`` and ``results.png``.
+
+It runs on an embedded local Ray by default, or on an existing cluster with ``address``
+(``ray start --head`` on one machine, ``ray start --address HEAD:6379`` on the others, then
+``--address auto`` on the head). Ray is not a dependency of the package: install ``ray[tune]``
+in its own environment (its RLlib extra pins Gymnasium 1.2.2; tether_gym works under it).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import tempfile
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+ALGOS = ("ppo", "sac")
+TASKS = ("deploy", "retrieve")
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """A grid and how to run it (SI units where there are any).
+
+    Attributes:
+        algos: stable-baselines3 algorithms ("ppo", "sac").
+        seeds: training seeds.
+        learning_rates: learning rates to try.
+        tasks: "deploy" and/or "retrieve".
+        percentiles: Summer I wind percentiles of the evaluation.
+        sites: named wind sites of the evaluation (``WindProfile`` names), besides Summer I.
+        timesteps: training steps per trial.
+        chunk: steps between reports and checkpoints.
+        num_envs: environments per trial (one batched simulator).
+        eval_episodes: evaluation episodes per (model, percentile).
+        env_options: options for every environment (e.g. a short ``max_episode_s``).
+        out: where results and Tune's trial directories go.
+        address: a Ray cluster's address (None: an embedded local Ray).
+        num_cpus: CPUs of the embedded Ray (None: all).
+        max_failures: retries of a failed trial (from its last checkpoint).
+        resume: continue the sweep stored under ``out`` (finished trials are kept).
+        fail_once_dir: tests only: every trial fails once after its first checkpoint, leaving a
+            marker file here.
+    """
+
+    algos: tuple[str, ...] = ("ppo",)
+    seeds: tuple[int, ...] = (0, 1, 2)
+    learning_rates: tuple[float, ...] = (3e-4,)
+    tasks: tuple[str, ...] = ("deploy",)
+    percentiles: tuple[float, ...] = (75.0, 90.0, 95.0)
+    sites: tuple[str, ...] = ()
+    timesteps: int = 20_000
+    chunk: int = 4_096
+    num_envs: int = 8
+    eval_episodes: int = 4
+    env_options: dict[str, Any] = field(default_factory=dict)
+    out: str = "runs/sweep"
+    address: str | None = None
+    num_cpus: int | None = None
+    max_failures: int = 2
+    resume: bool = False
+    fail_once_dir: str | None = None
+
+    def __post_init__(self) -> None:
+        for a in self.algos:
+            if a not in ALGOS:
+                raise ValueError(f"algos must be among {ALGOS}, got {a!r}")
+        for t in self.tasks:
+            if t not in TASKS:
+                raise ValueError(f"tasks must be among {TASKS}, got {t!r}")
+        for p in self.percentiles:
+            if not 50.0 <= p <= 99.0:
+                raise ValueError(f"percentiles must be in [50, 99], got {p}")
+        if not (self.timesteps >= 1 and self.chunk >= 1 and self.num_envs >= 1):
+            raise ValueError("timesteps, chunk and num_envs must be >= 1")
+        if self.eval_episodes < 1 or self.max_failures < 0:
+            raise ValueError("eval_episodes must be >= 1 and max_failures >= 0")
+        if not (self.seeds and self.learning_rates and self.algos and self.tasks):
+            raise ValueError("the grid needs at least one algo, seed, learning rate and task")
+
+
+def _model(algo: str, venv, seed: int, learning_rate: float):
+    from stable_baselines3 import PPO, SAC
+
+    if algo == "ppo":
+        return PPO(
+            "MlpPolicy",
+            venv,
+            seed=seed,
+            learning_rate=learning_rate,
+            n_steps=max(16, 256 // venv.num_envs),
+            batch_size=64,
+            device="cpu",
+            verbose=0,
+        )
+    return SAC(
+        "MlpPolicy",
+        venv,
+        seed=seed,
+        learning_rate=learning_rate,
+        learning_starts=100,
+        device="cpu",
+        verbose=0,
+    )
+
+
+def train_trial(config: dict[str, Any]) -> None:
+    """Tune's trainable: train in chunks, report and checkpoint after each."""
+    import torch
+    from ray import tune
+    from stable_baselines3 import PPO, SAC
+
+    from tether_gym.envs import make_sb3_vec_env
+
+    torch.set_num_threads(1)
+    venv = make_sb3_vec_env(config["task"], config["num_envs"], **config["env_options"])
+    venv.seed(config["seed"])
+    start, restored = 0, 0
+    ckpt = tune.get_checkpoint()
+    if ckpt is not None:
+        with ckpt.as_directory() as d:
+            cls = PPO if config["algo"] == "ppo" else SAC
+            model = cls.load(os.path.join(d, "model.zip"), env=venv, device="cpu")
+            with open(os.path.join(d, "progress.json"), encoding="utf-8") as fh:
+                start = restored = int(json.load(fh)["timesteps"])
+    else:
+        model = _model(config["algo"], venv, config["seed"], config["learning_rate"])
+    done = start
+    while done < config["timesteps"]:
+        n = min(config["chunk"], config["timesteps"] - done)
+        model.learn(n, reset_num_timesteps=False)
+        done += n
+        with tempfile.TemporaryDirectory() as d:
+            model.save(os.path.join(d, "model.zip"))
+            with open(os.path.join(d, "progress.json"), "w", encoding="utf-8") as fh:
+                json.dump({"timesteps": done}, fh)
+            metrics = {"timesteps": done, "restored_from": restored}
+            tune.report(metrics, checkpoint=tune.Checkpoint.from_directory(d))
+        marker_dir = config.get("fail_once_dir")
+        if marker_dir and done < config["timesteps"]:
+            marker = Path(marker_dir) / f"{config['algo']}-{config['task']}-{config['seed']}"
+            if not marker.exists():
+                marker.touch()
+                raise RuntimeError(f"injected failure after {done} steps (tests)")
+
+
+def evaluate_model(
+    model_zip: str,
+    algo: str,
+    task: str,
+    wind: dict[str, Any],
+    episodes: int,
+    env_options: dict[str, Any],
+) -> dict[str, float]:
+    """Mean return, success and break rates of a trained model in one wind (a Ray task)."""
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3 import PPO, SAC
+
+    import tether_gym  # noqa: F401
+
+    cls = PPO if algo == "ppo" else SAC
+    model = cls.load(model_zip, device="cpu")
+    env_id = "tether_gym/Deploy-v1" if task == "deploy" else "tether_gym/Retrieve-v1"
+    env = gym.make(env_id, **env_options, **wind)
+    returns, success, broken = [], 0, 0
+    for ep in range(episodes):
+        obs, _ = env.reset(seed=10_000 + ep)
+        total, info = 0.0, {}
+        while True:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, r, term, trunc, info = env.step(action)
+            total += float(r)
+            if term or trunc:
+                break
+        returns.append(total)
+        success += bool(info.get("is_success", False))
+        broken += bool(info.get("broken", False))
+    env.close()
+    return {
+        "return_mean": float(np.mean(returns)),
+        "success_rate": success / episodes,
+        "break_rate": broken / episodes,
+        "episodes": episodes,
+    }
+
+
+def run(cfg: SweepConfig) -> list[dict[str, Any]]:
+    """Run the sweep (or resume it) and write results.json / results.csv / results.png under
+    ``cfg.out``; returns the result rows (one per trial and evaluation wind)."""
+    import ray
+    from ray import tune
+
+    out = Path(cfg.out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    if not ray.is_initialized():
+        if cfg.address:
+            ray.init(address=cfg.address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=cfg.num_cpus, include_dashboard=False, log_to_driver=False)
+    space = {
+        "algo": tune.grid_search(list(cfg.algos)),
+        "seed": tune.grid_search(list(cfg.seeds)),
+        "learning_rate": tune.grid_search(list(cfg.learning_rates)),
+        "task": tune.grid_search(list(cfg.tasks)),
+        "timesteps": cfg.timesteps,
+        "chunk": cfg.chunk,
+        "num_envs": cfg.num_envs,
+        "env_options": dict(cfg.env_options),
+        "fail_once_dir": cfg.fail_once_dir,
+    }
+    trainable = tune.with_resources(train_trial, {"cpu": 1})
+    path = out / "tune"
+    if cfg.resume and tune.Tuner.can_restore(str(path)):
+        tuner = tune.Tuner.restore(str(path), trainable, resume_errored=True)
+    else:
+        tuner = tune.Tuner(
+            trainable,
+            param_space=space,
+            tune_config=tune.TuneConfig(metric="timesteps", mode="max"),
+            run_config=tune.RunConfig(
+                name="tune",
+                storage_path=str(out),
+                failure_config=tune.FailureConfig(max_failures=cfg.max_failures),
+                checkpoint_config=tune.CheckpointConfig(num_to_keep=2),
+                verbose=1,
+            ),
+        )
+    grid = tuner.fit()
+    winds = [{"wind_percentile": p} for p in cfg.percentiles]
+    winds += [{"wind_profile": s} for s in cfg.sites]
+    remote_eval = ray.remote(num_cpus=1)(evaluate_model)
+    pending = []
+    for result in grid:
+        if result.error is not None or result.checkpoint is None:
+            continue
+        c = result.config
+        with result.checkpoint.as_directory() as d:
+            name = f"{c['algo']}-{c['task']}-seed{c['seed']}-lr{c['learning_rate']:g}"
+            keep = out / "models" / name
+            keep.mkdir(parents=True, exist_ok=True)
+            (keep / "model.zip").write_bytes(Path(d, "model.zip").read_bytes())
+        for wind in winds:
+            ref = remote_eval.remote(
+                str(keep / "model.zip"),
+                c["algo"],
+                c["task"],
+                wind,
+                cfg.eval_episodes,
+                dict(cfg.env_options),
+            )
+            pending.append((result, wind, ref))
+    rows = []
+    for result, wind, ref in pending:
+        c = result.config
+        metrics = ray.get(ref)
+        rows.append(
+            {
+                "algo": c["algo"],
+                "task": c["task"],
+                "seed": c["seed"],
+                "learning_rate": c["learning_rate"],
+                "wind": wind.get("wind_profile", f"summer_i p{wind.get('wind_percentile')}"),
+                "timesteps": result.metrics.get("timesteps"),
+                "restored_from": result.metrics.get("restored_from"),
+                **metrics,
+            }
+        )
+    errors = [str(r.error) for r in grid if r.error is not None]
+    doc = {"config": asdict(cfg), "rows": rows, "failed_trials": errors}
+    (out / "results.json").write_text(json.dumps(doc, indent=2), encoding="utf-8")
+    if rows:
+        with open(out / "results.csv", "w", newline="", encoding="utf-8") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+        _plot(rows, out / "results.png")
+    return rows
+
+
+def _plot(rows: list[dict[str, Any]], path: Path) -> None:
+    """Mean return per evaluation wind, one line per (algo, task, learning rate), seeds as
+    points around their mean."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    winds = sorted({r["wind"] for r in rows})
+    for key in sorted({(r["algo"], r["task"], r["learning_rate"]) for r in rows}):
+        means = []
+        for i, wind in enumerate(winds):
+            vals = [
+                r["return_mean"]
+                for r in rows
+                if (r["algo"], r["task"], r["learning_rate"]) == key and r["wind"] == wind
+            ]
+            ax.scatter([i] * len(vals), vals, s=10, alpha=0.5)
+            means.append(np.mean(vals) if vals else np.nan)
+        ax.plot(range(len(winds)), means, marker="o", label=f"{key[0]} {key[1]} lr {key[2]:g}")
+    ax.set_xticks(range(len(winds)), winds, rotation=20)
+    ax.set_ylabel("mean return")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
