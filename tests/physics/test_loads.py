@@ -103,3 +103,20 @@ def test_adaptive_rule_is_continuous_in_the_link_length(steps: float) -> None:
     ]
     jump = float(np.max(np.abs(g[1] - g[0]))) / float(np.max(np.abs(g[0])))
     assert jump < 1e-7, f"at {length:.0f} m ({counts} points): relative jump {jump:.2e}"
+
+
+def test_tabulated_density_for_the_cable_loads_is_within_its_stated_error() -> None:
+    """The cable's loads read US76 density from a 25 m table (chain.density_at, and the kernel's
+    copy of it in the parameter vector): within 1.5e-4 of the full formulas from 0 to 59 km, and
+    the kernel's interpolation equals the numpy one."""
+    from tether_gym.physics import _compiled, chain
+    from tether_gym.physics.atmosphere import temperature_pressure_density
+
+    sim = Simulator(SystemConfig.paper(wind_percentile=75))
+    z = np.linspace(0.0, 59_000.0, 20_001)
+    exact = temperature_pressure_density(z)[2]
+    table = chain.density_at(sim.params, z)
+    assert np.max(np.abs(table / exact - 1.0)) < 1.5e-4  # the worst next to the layer kinks
+    prm = sim.kernel_tables()[0]
+    kernel = np.array([_compiled._density(prm, sim.params.wind_dz, float(v)) for v in z[::97]])
+    np.testing.assert_allclose(kernel, table[::97], rtol=1e-14, atol=0.0)

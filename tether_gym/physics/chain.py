@@ -182,8 +182,9 @@ def _interp_cable(p: ChainParams, s: np.ndarray):
 
 def density_at(p: ChainParams, z: np.ndarray) -> np.ndarray:
     """Air density [kg/m^3] at altitudes z for the cable's loads: the US76 density tabulated
-    on the wind's grid and interpolated linearly (relative error below 2e-5 at the 25 m grid,
-    a fifth of the time of the full US76 formulas; the balloon uses the exact ones). Without a
+    on the wind's grid and interpolated linearly (relative error below 1.5e-4 next to the
+    layer boundaries, 6.5e-5 elsewhere, at the 25 m grid; a fifth of the time of the full US76
+    formulas; the balloon uses the exact ones). Without a
     table, the exact density."""
     if p.density_table is None:
         return temperature_pressure_density(z)[2]
