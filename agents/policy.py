@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import json
 import pickle
+import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,12 +24,19 @@ from agents.wrappers import kept_indices
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
 
 
+ALGOS = ("ppo", "sac")
+
+
 def algorithm_class(algo: str):
+    """The stable-baselines3 class of ``algo`` (``"ppo"`` or ``"sac"``)."""
     from stable_baselines3 import PPO, SAC
 
     algos = {"ppo": PPO, "sac": SAC}
     if algo not in algos:
-        raise ValueError(f"algo must be one of {tuple(algos)}, got {algo!r}")
+        hint = (
+            " (TQC would need sb3-contrib, which tether_gym does not use)" if algo == "tqc" else ""
+        )
+        raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}{hint}")
     return algos[algo]
 
 
@@ -38,20 +47,117 @@ def shipped_policies() -> list[str]:
     return sorted(p.name for p in POLICY_DIR.iterdir() if (p / "model.zip").is_file())
 
 
+_STEPS_ZIP = re.compile(r"(.*)_(\d+)_steps\.zip")
+
+
+@dataclass(frozen=True)
+class PolicyFiles:
+    """The files of one evaluable policy: a policy folder, a training run's ``best/``, or a
+    checkpoint zip.
+
+    Attributes:
+        model: the SB3 model zip.
+        vecnormalize: its observation statistics (None: the policy was trained unnormalised).
+        agent_json: its agent.json (a checkpoint's is its training folder's).
+        replay_buffer: the replay buffer beside a checkpoint (SAC), or None; never loaded for
+            evaluation.
+        steps: the checkpoint's step count, or None for a folder.
+        kind: ``"final"`` (a folder's model.zip), ``"best"`` (a folder named best, or
+            EvalCallback's best_model.zip) or ``"checkpoint"``.
+    """
+
+    model: Path
+    vecnormalize: Path | None
+    agent_json: Path | None
+    replay_buffer: Path | None
+    steps: int | None
+    kind: str
+
+
+def _beside(folder: Path, name: str) -> Path | None:
+    """``folder/name`` or, for a checkpoint or best folder, ``folder/../name``."""
+    for d in (folder, folder.parent):
+        if (d / name).is_file():
+            return d / name
+    return None
+
+
+def policy_files(path: str | Path) -> PolicyFiles:
+    """Locate a policy's files from a folder (``model.zip`` or ``best_model.zip`` inside) or a
+    model zip (``model.zip``, ``best_model.zip``, or CheckpointCallback's
+    ``model_1000_steps.zip``, whose statistics are ``model_vecnormalize_1000_steps.pkl``
+    beside it). Raises FileNotFoundError naming what is missing."""
+    p = Path(path)
+    if p.is_dir():
+        model = next((p / n for n in ("model.zip", "best_model.zip") if (p / n).is_file()), None)
+        if model is None:
+            raise FileNotFoundError(f"no model.zip (or best_model.zip) in {p}")
+        p = model
+    if not p.is_file():
+        raise FileNotFoundError(f"no policy at {p}")
+    folder = p.parent
+    m = _STEPS_ZIP.fullmatch(p.name)
+    if m:
+        prefix, steps = m.group(1), int(m.group(2))
+        vn = folder / f"{prefix}_vecnormalize_{steps}_steps.pkl"
+        rb = folder / f"{prefix}_replay_buffer_{steps}_steps.pkl"
+        kind = "checkpoint"
+    else:
+        steps = None
+        vn, rb = folder / "vecnormalize.pkl", folder / "replay_buffer.pkl"
+        kind = "best" if folder.name == "best" or p.name == "best_model.zip" else "final"
+    return PolicyFiles(
+        model=p,
+        vecnormalize=vn if vn.is_file() else None,
+        agent_json=_beside(folder, "agent.json"),
+        replay_buffer=rb if rb.is_file() else None,
+        steps=steps,
+        kind=kind,
+    )
+
+
 def resolve_policy_dir(name_or_path: str | Path) -> Path:
-    """A shipped policy's folder by name, or a folder (or its model.zip) by path."""
+    """A shipped policy's folder by name, or a policy's folder by path (for a model zip, the
+    folder holding it; :func:`policy_files` finds the files)."""
     path = Path(name_or_path)
     if path.suffix == ".zip" and path.is_file():
-        path = path.parent
-    if (path / "model.zip").is_file():
+        return path.parent
+    if path.is_dir() and any((path / n).is_file() for n in ("model.zip", "best_model.zip")):
         return path
     shipped = POLICY_DIR / str(name_or_path)
     if (shipped / "model.zip").is_file():
         return shipped
     raise FileNotFoundError(
-        f"no policy {str(name_or_path)!r}: neither a folder with model.zip nor a shipped policy "
-        f"(shipped: {shipped_policies()})"
+        f"no policy {str(name_or_path)!r}: neither a folder with model.zip, a model zip nor a "
+        f"shipped policy (shipped: {shipped_policies()})"
     )
+
+
+def _policy_path(name_or_path: str | Path) -> Path:
+    """The folder or zip that :func:`policy_files` reads for a name or path."""
+    path = Path(name_or_path)
+    if path.is_file() or path.is_dir():
+        return path
+    return resolve_policy_dir(name_or_path)
+
+
+class _Normalizer:
+    """Frozen observation normalisation (VecNormalize's ``normalize_obs``) from statistics."""
+
+    def __init__(self, vecnormalize) -> None:
+        import copy
+
+        self.norm_obs = bool(getattr(vecnormalize, "norm_obs", True))
+        self.obs_rms = copy.deepcopy(vecnormalize.obs_rms)
+        self.clip_obs = float(vecnormalize.clip_obs)
+        self.epsilon = float(vecnormalize.epsilon)
+
+    def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
+        if not self.norm_obs:
+            return obs
+        rms = self.obs_rms
+        out = (obs - rms.mean) / np.sqrt(rms.var + self.epsilon)
+        return np.clip(out, -self.clip_obs, self.clip_obs).astype(np.float32)
 
 
 class PolicyAgent(Agent):
@@ -61,41 +167,69 @@ class PolicyAgent(Agent):
     controller's action on the same raw observation, as in training.
 
     Args:
-        path: the policy folder (``model.zip``, ``agent.json``, optional ``vecnormalize.pkl``).
+        path: the policy folder (``model.zip``, ``agent.json``, optional ``vecnormalize.pkl``),
+            a training run's ``best/`` or a checkpoint zip (see :func:`policy_files`).
         deterministic: use the policy's mean action (default) instead of sampling.
     """
 
     stateless = True
 
     def __init__(self, path: str | Path, deterministic: bool = True) -> None:
-        self.path = resolve_policy_dir(path)
-        meta = json.loads((self.path / "agent.json").read_text())
+        files = policy_files(_policy_path(path))
+        if files.agent_json is None:
+            raise FileNotFoundError(
+                f"no agent.json beside {files.model} or in its parent folder (scripts/train.py "
+                "writes it into the training folder)"
+            )
+        self.path = files.model.parent
+        self.files = files
+        meta = json.loads(files.agent_json.read_text())
+        model = algorithm_class(meta["algo"]).load(files.model, device="cpu")
+        vecnormalize = None
+        if files.vecnormalize is not None:
+            with files.vecnormalize.open("rb") as fh:
+                vecnormalize = pickle.load(fh)
+        self._setup(model, meta, vecnormalize, deterministic)
+        if files.kind == "checkpoint":
+            self.name = f"{self.name}@{files.steps}"
+        elif files.kind == "best":
+            self.name = f"{self.name}@best"
+
+    @classmethod
+    def from_model(
+        cls, model, meta: dict[str, Any], vecnormalize=None, deterministic: bool = True
+    ) -> PolicyAgent:
+        """An agent on a model in memory (a training run's validation), with frozen copies of
+        ``vecnormalize``'s observation statistics; ``meta`` is the run's agent.json content."""
+        self = cls.__new__(cls)
+        self.path = None
+        self.files = None
+        self._setup(model, meta, vecnormalize, deterministic)
+        return self
+
+    def _setup(self, model, meta: dict[str, Any], vecnormalize, deterministic: bool) -> None:
         self.meta: dict[str, Any] = meta
         env_kwargs = meta.get("env_kwargs", {})
-        super().__init__(
+        Agent.__init__(
+            self,
             meta["task"],
             int(env_kwargs.get("n_links", 3)),
             bool(env_kwargs.get("observe_wind_percentile", False)),
         )
-        self.name = meta.get("name", self.path.name)
+        self.name = meta.get("name", self.path.name if self.path else "policy")
         self.algo = meta["algo"]
         self.deterministic = deterministic
         self.keep = kept_indices(
             meta.get("drop_observations", []), self.n_links, self.observe_wind_percentile
         )
-        self.model = algorithm_class(self.algo).load(self.path / "model.zip", device="cpu")
+        self.model = model
         self.base = None
         residual = meta.get("residual_agent")
         if residual:
             from agents.training import residual_base
 
             self.base = residual_base(residual, self.task, env_kwargs)
-        self.vecnormalize = None
-        vn = self.path / "vecnormalize.pkl"
-        if vn.is_file():
-            with vn.open("rb") as fh:
-                self.vecnormalize = pickle.load(fh)
-            self.vecnormalize.training = False
+        self.vecnormalize = None if vecnormalize is None else _Normalizer(vecnormalize)
 
     def _prepare(self, observations: np.ndarray) -> np.ndarray:
         obs = self._check_obs(observations).astype(np.float32)[..., self.keep]
@@ -117,5 +251,6 @@ class PolicyAgent(Agent):
 
 
 def load_policy(name_or_path: str | Path, deterministic: bool = True) -> PolicyAgent:
-    """Load a shipped policy by name (``"ppo-deploy"``) or a trained one by folder."""
+    """Load a shipped policy by name (``"ppo-deploy"``), a trained one by folder (or its
+    ``best/``), or a checkpoint zip."""
     return PolicyAgent(name_or_path, deterministic=deterministic)

@@ -1,4 +1,6 @@
-"""scripts/evaluate.py: the tiny suite for every agent on both tasks; the JSON is complete.
+"""scripts/evaluate.py and agents.evaluation: the tiny suite for every agent on both tasks (the
+JSON is complete), the seed splits, intervals in the tables, agents with several training runs,
+and the command line's errors.
 
 The test runs pass ``--max-episode-s`` to keep them short (deployment 4,000 s, retrieval
 3,000 s of simulated time instead of the defaults 20,000 s and 150,000 s); the benchmark's
@@ -8,8 +10,10 @@ numbers use the defaults.
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import math
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -19,7 +23,19 @@ import numpy as np
 import pytest
 
 import agents
-from agents.evaluation import METRICS, main, run_episodes, suite_seeds
+from agents.evaluation import (
+    METRICS,
+    SPLITS,
+    evaluate,
+    format_report,
+    main,
+    run_episodes,
+    split_seeds,
+    suite_seeds,
+    summarise,
+    train_env_seed,
+)
+from agents.policy import POLICY_DIR
 
 ROOT = Path(__file__).resolve().parents[2]
 SHORT = {"deploy": "4000", "retrieve": "3000"}
@@ -51,20 +67,92 @@ def test_tiny_suite_for_every_agent(tmp_path, task):
             assert summary["n_episodes"] == 2 and len(per[p]["episodes"]) == 2
             for m in METRICS:
                 v = summary[m]
-                assert isinstance(v, (int, float))
-                assert math.isfinite(v) or m == "mean_time_to_goal_s"
+                # null (strict JSON) only where no episode counts: no success, or all broken
+                if v is None:
+                    assert m == "mean_time_to_goal_s" or (
+                        "tension" in m and summary["break_rate"] == 1.0
+                    ), m
+                else:
+                    assert isinstance(v, (int, float)) and math.isfinite(v), m
+            ret = summary["intervals"]["return"]
+            assert ret["n"] == 2 and ret["mean_low"] <= ret["mean"] <= ret["mean_high"]
+            assert (
+                summary["success"]["low"] <= summary["success_rate"] <= summary["success"]["high"]
+            )
+        assert "all" in doc["agents"][name]
     rows = list(csv.DictReader(csv_path.open()))
-    assert len(rows) == len(names) * len(pcts)
+    assert len(rows) == len(names) * (len(pcts) + 1)  # and one row over all percentiles
+    episodes = list(csv.DictReader((tmp_path / f"{task}_episodes.csv").open()))
+    assert len(episodes) == len(names) * len(pcts) * 2
+    assert {int(e["seed"]) for e in episodes} == set(suite_seeds("tiny", 0))
     assert plot.stat().st_size > 10_000
+    # P(agent > first agent) for every other agent, per percentile and over all
+    comp = doc["comparisons"]
+    assert comp["baseline"] == names[0] and set(comp["agents"]) == set(names[1:])
+    for row in comp["agents"].values():
+        assert set(row) == {*pcts, "all"}
+        assert all(0.0 <= r["low"] <= r["poi"] <= r["high"] <= 1.0 for r in row.values())
 
 
 def test_suites_are_nested_and_fixed():
     tiny, small, full = (suite_seeds(s, 0) for s in ("tiny", "small", "full"))
-    assert (len(tiny), len(small), len(full)) == (2, 10, 50)
+    assert (len(tiny), len(small), len(full)) == (2, 10, 100)
     assert full[:10] == small and small[:2] == tiny
-    assert suite_seeds("small", 1) != small
+    assert tiny == [2**30, 2**30 + 1]  # the documented test split, block 0
+    assert not set(suite_seeds("full", 1)) & set(full)  # blocks are disjoint
     with pytest.raises(ValueError, match="suite"):
         suite_seeds("huge")
+    with pytest.raises(ValueError, match="seed"):
+        suite_seeds("tiny", -1)
+
+
+def test_seed_splits_are_disjoint_ranges():
+    lo_hi = sorted(SPLITS.values())
+    assert all(a[1] <= b[0] for a, b in itertools.pairwise(lo_hi))
+    assert lo_hi[0][0] == 0 and lo_hi[-1][1] <= 2**31 - 1
+    for split, (lo, hi) in SPLITS.items():
+        seeds = split_seeds(split, 50)
+        assert seeds == list(range(lo, lo + 50)) and all(isinstance(s, int) for s in seeds)
+        assert split_seeds(split, 5, start=7) == seeds[7:12]
+        with pytest.raises(ValueError, match="past its end"):
+            split_seeds(split, 2, start=hi - lo - 1)
+    sets = [set(split_seeds(s, 1000)) for s in SPLITS]
+    assert not (sets[0] & sets[1] or sets[0] & sets[2] or sets[1] & sets[2])
+    # The training runs' env seeds lie in the train split, 10,000 apart (room for sub-envs).
+    assert train_env_seed(0) == 0 and train_env_seed(4) == 40_000
+    assert SPLITS["train"][0] <= train_env_seed(1000) < SPLITS["train"][1]
+    with pytest.raises(ValueError, match="split"):
+        split_seeds("dev", 3)
+    for bad in (-1, 2.0, True):
+        with pytest.raises(ValueError, match="n must"):
+            split_seeds("train", bad)
+
+
+def _episode(seed, ret, peak, broken=False, success=False, t=float("nan")):
+    return {"seed": seed, "success": success, "broken": broken, "truncated": False,
+            "return": ret, "steps": 10, "peak_tension_ratio": peak,
+            "peak_dynamic_pressure_pa": 100.0, "time_to_goal_s": t, "max_downrange_km": 1.0,
+            "final_altitude_km": 2.0, "final_cable_km": 3.0, "helium_used_pct": 0.0,
+            "cost_steps": 0.0}  # fmt: skip
+
+
+def test_summary_leaves_breaking_steps_out_of_the_tension_statistics():
+    eps = [
+        _episode(0, 90.0, 0.8, success=True, t=3000.0),
+        _episode(1, 80.0, 0.6, success=True, t=5000.0),
+        _episode(2, -100.0, 3.03, broken=True),
+    ]
+    s = summarise(eps)
+    assert s["break_rate"] == pytest.approx(1 / 3) and s["breaks"]["k"] == 1
+    assert s["worst_peak_tension_ratio"] == 0.8 and s["mean_peak_tension_ratio"] == 0.7
+    assert s["intervals"]["peak_tension_ratio"]["n"] == 2 and s["n_unbroken"] == 2
+    assert s["intervals"]["time_to_goal_s"]["mean"] == 4000.0
+    assert s["intervals"]["return"]["n"] == 3
+    broken = summarise([_episode(0, -100.0, 2.0, broken=True)])
+    assert math.isnan(broken["worst_peak_tension_ratio"])
+    assert broken["intervals"]["peak_tension_ratio"] is None
+    doc = {"agents": {"a": {"percentiles": {"90": {"summary": broken}}}}}
+    assert "all broken" in format_report(doc) and "2.000" not in format_report(doc)
 
 
 def test_batched_episodes_equal_single_env_episodes():
@@ -113,6 +201,82 @@ def test_script_runs_from_the_command_line(tmp_path):
         capture_output=True, text=True, timeout=120, cwd=ROOT,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    assert "| constant-fast | 75 |" in proc.stdout
+    assert "| constant-fast | 75 | 2 | " in proc.stdout and "% [" in proc.stdout
     assert np.isfinite(json.loads(out.read_text())["tasks"]["deploy"]["agents"]["constant-fast"]
                        ["percentiles"]["75"]["summary"]["mean_return"])  # fmt: skip
+
+
+def test_identical_agents_play_identical_paired_episodes():
+    """Two copies of one agent on the suite: the same episodes, P(improvement) exactly 0.5."""
+    doc = evaluate(["tension-limited", "tension-limited"], "deploy", [90.0], suite="tiny",
+                   env_kwargs={"max_episode_s": 600.0}, reps=200)  # fmt: skip
+    a, b = (res["percentiles"]["90"]["episodes"] for res in doc["agents"].values())
+    assert [e["return"] for e in a] == [e["return"] for e in b]
+    (row,) = doc["comparisons"]["agents"].values()
+    assert row["90"]["poi"] == 0.5 and row["all"]["poi"] == 0.5
+
+
+def _fake_runs(tmp_path, seeds):
+    """Copies of the shipped ppo-deploy as training runs with the given seeds."""
+    paths = []
+    for s in seeds:
+        run = tmp_path / f"ppo-deploy-s{s}"
+        shutil.copytree(POLICY_DIR / "ppo-deploy", run)
+        meta = json.loads((run / "agent.json").read_text())
+        (run / "agent.json").write_text(json.dumps({**meta, "seed": s}))
+        paths.append(str(run))
+    return paths
+
+
+def test_training_runs_are_one_agent_reported_across_and_per_seed(tmp_path):
+    paths = _fake_runs(tmp_path, [0, 1])
+    for agents_arg in ([str(tmp_path / "ppo-deploy-s*")], paths, [f"res={tmp_path}/ppo-*"]):
+        out = tmp_path / "multi.json"
+        rc = main(["--agent", "tension-limited", *agents_arg, "--task", "deploy",
+                   "--percentiles", "90", "--suite", "tiny", "--max-episode-s", "600",
+                   "--reps", "200", "--json", str(out), "--quiet"])  # fmt: skip
+        assert rc == 0
+        doc = json.loads(out.read_text())["tasks"]["deploy"]
+        name = "res" if agents_arg[0].startswith("res=") else "ppo-deploy"
+        assert list(doc["agents"]) == ["tension-limited", name]
+        res = doc["agents"][name]
+        assert [r["label"] for r in res["runs"]] == ["seed 0", "seed 1"]
+        assert res["percentiles"]["90"]["summary"]["n_episodes"] == 4  # 2 runs x 2 episodes
+        assert set(res["per_run"]) == {"seed 0", "seed 1"}
+        per = res["per_run"]["seed 0"]["percentiles"]["90"]["summary"]
+        assert per["n_episodes"] == 2
+        assert {e["run"] for e in res["percentiles"]["90"]["episodes"]} == {"seed 0", "seed 1"}
+
+
+def _cli_error(capsys, argv):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    err = capsys.readouterr().err
+    assert exc.value.code == 2, err
+    assert "error:" in err and "Traceback" not in err
+    return err
+
+
+def test_cli_errors_are_argparse_errors(capsys, tmp_path):
+    base = ["--task", "deploy", "--suite", "tiny", "--max-episode-s", "600", "--quiet"]
+    err = _cli_error(capsys, ["--agent", "no-such-agent", *base])
+    assert "unknown agent 'no-such-agent'" in err and "tension-limited" in err
+    err = _cli_error(capsys, ["--agent", "tension-limited", "--seed", "-1", *base])
+    assert "--seed" in err and ">= 0" in err
+    err = _cli_error(capsys, ["--agent", "tension-limited", "--percentiles", "120", *base])
+    assert "[50, 99]" in err
+    err = _cli_error(capsys, ["--agent", str(tmp_path / "nothing*"), *base])
+    assert "matches no" in err
+    err = _cli_error(capsys, ["--agent", "tension-limited", "--baseline", "x", *base])
+    assert "--baseline" in err
+
+
+def test_a_policy_for_another_task_is_an_error_or_skipped(capsys):
+    args = ["--suite", "tiny", "--max-episode-s", "600", "--percentiles", "75", "--quiet"]
+    err = _cli_error(capsys, ["--agent", "ppo-deploy", "--task", "retrieve", *args])
+    assert "ppo-deploy" in err and "trained for 'deploy'" in err
+    # With a task it fits too, the other is skipped and says so.
+    assert main(["--agent", "ppo-deploy", "--task", "deploy", "retrieve", *args]) == 0
+    out = capsys.readouterr()
+    assert "retrieve: skipping ppo-deploy" in out.err and "retrieve: no agent" in out.err
+    assert "| ppo-deploy | 75 |" in out.out and "Retrieve-v1" not in out.out
