@@ -26,10 +26,21 @@ of the wrappers, ``drop_observations`` (a list of names) and ``residual_agent`` 
 agent, by name or as ``{name: ..., kwargs: {...}}``).
 
 Training runs on the batched simulator (``make_sb3_vec_env``) wrapped in VecMonitor and, with
-``normalize``, VecNormalize; a frozen-statistics copy evaluates on fixed seeds every
-``eval_freq`` steps; checkpoints (model + VecNormalize statistics, the replay buffer for SAC)
-go to ``OUT/checkpoints``; per-episode info terms go to the SB3 logger under ``episode/``.
-``OUT`` receives ``model.zip``, ``vecnormalize.pkl``, ``agent.json`` and ``MODEL_CARD.md``.
+``normalize``, VecNormalize, its sub-environments seeded from the train split of
+:mod:`agents.evaluation` (training seed s: ``s * 10,000 + i``). Every ``eval_freq`` steps the
+policy (with frozen copies of the normalisation statistics) plays the validation split's first
+``eval_episodes`` seeds at every validation percentile (the training winds' percentiles; the
+same paired episodes every time), and the best mean return so far is kept in ``OUT/best``
+(model.zip, vecnormalize.pkl, agent.json: evaluable as it is). Checkpoints (model +
+VecNormalize statistics, and for SAC the replay buffer, only the newest one kept, in its own
+``model_replay_buffer_<N>_steps.pkl``) go to ``OUT/checkpoints`` with the wall time so far in
+``model_train_state_<N>_steps.json``; per-episode info terms go to the SB3 logger under
+``episode/``. ``OUT`` receives ``model.zip``, ``vecnormalize.pkl``, ``agent.json`` (written at the
+start, completed at the end) and ``MODEL_CARD.md``, also when training is interrupted
+(KeyboardInterrupt / SIGINT: the model as it stands is saved, marked ``interrupted``); never a
+replay buffer. After ``--resume`` the wall times are those of all segments together. PPO trains
+whole rollouts (``n_steps * n_envs``), so it may pass the requested step count by up to one
+rollout; the progress bar's total is the count it will reach.
 """
 
 from __future__ import annotations
@@ -45,8 +56,16 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.base import ENV_IDS, check_task
-from agents.policy import algorithm_class
+from agents.base import ENV_IDS, TASKS, check_task
+from agents.evaluation import (
+    SUITES,
+    VALIDATION_EPISODES,
+    default_percentiles,
+    run_episodes,
+    train_env_seed,
+    validation_seeds,
+)
+from agents.policy import ALGOS, PolicyAgent, algorithm_class, policy_files
 from agents.wrappers import DropObservations, ResidualActions
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
@@ -276,7 +295,11 @@ def agent_params(agent) -> dict[str, Any]:
 # ---------------------------------------------------------------------------- callbacks
 def _callbacks():
     """Callback classes (defined lazily: stable-baselines3 imports torch)."""
-    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+    from stable_baselines3.common.callbacks import (
+        BaseCallback,
+        CheckpointCallback,
+        ProgressBarCallback,
+    )
 
     class EpisodeInfoCallback(BaseCallback):
         """Log per-episode info terms: cost sum, peak tension ratio, success, helium vented."""
@@ -302,34 +325,144 @@ def _callbacks():
                 self._cost[i] = 0.0
             return True
 
-    class SeededEvalCallback(EvalCallback):
-        """EvalCallback on fixed seeds (the eval env is re-seeded before every evaluation);
-        keeps the best model's VecNormalize statistics and agent.json beside it."""
+    class ValidationCallback(BaseCallback):
+        """Checkpoint selection on the validation split: every ``eval_freq`` calls the policy
+        (deterministic, frozen normalisation statistics) plays ``seeds`` at every percentile of
+        ``percentiles`` (paired: the same episodes every time); the best mean return is saved to
+        ``best_dir`` as an evaluable policy folder; ``log_path/evaluations.npz`` keeps every
+        evaluation (``timesteps``, ``results`` returns, ``successes``, ``breaks``)."""
 
-        def __init__(self, *args, eval_seed: int, meta: dict, **kwargs) -> None:
-            super().__init__(*args, **kwargs)
-            self.eval_seed = eval_seed
-            self.meta = meta
+        def __init__(
+            self,
+            task,
+            meta,
+            env_kwargs,
+            percentiles,
+            seeds,
+            eval_freq,
+            best_dir,
+            log_path,
+            best_mean=-np.inf,
+            verbose=0,
+        ) -> None:
+            super().__init__(verbose)
+            self.task, self.meta, self.env_kwargs = task, meta, env_kwargs
+            self.percentiles, self.seeds = list(percentiles), list(seeds)
+            self.eval_freq = eval_freq
+            self.best_dir, self.log_path = Path(best_dir), Path(log_path)
+            self.best_mean_reward = float(best_mean)
+            self.history: dict[str, list] = {
+                k: [] for k in ("timesteps", "results", "successes", "breaks")
+            }
 
         def _on_step(self) -> bool:
             if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
-                self.eval_env.seed(self.eval_seed)
-            best = self.best_mean_reward
-            cont = super()._on_step()
-            if self.best_model_save_path is not None and self.best_mean_reward > best:
-                from stable_baselines3.common.vec_env import VecNormalize
+                self.validate()
+            return True
 
-                out = Path(self.best_model_save_path)
-                env = self.model.get_env()
-                if isinstance(env, VecNormalize):
-                    env.save(str(out / "vecnormalize.pkl"))
-                (out / "agent.json").write_text(
-                    json.dumps({**self.meta, "timesteps": int(self.num_timesteps)}, indent=1)
+        def validate(self) -> dict[str, float]:
+            from stable_baselines3.common.vec_env import VecNormalize
+
+            env = self.model.get_env()
+            vn = env if isinstance(env, VecNormalize) else None
+            agent = PolicyAgent.from_model(self.model, self.meta, vn)
+            eps = []
+            for p in self.percentiles:
+                eps += run_episodes(lambda: agent, self.task, p, self.seeds, self.env_kwargs)
+            ret = np.array([e["return"] for e in eps])
+            succ = np.array([e["success"] for e in eps], dtype=float)
+            brk = np.array([e["broken"] for e in eps], dtype=float)
+            h = self.history
+            h["timesteps"].append(self.num_timesteps)
+            h["results"].append(ret)
+            h["successes"].append(succ)
+            h["breaks"].append(brk)
+            self.log_path.mkdir(parents=True, exist_ok=True)
+            np.savez(
+                self.log_path / "evaluations.npz",
+                percentiles=self.percentiles,
+                seeds=self.seeds,
+                **{k: np.array(v) for k, v in h.items()},
+            )
+            result = {
+                "mean_return": float(ret.mean()),
+                "success_rate": float(succ.mean()),
+                "break_rate": float(brk.mean()),
+                "n_episodes": int(ret.size),
+            }
+            self.logger.record("eval/mean_reward", result["mean_return"])
+            self.logger.record("eval/success_rate", result["success_rate"])
+            self.logger.record("eval/break_rate", result["break_rate"])
+            if self.verbose:
+                print(
+                    f"validation at {self.num_timesteps:,} steps: return "
+                    f"{result['mean_return']:.2f}, success {result['success_rate']:.0%}, "
+                    f"breaks {result['break_rate']:.0%} ({ret.size} episodes)"
                 )
-                (out / "best_model.zip").replace(out / "model.zip")
+            if result["mean_return"] > self.best_mean_reward:
+                self.best_mean_reward = result["mean_return"]
+                self.best_dir.mkdir(parents=True, exist_ok=True)
+                self.model.save(self.best_dir / "model.zip")
+                if vn is not None:
+                    vn.save(str(self.best_dir / "vecnormalize.pkl"))
+                validation = {
+                    **result,
+                    "percentiles": self.percentiles,
+                    "seeds": self.seeds,
+                    "split": "validation",
+                }
+                doc = {**self.meta, "timesteps": int(self.num_timesteps), "validation": validation}
+                (self.best_dir / "agent.json").write_text(json.dumps(doc, indent=1) + "\n")
+            return result
+
+    class CheckpointWithState(CheckpointCallback):
+        """CheckpointCallback that also writes the cumulative wall times beside each checkpoint
+        (``<prefix>_train_state_<N>_steps.json``) and keeps only the newest replay buffer."""
+
+        def __init__(self, *args, clock, **kwargs) -> None:
+            super().__init__(*args, **kwargs)
+            self.clock = clock
+
+        def _on_step(self) -> bool:
+            cont = super()._on_step()
+            if self.n_calls % self.save_freq == 0:
+                state = {"timesteps": int(self.num_timesteps), **self.clock()}
+                path = Path(self._checkpoint_path("train_state_", extension="json"))
+                path.write_text(json.dumps(state, indent=1) + "\n")
+                if self.save_replay_buffer:
+                    newest = Path(self._checkpoint_path("replay_buffer_", extension="pkl"))
+                    for old in Path(self.save_path).glob(f"{self.name_prefix}_replay_buffer_*"):
+                        if old != newest:
+                            old.unlink()
             return cont
 
-    return EpisodeInfoCallback, SeededEvalCallback
+    class PlannedProgressBar(ProgressBarCallback):
+        """SB3's progress bar with the step count training will actually reach as its total
+        (PPO rounds up to whole rollouts)."""
+
+        def __init__(self, total: int) -> None:
+            super().__init__()
+            self.planned = int(total)
+
+        def _on_training_start(self) -> None:
+            import warnings
+
+            from stable_baselines3.common import callbacks as sb3_callbacks
+
+            with warnings.catch_warnings():  # tqdm.rich calls itself experimental
+                warnings.simplefilter("ignore")
+                self.pbar = sb3_callbacks.tqdm(total=self.planned)
+
+        def close(self) -> None:
+            if getattr(self, "pbar", None) is not None:
+                self.pbar.refresh()
+                self.pbar.close()
+                self.pbar = None
+
+        def _on_training_end(self) -> None:
+            self.close()
+
+    return EpisodeInfoCallback, ValidationCallback, CheckpointWithState, PlannedProgressBar
 
 
 def _tensorboard_available() -> bool:
@@ -348,26 +481,64 @@ def checkpoint_files(path: str | Path) -> tuple[Path, Path | None, Path | None]:
     ``model_vecnormalize_1000_steps.pkl``) or a folder written by this module (``model.zip``,
     ``vecnormalize.pkl``).
     """
+    try:
+        files = policy_files(path)
+    except FileNotFoundError as err:
+        raise FileNotFoundError(f"resume: {err}") from err
+    return files.model, files.vecnormalize, files.replay_buffer
+
+
+def training_state(path: str | Path) -> dict[str, Any] | None:
+    """The cumulative wall times recorded with a checkpoint (its ``..._train_state_<N>_steps
+    .json``) or a training folder (its agent.json's ``training``); None where not recorded."""
     p = Path(path)
     if p.is_dir():
-        model = p / "model.zip"
-        vn = p / "vecnormalize.pkl"
-        rb = p / "replay_buffer.pkl"
+        meta = p / "agent.json"
+        if meta.is_file():
+            return json.loads(meta.read_text()).get("training")
+        return None
+    m = re.fullmatch(r"(.*)_(\d+)_steps\.zip", p.name)
+    if m:
+        state = p.with_name(f"{m.group(1)}_train_state_{m.group(2)}_steps.json")
+        if state.is_file():
+            return json.loads(state.read_text())
+    return None
+
+
+def planned_steps(model, done: int, remaining: int) -> int:
+    """The step count a ``learn`` of ``remaining`` steps from ``done`` ends at: PPO collects
+    whole rollouts of ``n_steps * n_envs``, off-policy algorithms ``train_freq`` vector steps."""
+    if remaining <= 0:
+        return done
+    if hasattr(model, "n_steps") and not hasattr(model, "replay_buffer"):
+        chunk = int(model.n_steps) * int(model.n_envs)
     else:
-        model = p
-        m = re.fullmatch(r"(.*)_(\d+)_steps\.zip", p.name)
-        if m:
-            vn = p.with_name(f"{m.group(1)}_vecnormalize_{m.group(2)}_steps.pkl")
-            rb = p.with_name(f"{m.group(1)}_replay_buffer_{m.group(2)}_steps.pkl")
-        else:
-            vn = p.with_name("vecnormalize.pkl")
-            rb = p.with_name("replay_buffer.pkl")
-    if not model.is_file():
-        raise FileNotFoundError(f"resume: no model at {model}")
-    return model, (vn if vn.is_file() else None), (rb if rb.is_file() else None)
+        tf = getattr(model, "train_freq", None)
+        freq = int(getattr(tf, "frequency", 1)) if tf is not None else 1
+        unit = str(getattr(getattr(tf, "unit", None), "value", "step"))
+        chunk = int(model.n_envs) * (freq if unit == "step" else 1)
+    return done + math.ceil(remaining / chunk) * chunk
 
 
 # ---------------------------------------------------------------------------- train
+def _validation_setup(task: str, eval_kwargs: dict[str, Any]):
+    """(percentiles, env kwargs) of the validation: the evaluation winds' percentiles (a tuple
+    of them, or the one), each played as its own fixed-wind vector environment."""
+    wp = eval_kwargs.get("wind_percentile")
+    if isinstance(wp, (list, tuple)):
+        pcts = [float(p) for p in wp]
+    elif wp is not None and eval_kwargs.get("wind_percentile_range") is None:
+        pcts = [float(wp)]
+    else:
+        pcts = [float(p) for p in default_percentiles(task)]
+    kwargs = {
+        k: v
+        for k, v in eval_kwargs.items()
+        if k not in ("wind_percentile", "wind_percentile_range")
+    }
+    return pcts, kwargs
+
+
 def train(
     algo: str,
     task: str,
@@ -378,7 +549,7 @@ def train(
     resume: str | Path | None = None,
     n_envs: int | None = None,
     eval_freq: int | None = 10_000,
-    eval_episodes: int = 6,
+    eval_episodes: int = VALIDATION_EPISODES,
     checkpoint_freq: int | None = 50_000,
     progress: bool = False,
     env_overrides: dict[str, Any] | None = None,
@@ -386,21 +557,28 @@ def train(
     card_env_overrides: dict[str, Any] | None = None,
     command: str | None = None,
     verbose: int = 1,
+    callbacks: list | None = None,
 ) -> dict[str, Any]:
     """Train (or resume) and save ``model.zip``, ``vecnormalize.pkl``, ``agent.json`` and
-    ``MODEL_CARD.md`` into ``out``; returns a summary dict.
+    ``MODEL_CARD.md`` into ``out``; returns a summary dict (``interrupted`` True when a
+    KeyboardInterrupt stopped it: the model is saved as it stands, the card evaluation skipped).
 
     ``timesteps`` is the total (a resumed run trains what is left of it); ``eval_freq`` and
     ``checkpoint_freq`` count total environment steps (None or 0 disables them);
-    ``card_suite`` is the evaluation suite of the model card (None skips it), run in the
-    benchmark's evaluation conditions (the environment's defaults with gusts) plus
-    ``card_env_overrides``.
+    ``eval_episodes`` is the number of validation seeds per percentile; ``card_suite`` is the
+    evaluation suite of the model card (None skips it), run in the benchmark's evaluation
+    conditions (the environment's defaults with gusts) plus ``card_env_overrides``;
+    ``callbacks`` are further SB3 callbacks.
     """
     import torch
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.vec_env import VecNormalize
 
     check_task(task)
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    if not isinstance(eval_episodes, (int, np.integer)) or eval_episodes < 1:
+        raise ValueError(f"eval_episodes must be an integer >= 1, got {eval_episodes!r}")
     torch.set_num_threads(1)
     t_start = time.perf_counter()
     out = Path(out)
@@ -419,7 +597,8 @@ def train(
     if residual is not None:  # record every parameter, so later default changes do not matter
         residual["kwargs"] = agent_params(residual_base(residual, task, env_kwargs))
     env_id = ENV_IDS[task]
-    meta = {
+    env_seed = train_env_seed(int(seed))
+    meta: dict[str, Any] = {
         "name": f"{algo}-{task}",
         "algo": algo,
         "task": task,
@@ -428,10 +607,12 @@ def train(
         "drop_observations": drop,
         "residual_agent": residual,
         "seed": seed,
+        "env_seed": env_seed,
     }
 
+    prior = training_state(resume) if resume is not None else None
     venv = make_env(
-        task, n_envs, env_kwargs, drop, norm, training=True, seed=seed, residual=residual
+        task, n_envs, env_kwargs, drop, norm, training=True, seed=env_seed, residual=residual
     )
     cls = algorithm_class(algo)
     tb = str(out / "tensorboard") if _tensorboard_available() else None
@@ -443,8 +624,11 @@ def train(
             venv = VecNormalize.load(str(vn_path), venv.venv)
             venv.training = True
         model = cls.load(model_path, env=venv, device="cpu", tensorboard_log=tb)
-        if rb_path is not None and hasattr(model, "load_replay_buffer"):
-            model.load_replay_buffer(rb_path)
+        if hasattr(model, "load_replay_buffer"):
+            if rb_path is not None:
+                model.load_replay_buffer(rb_path)
+            elif verbose:
+                print(f"resume: no replay buffer beside {model_path}; starting with an empty one")
         done_steps = int(model.num_timesteps)
         if verbose:
             print(f"resumed {model_path} at {done_steps} steps")
@@ -462,70 +646,109 @@ def train(
             set_initial_action(model, hp["initial_action"])
         done_steps = 0
     remaining = max(total - done_steps, 0)
+    planned = planned_steps(model, done_steps, remaining)
 
-    callbacks = []
-    EpisodeInfoCallback, SeededEvalCallback = _callbacks()
-    callbacks.append(EpisodeInfoCallback())
+    # Wall times of the earlier segments (resume), so the card covers the whole training.
+    prior_train_s = float((prior or {}).get("wall_s", 0.0))
+    prior_learn_s = float((prior or {}).get("learn_wall_s", 0.0))
+    segments = [dict(seg) for seg in (prior or {}).get("segments", [])]
+    if segments and "to" not in segments[-1]:  # a checkpoint's state: its step count
+        segments[-1]["to"] = int(prior.get("timesteps", done_steps))
+    complete = resume is None or bool(prior and prior.get("complete", True))
+    t_learn = time.perf_counter()
+
+    def clock() -> dict[str, Any]:
+        now = time.perf_counter()
+        return {
+            "wall_s": prior_train_s + (now - t_start),
+            "learn_wall_s": prior_learn_s + (now - t_learn),
+            "segments": [*segments, {"from": done_steps, "wall_s": now - t_start}],
+            "complete": complete,
+        }
+
+    # agent.json at the start: checkpoints are evaluable while training runs.
+    (out / "agent.json").write_text(
+        json.dumps({**meta, "timesteps": done_steps, "in_progress": True}, indent=1) + "\n"
+    )
+    EpisodeInfo, Validation, Checkpoint, ProgressBar = _callbacks()
+    cbs = [EpisodeInfo(), *(callbacks or [])]
     if checkpoint_freq:
-        callbacks.append(
-            CheckpointCallback(
+        cbs.append(
+            Checkpoint(
                 save_freq=max(int(checkpoint_freq) // n_envs, 1),
                 save_path=str(out / "checkpoints"),
                 name_prefix="model",
                 save_vecnormalize=norm is not None,
-                save_replay_buffer=algo == "sac",
+                save_replay_buffer=hasattr(model, "replay_buffer"),
+                clock=clock,
             )
         )
-    eval_env = None
+    val_pcts, val_kwargs = _validation_setup(task, eval_kwargs)
+    val_seeds = validation_seeds(int(eval_episodes))
     if eval_freq:
-        eval_env = make_env(
-            task, eval_episodes, eval_kwargs, drop, norm, training=False, residual=residual
-        )
         best_dir = out / "best"
-        best_dir.mkdir(exist_ok=True)
-        callbacks.append(
-            SeededEvalCallback(
-                eval_env,
-                eval_seed=10_000 + seed,
-                meta=meta,
-                n_eval_episodes=eval_episodes,
-                eval_freq=max(int(eval_freq) // n_envs, 1),
-                best_model_save_path=str(best_dir),
-                log_path=str(out / "eval"),
-                deterministic=True,
+        best_mean = -np.inf
+        if resume is not None and (best_dir / "agent.json").is_file():
+            v = json.loads((best_dir / "agent.json").read_text()).get("validation")
+            if v and v.get("seeds") == val_seeds and v.get("percentiles") == val_pcts:
+                best_mean = float(v["mean_return"])  # keep a better best of an earlier segment
+        cbs.append(
+            Validation(
+                task,
+                meta,
+                val_kwargs,
+                val_pcts,
+                val_seeds,
+                max(int(eval_freq) // n_envs, 1),
+                best_dir,
+                out / "eval",
+                best_mean=best_mean,
                 verbose=verbose,
             )
         )
+    bar = ProgressBar(planned - done_steps) if progress else None
+    if bar is not None:
+        cbs.append(bar)
+    interrupted = False
     t_learn = time.perf_counter()
     if remaining > 0:
-        model.learn(
-            total_timesteps=remaining,
-            callback=CallbackList(callbacks),
-            progress_bar=progress,
-            reset_num_timesteps=resume is None,
-            tb_log_name=f"{algo}-{task}",
-        )
-    learn_s = time.perf_counter() - t_learn
+        try:
+            model.learn(
+                total_timesteps=remaining,
+                callback=CallbackList(cbs),
+                reset_num_timesteps=resume is None,
+                tb_log_name=f"{algo}-{task}",
+            )
+        except KeyboardInterrupt:
+            interrupted = True
+            if verbose:
+                print(f"interrupted at {model.num_timesteps:,} steps: saving the model as it is")
+        finally:
+            if bar is not None:
+                bar.close()
+    times = clock()
+    learn_s = times["learn_wall_s"]
 
+    # The shipped/final folder never holds a replay buffer (checkpoints keep the newest one).
     model.save(out / "model.zip")
     if isinstance(model.get_env(), VecNormalize):
         model.get_env().save(str(out / "vecnormalize.pkl"))
-    if algo == "sac":
-        model.save_replay_buffer(out / "replay_buffer.pkl")
     meta["timesteps"] = int(model.num_timesteps)
+    meta["requested_timesteps"] = total
+    meta["interrupted"] = interrupted
+    times["segments"][-1]["to"] = int(model.num_timesteps)
+    meta["training"] = times
     (out / "agent.json").write_text(json.dumps(meta, indent=1) + "\n")
-    if eval_env is not None:
-        eval_env.close()
     venv.close()
 
     card_eval = None
-    if card_suite:
+    if card_suite and not interrupted:
         from agents.evaluation import evaluate
 
         card_eval = evaluate(
             [str(out)], task, suite=card_suite, seed=0, env_kwargs=card_env_overrides
         )
-    wall_s = time.perf_counter() - t_start
+    wall_s = prior_train_s + (time.perf_counter() - t_start)  # with the card evaluation
     summary = {
         **meta,
         "n_envs": n_envs,
@@ -539,6 +762,7 @@ def train(
         "resumed_from": str(resume) if resume else None,
         "command": command,
         "last_eval": _last_eval(out / "eval" / "evaluations.npz"),
+        "validation_setup": {"percentiles": val_pcts, "seeds": val_seeds} if eval_freq else None,
         "card_eval": card_eval,
         "card_benchmark": not card_env_overrides,
         "out": str(out),
@@ -577,14 +801,19 @@ def write_model_card(path: Path, s: dict[str, Any]) -> None:
         f"| training env_kwargs | `{json.dumps(s['env_kwargs'])}` |",
         f"| observations dropped | {', '.join(s['drop_observations']) or 'none'} |",
         f"| residual on | {_residual_text(s.get('residual_agent'))} |",
-        f"| timesteps | {s['timesteps']:,} |",
+        f"| timesteps | {_steps_text(s)} |",
         f"| parallel envs | {s['n_envs']} |",
-        f"| seed | {s['seed']} |",
-        f"| wall time | {s['wall_s'] / 60:.1f} min ({s['learn_wall_s'] / 60:.1f} min learning)"
-        " on one CPU thread |",
+        f"| seed | {s['seed']} (environments seeded from {s.get('env_seed', s['seed']):,}, "
+        "train split) |",
+        f"| wall time | {_wall_text(s)} |",
     ]
     if s.get("resumed_from"):
         lines.append(f"| resumed from | `{s['resumed_from']}` |")
+    if s.get("interrupted"):
+        lines.append(
+            f"| stopped early | interrupted at {s['timesteps']:,} of "
+            f"{s.get('requested_timesteps', 0):,} steps; this is the model as it stood |"
+        )
     lines += [
         "",
         "## Hyperparameters",
@@ -595,12 +824,21 @@ def write_model_card(path: Path, s: dict[str, Any]) -> None:
     ]
     if s.get("last_eval"):
         e = s["last_eval"]
+        v = s.get("validation_setup") or {}
+        pcts = ", ".join(f"p{p:g}" for p in v.get("percentiles", []))
+        seeds = v.get("seeds", [])
+        where = (
+            f"the validation split's seeds {seeds[0]:,}-{seeds[-1]:,} ({len(seeds)} per "
+            f"percentile, at {pcts}; the same paired episodes every time)"
+            if seeds
+            else "fixed seeds"
+        )
         lines += [
             "",
-            "## Evaluation during training",
+            "## Evaluation during training (checkpoint selection)",
             "",
-            f"Fixed-seed evaluation on the training env_kwargs: mean return {e['mean_reward']:.1f} "
-            f"at {e['timesteps']:,} steps (best {e['best_mean_reward']:.1f} at "
+            f"On {where}, with the training env_kwargs: mean return {e['mean_reward']:.1f} at "
+            f"{e['timesteps']:,} steps (best {e['best_mean_reward']:.1f} at "
             f"{e['best_timesteps']:,}; that model is in `best/` of the training folder).",
         ]
     if s.get("card_eval"):
@@ -617,6 +855,25 @@ def write_model_card(path: Path, s: dict[str, Any]) -> None:
         ]
     lines += ["", "## Command", "", "```", s.get("command") or "(called from Python)", "```", ""]
     path.write_text("\n".join(lines))
+
+
+def _steps_text(s: dict[str, Any]) -> str:
+    done, asked = s["timesteps"], s.get("requested_timesteps")
+    if asked is None or asked == done or s.get("interrupted"):
+        return f"{done:,}"
+    return f"{done:,} (asked for {asked:,}; {s['algo'].upper()} trains whole rollouts)"
+
+
+def _wall_text(s: dict[str, Any]) -> str:
+    text = (
+        f"{s['wall_s'] / 60:.1f} min ({s['learn_wall_s'] / 60:.1f} min learning) on one CPU thread"
+    )
+    segments = (s.get("training") or {}).get("segments", [])
+    if len(segments) > 1:
+        text += f", {len(segments)} segments together (resumed)"
+    if not (s.get("training") or {}).get("complete", True):
+        text += "; at least: the segments before the resume did not record their wall time"
+    return text
 
 
 def _residual_text(spec) -> str:
@@ -647,28 +904,59 @@ def parse_env_overrides(items: list[str] | None) -> dict[str, Any]:
     return out
 
 
+def _nonnegative_int(text: str) -> int:
+    from agents.evaluation import _nonnegative_int as parse
+
+    return parse(text)
+
+
+def _positive_int(text: str) -> int:
+    import argparse
+
+    v = _nonnegative_int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {v}")
+    return v
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The command line; returns 0, or 130 when interrupted (the model saved as it stood)."""
     import argparse
 
     ap = argparse.ArgumentParser(
         description="Train PPO or SAC on tether_gym's Deploy-v1 / Retrieve-v1."
     )
-    ap.add_argument("--algo", choices=("ppo", "sac"), required=True)
-    ap.add_argument("--task", choices=("deploy", "retrieve"), required=True)
+    ap.add_argument(
+        "--algo",
+        choices=ALGOS,
+        required=True,
+        help="stable-baselines3 algorithm (TQC would need sb3-contrib, which is not used)",
+    )
+    ap.add_argument("--task", choices=TASKS, required=True)
     ap.add_argument(
         "--config", type=Path, help="hyperparameter YAML (default agents/hyperparams/ALGO.yml)"
     )
     ap.add_argument(
         "--timesteps", type=float, help="total environment steps (default: the YAML's n_timesteps)"
     )
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--seed",
+        type=_nonnegative_int,
+        default=0,
+        help="training seed (the model's; environments from the train split, seed * 10,000)",
+    )
     ap.add_argument("--out", type=Path, help="output folder (default runs/ALGO-TASK)")
     ap.add_argument("--resume", type=Path, help="checkpoint zip or training folder to continue")
     ap.add_argument("--n-envs", type=int, help="parallel environments (default: the YAML's n_envs)")
     ap.add_argument(
         "--eval-freq", type=int, default=10_000, help="evaluate every N steps (0: never)"
     )
-    ap.add_argument("--eval-episodes", type=int, default=6)
+    ap.add_argument(
+        "--eval-episodes",
+        type=_positive_int,
+        default=VALIDATION_EPISODES,
+        help="validation seeds per wind percentile for checkpoint selection (paired, fixed)",
+    )
     ap.add_argument(
         "--checkpoint-freq", type=int, default=50_000, help="checkpoint every N steps (0: never)"
     )
@@ -679,13 +967,23 @@ def main(argv: list[str] | None = None) -> int:
         help="override an env kwarg (repeatable)",
     )
     ap.add_argument(
-        "--card-suite", default="tiny", help="evaluation suite of the model card ('none' skips it)"
+        "--card-suite",
+        default="tiny",
+        choices=(*SUITES, "none"),
+        help="evaluation suite of the model card ('none' skips it)",
     )
     ap.add_argument("--progress", action="store_true", help="show SB3's progress bar")
     ap.add_argument("--verbose", type=int, default=1)
     args = ap.parse_args(argv)
     command = "python scripts/train.py " + " ".join(sys.argv[1:] if argv is None else argv)
-    overrides = parse_env_overrides(args.env_kwarg)
+    if args.timesteps is not None and not args.timesteps >= 1:
+        ap.error(f"--timesteps must be >= 1, got {args.timesteps:g}")
+    if args.resume is not None and not args.resume.exists():
+        ap.error(f"--resume: no checkpoint zip or training folder at {args.resume}")
+    try:
+        overrides = parse_env_overrides(args.env_kwarg)
+    except ValueError as err:
+        ap.error(str(err))
     s = train(
         args.algo,
         args.task,
@@ -707,6 +1005,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     wall = s["wall_s"] / 60
     print(f"saved {s['out']}/model.zip after {s['timesteps']:,} steps, wall {wall:.1f} min")
+    if s.get("interrupted"):
+        print("interrupted: the model above is the one as it stood (see agent.json, MODEL_CARD.md)")
+        return 130
     if s.get("card_eval"):
         from agents.evaluation import format_table
 

@@ -1,15 +1,35 @@
-"""Smoke tests of scripts/train.py's engine: a few hundred steps per algorithm and task, resume."""
+"""Smoke tests of scripts/train.py's engine: a few hundred steps per algorithm and task, resume;
+validation on the validation split, checkpoints and best/ evaluable, interrupted runs saved,
+wall times accumulated over resumes, no replay buffer in the final folder."""
 
 from __future__ import annotations
 
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
 import agents
-from agents.training import algo_kwargs, checkpoint_files, load_hyperparams, main, train
+from agents import evaluation
+from agents.evaluation import split_seeds, train_env_seed
+from agents.training import (
+    algo_kwargs,
+    checkpoint_files,
+    load_hyperparams,
+    main,
+    planned_steps,
+    train,
+    training_state,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
 
 # Short episodes keep a few hundred steps cheap (deploy: 30 steps of 10 s; retrieve: 20 of 30 s).
 SHORT = {"deploy": {"max_episode_s": 300.0}, "retrieve": {"max_episode_s": 600.0}}
@@ -36,11 +56,26 @@ def test_a_few_hundred_steps_then_resume(tmp_path, small_config, algo, task):
     assert s["timesteps"] >= 128
     for name in ("model.zip", "vecnormalize.pkl", "agent.json", "MODEL_CARD.md"):
         assert (out / name).is_file(), name
-    assert (out / "eval" / "evaluations.npz").is_file()
+    assert not (out / "replay_buffer.pkl").exists()  # never in the final folder
+    # Validation: the validation split's first 2 seeds at every training percentile, each time.
+    ev = np.load(out / "eval" / "evaluations.npz")
+    pcts = [75.0, 90.0, 95.0] if task == "deploy" else [75.0, 90.0]
+    assert list(ev["percentiles"]) == pcts and list(ev["seeds"]) == split_seeds("validation", 2)
+    assert ev["results"].shape == (len(ev["timesteps"]), 2 * len(pcts))
+    best = json.loads((out / "best" / "agent.json").read_text())
+    assert best["validation"]["split"] == "validation"
+    assert best["validation"]["mean_return"] == pytest.approx(ev["results"].mean(axis=1).max())
     ckpts = sorted((out / "checkpoints").glob("model_*_steps.zip"))
     assert ckpts, "no checkpoint written"
     _, vn, _ = checkpoint_files(ckpts[0])
     assert vn is not None and vn.is_file()
+    state = training_state(ckpts[0])
+    assert state["timesteps"] == int(ckpts[0].name.split("_")[1]) and state["wall_s"] > 0
+    buffers = sorted((out / "checkpoints").glob("model_replay_buffer_*"))
+    if algo == "sac":  # only the newest checkpoint keeps one, beside it
+        assert len(buffers) == 1 and buffers[0].name.endswith(f"_{s['timesteps']}_steps.pkl")
+    else:
+        assert not buffers
 
     # Resume from the first checkpoint and continue to 256 steps in total.
     s2 = train(
@@ -62,6 +97,16 @@ def test_a_few_hundred_steps_then_resume(tmp_path, small_config, algo, task):
     meta = json.loads((out / "agent.json").read_text())
     assert meta["algo"] == algo and meta["task"] == task and meta["timesteps"] == s2["timesteps"]
     assert "time_left" in meta["drop_observations"]
+    assert meta["env_seed"] == train_env_seed(0) and not meta["interrupted"]
+    # The wall time covers both segments: the first up to its checkpoint, then this one.
+    seg = meta["training"]["segments"]
+    assert len(seg) == 2 and seg[0]["to"] == state["timesteps"] == seg[1]["from"]
+    assert meta["training"]["wall_s"] == pytest.approx(state["wall_s"] + seg[1]["wall_s"])
+    assert meta["training"]["learn_wall_s"] > state["learn_wall_s"]
+    assert (
+        meta["training"]["complete"]
+        and "2 segments together" in (out / "MODEL_CARD.md").read_text()
+    )
 
     # The result loads as an agent acting on raw observations.
     agent = agents.make_agent(str(out), task)
@@ -82,7 +127,7 @@ def test_cli_writes_a_model_card_with_an_evaluation(tmp_path, small_config):
     )  # fmt: skip
     assert rc == 0
     card = (out / "MODEL_CARD.md").read_text()
-    for text in ("PPO", "tether_gym/Deploy-v1", "| seed | 3 |", "wall time", "## Evaluation",
+    for text in ("PPO", "tether_gym/Deploy-v1", "| seed | 3 (", "wall time", "## Evaluation",
                  "python scripts/train.py --algo ppo", "success"):  # fmt: skip
         assert text in card, text
     assert json.loads((out / "agent.json").read_text())["seed"] == 3
@@ -149,3 +194,97 @@ def test_committed_retrieval_policy_config_is_residual(tmp_path, small_config):
     assert meta["residual_agent"]["kwargs"]["set_fraction"] == pytest.approx(0.6)
     agent = agents.load_policy(out)
     assert agent.base is not None and agent.base.name == "tension-limited"
+
+
+def test_checkpoints_and_best_are_evaluable(tmp_path, small_config, capsys):
+    out = tmp_path / "run"
+    train("ppo", "deploy", config=small_config("ppo"), timesteps=128, n_envs=2, out=out,
+          eval_freq=64, eval_episodes=1, checkpoint_freq=64, env_overrides=SHORT["deploy"],
+          card_suite=None, verbose=0)  # fmt: skip
+    ckpt = sorted((out / "checkpoints").glob("model_*_steps.zip"))[0]
+    steps = int(ckpt.name.split("_")[1])
+    assert agents.load_policy(ckpt).name == f"ppo-deploy@{steps}"
+    assert agents.load_policy(out / "best").name == "ppo-deploy@best"
+    rc = evaluation.main(["--agent", str(ckpt), str(out / "best"), str(out), "--task", "deploy",
+                          "--percentiles", "75", "--suite", "tiny", "--max-episode-s", "300",
+                          "--reps", "200", "--quiet"])  # fmt: skip
+    assert rc == 0
+    table = capsys.readouterr().out
+    for name in (f"ppo-deploy@{steps}", "ppo-deploy@best", "ppo-deploy"):
+        assert f"| {name} | 75 | 2 |" in table, table
+
+
+def test_steps_round_up_to_whole_rollouts_and_the_card_says_so(tmp_path, small_config):
+    out = tmp_path / "round"
+    s = train("ppo", "deploy", config=small_config("ppo"), timesteps=100, n_envs=2, out=out,
+              eval_freq=0, checkpoint_freq=0, env_overrides=SHORT["deploy"], card_suite=None,
+              progress=True, verbose=0)  # fmt: skip
+    # n_steps 32 x 2 envs = rollouts of 64: 100 asked -> 128, the count the bar was told.
+    assert s["timesteps"] == 128 and s["requested_timesteps"] == 100
+    assert "128 (asked for 100" in (out / "MODEL_CARD.md").read_text()
+    model = agents.load_policy(out).model
+    assert planned_steps(model, 0, 100) == 128 and planned_steps(model, 64, 0) == 64
+
+
+def test_an_interrupted_run_saves_its_model(tmp_path, small_config):
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Interrupt(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= 64:
+                raise KeyboardInterrupt
+            return True
+
+    out = tmp_path / "stop"
+    s = train("ppo", "deploy", config=small_config("ppo"), timesteps=10_000, n_envs=2, out=out,
+              eval_freq=0, checkpoint_freq=0, env_overrides=SHORT["deploy"], card_suite="tiny",
+              verbose=0, callbacks=[Interrupt()])  # fmt: skip
+    assert s["interrupted"] and s["card_eval"] is None
+    meta = json.loads((out / "agent.json").read_text())
+    assert meta["interrupted"] and meta["timesteps"] == 64 and meta["requested_timesteps"] == 10_000
+    assert "stopped early" in (out / "MODEL_CARD.md").read_text()
+    assert agents.load_policy(out).name == "ppo-deploy"
+
+
+def test_sigint_stops_the_command_line_with_a_saved_model(tmp_path, small_config):
+    out = tmp_path / "sigint"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(
+        [sys.executable, str(ROOT / "scripts" / "train.py"), "--algo", "ppo", "--task", "deploy",
+         "--config", str(small_config("ppo")), "--timesteps", "1e7", "--n-envs", "2", "--out",
+         str(out), "--eval-freq", "0", "--checkpoint-freq", "64", "--env-kwarg",
+         "max_episode_s=300", "--verbose", "0"],
+        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        for _ in range(600):  # until training has written its first checkpoint
+            if list((out / "checkpoints").glob("model_*_steps.zip")) or proc.poll() is not None:
+                break
+            time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=300)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stdout and "Traceback" not in stderr
+    meta = json.loads((out / "agent.json").read_text())
+    assert meta["interrupted"] and 64 <= meta["timesteps"] < 10_000_000
+    assert (out / "model.zip").is_file() and (out / "vecnormalize.pkl").is_file()
+
+
+def test_cli_rejects_bad_arguments(capsys, tmp_path):
+    base = ["--task", "deploy", "--out", str(tmp_path / "x")]
+    for argv, text in (
+        (["--algo", "tqc", *base], "invalid choice: 'tqc'"),
+        (["--algo", "ppo", "--seed", "-1", *base], "--seed"),
+        (["--algo", "ppo", "--eval-episodes", "0", *base], "--eval-episodes"),
+        (["--algo", "ppo", "--resume", str(tmp_path / "none"), *base], "--resume"),
+        (["--algo", "ppo", "--card-suite", "huge", *base], "--card-suite"),
+        (["--algo", "ppo", "--env-kwarg", "gusts", *base], "KEY=VALUE"),
+    ):
+        with pytest.raises(SystemExit) as exc:
+            main(argv)
+        err = capsys.readouterr().err
+        assert exc.value.code == 2 and text in err, (argv, err)
+    with pytest.raises(ValueError, match="sb3-contrib"):
+        agents.policy.algorithm_class("tqc")
