@@ -302,7 +302,8 @@ def _callbacks():
     )
 
     class EpisodeInfoCallback(BaseCallback):
-        """Log per-episode info terms: cost sum, peak tension ratio, success, helium vented."""
+        """Log per-episode info terms: cost sum, peak tension ratio (episodes that did not
+        break), success, breaks, helium vented."""
 
         def _on_training_start(self) -> None:
             self._cost = np.zeros(self.training_env.num_envs)
@@ -316,7 +317,8 @@ def _callbacks():
                     continue
                 rec = self.logger.record_mean
                 rec("episode/cost_sum", self._cost[i])
-                rec("episode/peak_tension_ratio", float(info["episode_peak_tension_ratio"]))
+                if not info["broken"]:  # a breaking step's ratio says only that it broke
+                    rec("episode/peak_tension_ratio", float(info["episode_peak_tension_ratio"]))
                 rec("episode/is_success", float(info["is_success"]))
                 rec("episode/broken", float(info["broken"]))
                 rec("episode/helium_vented_kg", float(info["helium_vented_kg"]))
