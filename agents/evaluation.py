@@ -361,7 +361,8 @@ def _unknown(spec: str, task: str) -> ValueError:
     )
 
 
-def _expand(pattern: str, task: str) -> list[str]:
+def _expand(pattern: str) -> list[str]:
+    """The files or folders a glob pattern matches (sorted), or the pattern if it has none."""
     if GLOB_CHARS & set(pattern):
         found = sorted(glob.glob(pattern))
         if not found:
@@ -417,7 +418,7 @@ def resolve_agents(
         spec = str(spec)
         head, sep, tail = spec.partition("=")
         if sep and head and not Path(spec).exists() and "/" not in head:
-            paths = [p for pat in tail.split(",") if pat for p in _expand(pat, task)]
+            paths = [p for pat in tail.split(",") if pat for p in _expand(pat)]
             if not paths:
                 raise ValueError(f"agent {spec!r}: no pattern after {head}=")
             order.append(("entry", _group(head, policies(paths, spec))))
@@ -430,7 +431,7 @@ def resolve_agents(
                 continue
             order.append(("entry", _group(key, policies([key], spec))))
         elif GLOB_CHARS & set(spec):
-            pols = policies(_expand(spec, task), spec)
+            pols = policies(_expand(spec), spec)
             names = {p.name for p in pols}
             name = names.pop() if len(names) == 1 else spec
             order.append(("entry", _group(name, pols)))
