@@ -345,6 +345,7 @@ def _callbacks():
             best_dir,
             log_path,
             best_mean=-np.inf,
+            history=None,
             verbose=0,
         ) -> None:
             super().__init__(verbose)
@@ -353,9 +354,8 @@ def _callbacks():
             self.eval_freq = eval_freq
             self.best_dir, self.log_path = Path(best_dir), Path(log_path)
             self.best_mean_reward = float(best_mean)
-            self.history: dict[str, list] = {
-                k: [] for k in ("timesteps", "results", "successes", "breaks")
-            }
+            keys = ("timesteps", "results", "successes", "breaks")
+            self.history: dict[str, list] = {k: list((history or {}).get(k, [])) for k in keys}
 
         def _on_step(self) -> bool:
             if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
@@ -690,10 +690,21 @@ def train(
     if eval_freq:
         best_dir = out / "best"
         best_mean = -np.inf
+        history = None
         if resume is not None and (best_dir / "agent.json").is_file():
             v = json.loads((best_dir / "agent.json").read_text()).get("validation")
             if v and v.get("seeds") == val_seeds and v.get("percentiles") == val_pcts:
                 best_mean = float(v["mean_return"])  # keep a better best of an earlier segment
+        npz = out / "eval" / "evaluations.npz"
+        if resume is not None and npz.is_file():  # continue the earlier segments' record
+            with np.load(npz) as old:
+                same = "seeds" in old and list(old["seeds"]) == val_seeds
+                if same and list(old["percentiles"]) == val_pcts:
+                    upto = old["timesteps"] <= done_steps
+                    history = {
+                        k: list(old[k][upto])
+                        for k in ("timesteps", "results", "successes", "breaks")
+                    }
         cbs.append(
             Validation(
                 task,
@@ -705,6 +716,7 @@ def train(
                 best_dir,
                 out / "eval",
                 best_mean=best_mean,
+                history=history,
                 verbose=verbose,
             )
         )

@@ -86,7 +86,8 @@ def test_a_few_hundred_steps_then_resume(tmp_path, small_config, algo, task):
         n_envs=2,
         out=out,
         resume=ckpts[0],
-        eval_freq=0,
+        eval_freq=64,
+        eval_episodes=2,
         checkpoint_freq=0,
         env_overrides=SHORT[task],
         card_suite=None,
@@ -98,6 +99,11 @@ def test_a_few_hundred_steps_then_resume(tmp_path, small_config, algo, task):
     assert meta["algo"] == algo and meta["task"] == task and meta["timesteps"] == s2["timesteps"]
     assert "time_left" in meta["drop_observations"]
     assert meta["env_seed"] == train_env_seed(0) and not meta["interrupted"]
+    # The validation record continues the first segment's (up to the checkpoint resumed from).
+    ev2 = np.load(out / "eval" / "evaluations.npz")
+    before = ev["timesteps"][ev["timesteps"] <= state["timesteps"]]
+    assert list(ev2["timesteps"][: before.size]) == list(before)
+    assert ev2["timesteps"].size > before.size and ev2["timesteps"][-1] == s2["timesteps"]
     # The wall time covers both segments: the first up to its checkpoint, then this one.
     seg = meta["training"]["segments"]
     assert len(seg) == 2 and seg[0]["to"] == state["timesteps"] == seg[1]["from"]
