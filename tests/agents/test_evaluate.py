@@ -21,6 +21,8 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import agents
 from agents.evaluation import (
@@ -280,3 +282,34 @@ def test_a_policy_for_another_task_is_an_error_or_skipped(capsys):
     out = capsys.readouterr()
     assert "retrieve: skipping ppo-deploy" in out.err and "retrieve: no agent" in out.err
     assert "| ppo-deploy | 75 |" in out.out and "Retrieve-v1" not in out.out
+
+
+@given(
+    st.lists(
+        st.tuples(st.booleans(), st.booleans(), st.floats(-110, 100), st.floats(0.1, 3.5)),
+        min_size=1,
+        max_size=12,
+    ),
+    st.integers(1, 3),
+)
+@settings(max_examples=40, deadline=None)
+def test_summaries_and_tables_hold_for_any_mix_of_outcomes(outcomes, n_strata):
+    eps = [
+        _episode(i, ret, peak, broken=brk, success=ok and not brk, t=1000.0 + i)
+        for i, (ok, brk, ret, peak) in enumerate(outcomes)
+    ]
+    strata = [eps[k::n_strata] for k in range(n_strata) if eps[k::n_strata]]
+    s = summarise(eps, strata, reps=100)
+    assert s["n_episodes"] == len(eps) and s["n_unbroken"] == sum(not e["broken"] for e in eps)
+    unbroken = [e["peak_tension_ratio"] for e in eps if not e["broken"]]
+    if unbroken:
+        assert s["worst_peak_tension_ratio"] == max(unbroken)
+        iv = s["intervals"]["peak_tension_ratio"]
+        assert min(unbroken) <= iv["mean_low"] <= iv["mean"] <= iv["mean_high"] <= max(unbroken)
+    else:
+        assert s["intervals"]["peak_tension_ratio"] is None
+    for rate in (s["success"], s["breaks"]):
+        assert 0.0 <= rate["low"] <= rate["rate"] <= rate["high"] <= 1.0
+    doc = {"agents": {"a": {"percentiles": {"90": {"summary": s}}, "all": {"summary": s}}}}
+    table = format_report(doc)
+    assert table.count("\n") == 2 and "nan" not in table
