@@ -45,6 +45,7 @@ rollout; the progress bar's total is the count it will reach.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import re
@@ -57,6 +58,7 @@ import numpy as np
 import yaml
 
 from agents.base import ENV_IDS, TASKS, check_task
+from agents.constrained import LagrangeCallback, LagrangeConfig, LagrangianReward, find_lagrangian
 from agents.evaluation import (
     SUITES,
     VALIDATION_EPISODES,
@@ -80,6 +82,7 @@ OWN_KEYS = (
     "drop_observations",
     "initial_action",
     "residual_agent",
+    "lagrangian",
 )
 
 
@@ -150,9 +153,12 @@ def make_env(
     training: bool = True,
     seed: int | None = None,
     residual: dict[str, Any] | None = None,
+    lagrangian: LagrangeConfig | None = None,
 ):
     """make_sb3_vec_env -> VecMonitor -> ResidualActions (with ``residual``) ->
-    DropObservations -> VecNormalize (when normalising)."""
+    DropObservations -> LagrangianReward (training with ``lagrangian``) -> VecNormalize (when
+    normalising). VecMonitor sits below the Lagrangian layer, so the logged episode returns are
+    the environment's own."""
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from tether_gym.envs import make_sb3_vec_env
@@ -170,6 +176,8 @@ def make_env(
             int(env_kwargs.get("n_links", 3)),
             bool(env_kwargs.get("observe_wind_percentile", False)),
         )
+    if lagrangian is not None and training:
+        venv = LagrangianReward(venv, lagrangian)
     if norm_kwargs is not None:
         kw = dict(norm_kwargs)
         if not training:
@@ -593,6 +601,9 @@ def train(
     eval_kwargs = {**env_kwargs, **_tuples(dict(hp.get("eval_env_kwargs") or {}))}
     eval_kwargs.update(env_overrides or {})
     residual, drop = block_wrappers(hp)
+    lagrangian = (
+        LagrangeConfig.from_dict(hp["lagrangian"]) if hp.get("lagrangian") is not None else None
+    )
     kwargs = algo_kwargs(hp)
     gamma = float(kwargs.get("gamma", 0.99))
     norm = normalize_kwargs(hp, gamma)
@@ -601,20 +612,29 @@ def train(
     env_id = ENV_IDS[task]
     env_seed = train_env_seed(int(seed))
     meta: dict[str, Any] = {
-        "name": f"{algo}-{task}",
+        "name": f"{algo}{'-lagrangian' if lagrangian is not None else ''}-{task}",
         "algo": algo,
         "task": task,
         "env_id": env_id,
         "env_kwargs": env_kwargs,
         "drop_observations": drop,
         "residual_agent": residual,
+        "lagrangian": dataclasses.asdict(lagrangian) if lagrangian is not None else None,
         "seed": seed,
         "env_seed": env_seed,
     }
 
     prior = training_state(resume) if resume is not None else None
     venv = make_env(
-        task, n_envs, env_kwargs, drop, norm, training=True, seed=env_seed, residual=residual
+        task,
+        n_envs,
+        env_kwargs,
+        drop,
+        norm,
+        training=True,
+        seed=env_seed,
+        residual=residual,
+        lagrangian=lagrangian,
     )
     cls = algorithm_class(algo)
     tb = str(out / "tensorboard") if _tensorboard_available() else None
@@ -674,6 +694,8 @@ def train(
     )
     EpisodeInfo, Validation, Checkpoint, ProgressBar = _callbacks()
     cbs = [EpisodeInfo(), *(callbacks or [])]
+    if lagrangian is not None:
+        cbs.append(LagrangeCallback())
     if checkpoint_freq:
         cbs.append(
             Checkpoint(
@@ -750,6 +772,10 @@ def train(
     meta["timesteps"] = int(model.num_timesteps)
     meta["requested_timesteps"] = total
     meta["interrupted"] = interrupted
+    layer = find_lagrangian(venv)
+    if layer is not None:  # the multiplier's path: (mean episode cost, lambda) per update
+        meta["lagrangian"]["final_multiplier"] = layer.multiplier
+        meta["lagrangian"]["history"] = layer.history[-50:]
     times["segments"][-1]["to"] = int(model.num_timesteps)
     meta["training"] = times
     (out / "agent.json").write_text(json.dumps(meta, indent=1) + "\n")

@@ -294,3 +294,28 @@ def test_cli_rejects_bad_arguments(capsys, tmp_path):
         assert exc.value.code == 2 and text in err, (argv, err)
     with pytest.raises(ValueError, match="sb3-contrib"):
         agents.policy.algorithm_class("tqc")
+
+
+def test_lagrangian_block_trains_with_a_multiplier_and_loads(tmp_path):
+    """ppo-lagrangian.yml: the multiplier layer sits inside VecNormalize, moves once per
+    rollout from the episodes' cost, and its path is recorded; the policy evaluates as usual."""
+    doc = yaml.safe_load((ROOT / "agents" / "hyperparams" / "ppo-lagrangian.yml").read_text())
+    block = doc["tether_gym/Deploy-v1"]
+    block.update({"n_steps": 32, "batch_size": 32, "n_epochs": 1})
+    # A zero cost limit and a threshold every state reaches: lambda must rise.
+    block["lagrangian"] = {"cost_limit": 0.0, "lr": 0.1, "max_multiplier": 5.0}
+    conf = tmp_path / "lag.yml"
+    conf.write_text(yaml.safe_dump(doc))
+    out = tmp_path / "lag"
+    overrides = {**SHORT["deploy"], "cost_threshold": 1e-6}
+    train("ppo", "deploy", config=conf, timesteps=192, n_envs=2, out=out, eval_freq=0,
+          checkpoint_freq=0, env_overrides=overrides, card_suite=None, verbose=0)  # fmt: skip
+    meta = json.loads((out / "agent.json").read_text())
+    assert meta["name"] == "ppo-lagrangian-deploy"
+    lag = meta["lagrangian"]
+    assert lag["cost_limit"] == 0.0 and lag["history"], lag
+    costs = [c for c, _ in lag["history"]]
+    assert all(c > 0 for c in costs)  # every step costs 1 at this threshold
+    assert lag["final_multiplier"] == pytest.approx(min(0.1 * sum(costs), 5.0))
+    agent = agents.load_policy(out)
+    assert agent.task == "deploy"
