@@ -8,12 +8,38 @@ winch -1 reels in at 5 m/s and +1 pays out at 15 m/s, and vent 1 opens the valve
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
+
 import numpy as np
 
 from tether_gym.envs import observation_names
+from tether_gym.tasks import get_task, task_names
 
-TASKS = ("deploy", "retrieve")
-ENV_IDS = {"deploy": "tether_gym/Deploy-v1", "retrieve": "tether_gym/Retrieve-v1"}
+
+class _EnvIds(Mapping):
+    """Task name -> Gymnasium id, of every task the registry knows (``tether_gym.tasks``;
+    plug-in tasks registered later included)."""
+
+    def __getitem__(self, task: str) -> str:
+        if task not in task_names():
+            raise KeyError(task)
+        return get_task(task).env_id
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(task_names())
+
+    def __len__(self) -> int:
+        return len(task_names())
+
+
+ENV_IDS: Mapping[str, str] = _EnvIds()
+
+
+def __getattr__(name: str):
+    if name == "TASKS":  # the registry's task names, at the time of asking
+        return task_names()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 # The winch and valve limits behind the action scaling (tether_gym's paper configuration).
 MAX_PAYOUT_MPS = 15.0
@@ -22,8 +48,9 @@ MAX_VENT_KGPS = 1.0
 
 
 def check_task(task: str) -> str:
-    if task not in TASKS:
-        raise ValueError(f"task must be one of {TASKS}, got {task!r}")
+    """``task`` if the registry knows it (``tether_gym.tasks.task_names()``), else ValueError."""
+    if not isinstance(task, str) or task not in task_names():
+        raise ValueError(f"task must be one of {task_names()}, got {task!r}")
     return task
 
 
@@ -38,7 +65,7 @@ class Agent:
     """A controller for both tasks: ``reset`` at an episode's start, ``act`` every step.
 
     Args:
-        task: ``"deploy"`` or ``"retrieve"``.
+        task: a task name (``"deploy"``, ``"retrieve"``, or another registered task).
         n_links: number of cable links N of the environment (sets the observation layout).
         observe_wind_percentile: whether the environment appends the wind percentile.
 

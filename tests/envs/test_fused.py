@@ -25,7 +25,7 @@ def _run(task: TetherTask, actions: np.ndarray, seeds, *, fused: bool):
             t.sim.step_packed(
                 t._y, t._aux, t._widx, t._gust, t._cmd, t._vent, dt, t._diag, t._carry
             )
-            _kernel.update(
+            t._k.update(
                 t._tp,
                 t._diag,
                 t._y,

@@ -38,11 +38,8 @@ class ReferenceTask:
         self.obs_dim = task.obs_dim
         self.obs_altitude_scale = self.sys_config.float_altitude_m
         tc = self.config
-        self.target_altitude = (
-            self.sys_config.float_altitude_m
-            if tc.target_altitude_m is None
-            else tc.target_altitude_m
-        )
+        target = getattr(tc, "target_altitude_m", None)  # a deployment option
+        self.target_altitude = self.sys_config.float_altitude_m if target is None else target
         self.full_length = self.sys_config.drum_capacity_m
         steps = tc.episode_seconds / tc.control_interval_s
         self.max_steps = max(1, int(np.ceil(steps - 1e-9)))
@@ -76,7 +73,7 @@ class ReferenceTask:
                 self.station[b] = self.sim.diagnostics(eq).altitude[0]
             except ValueError:
                 pass
-        band = self.config.target_band_m
+        band = getattr(self.config, "target_band_m", 600.0)  # retrieval: the default band
         self.station_goal = np.nan_to_num(self.station, nan=np.inf) < self.target_altitude - band
         self.goal = np.where(self.station_goal, self.station, self.target_altitude)
         self.dwell = np.zeros(self.batch_size)

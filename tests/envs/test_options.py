@@ -85,15 +85,24 @@ for _name, _low, _high in [
     ("target_altitude_m", 500.0, 5e4),
     ("target_band_m", 0.0, 2e4),
     ("settle_speed_mps", 0.0, 101.0),
+    ("station_window_s", -1.0, 2e5),
     ("success_cable_length_m", 5.0, 2e4),
 ]:
+    _cls = RetrieveEnv if _name == "success_cable_length_m" else DeployEnv  # a task's own
     BAD_CONSTRUCTOR += [
-        (DeployEnv, {_name: "x"}, TypeError, _name),
-        (DeployEnv, {_name: True}, TypeError, _name),
-        (DeployEnv, {_name: _low}, ValueError, _name),
-        (DeployEnv, {_name: _high}, ValueError, _name),
-        (DeployEnv, {_name: math.nan}, ValueError, _name),
+        (_cls, {_name: "x"}, TypeError, _name),
+        (_cls, {_name: True}, TypeError, _name),
+        (_cls, {_name: _low}, ValueError, _name),
+        (_cls, {_name: _high}, ValueError, _name),
+        (_cls, {_name: math.nan}, ValueError, _name),
     ]
+# An option of another task is not one of this task's (TypeError naming it and the task).
+BAD_CONSTRUCTOR += [
+    (DeployEnv, {"success_cable_length_m": 300.0}, TypeError, "'success_cable_length_m'"),
+    (RetrieveEnv, {"target_altitude_m": 20000.0}, TypeError, "'target_altitude_m'"),
+    (RetrieveEnv, {"station_window_s": 0.0}, TypeError, "task 'retrieve'"),
+    (DeployEnv, {"bogus_option": 1}, TypeError, "'bogus_option'"),
+]
 
 
 def _id(case) -> str:

@@ -171,6 +171,7 @@ def test_every_parallel_kernel_is_one_whose_callers_take_the_lock():
     """A new ``parallel=True`` kernel needs its call wrapped in ``with PARALLEL_LOCK:`` (as
     ``_compiled.advance_batch`` and ``TetherTask.step`` do); then add it here."""
     from tether_gym.envs import _kernel
+    from tether_gym.tasks import get_task, task_names
 
     found = {
         f"{module.__name__}.{name}"
@@ -178,7 +179,12 @@ def test_every_parallel_kernel_is_one_whose_callers_take_the_lock():
         for name, obj in vars(module).items()
         if getattr(obj, "targetoptions", {}).get("parallel")
     }
+    # Each task's kernels (make_kernels): only step_parallel, which TetherTask.step locks.
+    for name in task_names():
+        for attr, obj in vars(get_task(name).kernels).items():
+            if getattr(obj, "targetoptions", {}).get("parallel"):
+                found.add(f"{name}.{attr}")
     assert found == {
         "tether_gym.physics._compiled._advance_parallel",
-        "tether_gym.envs._kernel._step_parallel",
+        *(f"{name}.step_parallel" for name in task_names()),
     }

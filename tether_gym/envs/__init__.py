@@ -1,4 +1,5 @@
-"""Gymnasium environments of tether_gym: ``tether_gym/Deploy-v1`` and ``tether_gym/Retrieve-v1``.
+"""Gymnasium environments of tether_gym's tasks (``tether_gym/Deploy-v1``, ``Retrieve-v1``
+and the others of :mod:`tether_gym.tasks`).
 
 ``import tether_gym`` registers them; ``gymnasium.make("tether_gym:tether_gym/Deploy-v1")`` works
 from any codebase without the import.
@@ -9,6 +10,7 @@ from tether_gym.envs.core import (
     RewardWeights,
     TaskConfig,
     TetherTask,
+    make_config,
     observation_names,
 )
 from tether_gym.envs.tether_env import DeployEnv, RetrieveEnv, TetherEnv
@@ -19,6 +21,7 @@ from tether_gym.envs.vector import (
     make_sb3_vec_env,
 )
 from tether_gym.envs.wrappers import SafetyGymnasiumWrapper
+from tether_gym.physics.wind import WindDrift
 
 __all__ = [
     "INFO_KEYS",
@@ -33,6 +36,8 @@ __all__ = [
     "TetherEnv",
     "TetherTask",
     "TetherVectorEnv",
+    "WindDrift",
+    "make_config",
     "make_sb3_vec_env",
     "observation_names",
 ]

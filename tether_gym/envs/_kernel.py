@@ -1,28 +1,65 @@
-"""Compiled task logic: actions to commands, rewards, flags, observations and info rows.
+"""Compiled task logic shared by every task: actions to commands, rewards, flags, observations
+and info rows, and the factory that fuses a task's own compiled functions into the step.
 
 One implementation for every environment face, run over the batch on packed arrays (see
 :meth:`tether_gym.physics.Simulator.step_packed`), so a single environment costs a few numba
-calls per step instead of some hundred small numpy operations. The formulas are documented in
-the environments' docstrings; :mod:`tether_gym.envs.core` builds the parameter vector.
-No Gymnasium import here.
+calls per step instead of some hundred small numpy operations. What differs between tasks (the
+potential of the progress term, the goal, a task's own reward terms) comes from the task's
+module (:mod:`tether_gym.tasks`) as compiled functions, which :func:`make_kernels` closes the
+generic step over: numba compiles one step per task, with the task's functions inlined as if
+written there. No Gymnasium import here.
+
+The rows the kernels read and write are declared once below (:class:`~tether_gym.tasks._layout.
+Block`): the common task parameters ``T_*``, episode rows ``E_*`` and info columns; a task's
+own blocks follow them (see :class:`tether_gym.tasks.TaskSpec`).
 """
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import math
+import pickle
 
 import numpy as np
 
 from tether_gym.physics import kernels as pc
 from tether_gym.physics.kernels import njit, prange
+from tether_gym.tasks._layout import Block, col
 
-# Task parameter vector (floats), built by TetherTask.
+PARAMS = Block(
+    "common task parameters",
+    "T_",
+    (
+        col("w_progress", "", "reward_weights.progress"),
+        col("w_tension", "", "reward_weights.tension"),
+        col("w_q", "", "reward_weights.dynamic_pressure"),
+        col("w_helium", "", "reward_weights.helium"),
+        col("w_break", "", "reward_weights.cable_break"),
+        col("w_success", "", "reward_weights.success"),
+        col("tension_thr", "", "tension/strength ratio where the overload penalty starts"),
+        col("cost_thr", "", "tension/strength ratio that sets info['cost']"),
+        col("qlim", "Pa", "dynamic pressure limit"),
+        col("episode_s", "s", "time limit"),
+        col("dt", "s", "control interval"),
+        col("zt", "m", "altitude scale of the observation"),
+        col("full_l", "m", "drum capacity"),
+        col("rate_out", "m/s", "largest pay-out rate"),
+        col("rate_in", "m/s", "largest reel-in rate"),
+        col("vent_max", "kg/s", "largest valve flow"),
+        col("obs_pct", "", "1: the observation ends with the wind percentile"),
+        col("g", "m/s^2", "gravity"),
+        col("n", "", "number of links N"),
+        col("k", "", "number of segments (the state's angle count)"),
+        col("gamma", "", "discount of the potential-based progress term"),
+        col("w_time", "", "reward_weights.time"),
+        col("inv_n", "", "1 / the episode's largest step count N"),
+        col("pot_scale", "", "the potential's scale progress / (1 + (1 - gamma) (N - 1))"),
+        col("target", "m", "target altitude (the goal where the wind allows it)"),
+    ),
+)
+"""The common task parameter vector (floats), built by TetherTask; a task's own follow."""
 (
-    T_DEPLOY,
-    T_TARGET,
-    T_BAND,
-    T_SETTLE,
-    T_SUCCESS_L,
     T_W_PROGRESS,
     T_W_TENSION,
     T_W_Q,
@@ -44,20 +81,32 @@ from tether_gym.physics.kernels import njit, prange
     T_N,
     T_K,
     T_GAMMA,
-    T_WINDOW,
     T_W_TIME,
     T_INV_N,
     T_POT_SCALE,
-) = range(30)
-N_TASK_PARAMS = 30
-# T_INV_N: 1 / the episode's largest step count N; T_POT_SCALE: the potential's scale
-# progress / (1 + (1 - gamma) (N - 1)) (see TetherTask._task_params and the envs' docs).
+    T_TARGET,
+) = PARAMS.indices(*PARAMS.names)
+N_TASK_PARAMS = PARAMS.size
 
-# Episode bookkeeping (B, 12): wind percentile, initial helium (kg), initial length (m),
-# potential, elapsed time (s, = steps x dt: no drift from summing dt), episode peak tension
-# ratio, valve total before the step (kg), steps taken; deployment: station altitude (m, the
-# static equilibrium on the full cable in the episode's mean wind, NaN if none), goal altitude
-# (m), 1 when the goal is the station (the target is out of reach), time on station so far (s).
+EPISODE = Block(
+    "common episode rows",
+    "E_",
+    (
+        col("pct", "", "wind percentile (NaN for a user WindProfile)"),
+        col("he0", "kg", "helium at the start"),
+        col("l0", "m", "deployed length at the start"),
+        col("pot", "", "potential Phi of the last state"),
+        col("elapsed", "s", "simulated time of the episode (steps x dt: no drift)"),
+        col("peak", "", "episode peak tension ratio"),
+        col("valve0", "kg", "valve total before the step"),
+        col("steps", "", "steps taken"),
+        col("station", "m", "static equilibrium altitude on the full cable, mean wind (NaN: none)"),
+        col("goal", "m", "goal altitude"),
+        col("station_goal", "", "1 when the goal is the station (the target is out of reach)"),
+        col("dwell", "s", "time on station so far"),
+    ),
+)
+"""Episode bookkeeping (B, rows), common part; a task's own rows follow."""
 (
     E_PCT,
     E_HE0,
@@ -71,63 +120,76 @@ N_TASK_PARAMS = 30
     E_GOAL,
     E_STATION_GOAL,
     E_DWELL,
-) = range(12)
-N_EPISODE = 12
+) = EPISODE.indices(*EPISODE.names)
+N_EPISODE = EPISODE.size
 
-INFO_RESET = (
-    "altitude_m",
-    "downrange_m",
-    "cable_length_m",
-    "tension_winch_n",
-    "tension_balloon_n",
-    "tension_ratio_max",
-    "dynamic_pressure_pa",
-    "helium_mass_kg",
-    "wind_speed_mps",
-    "broken",
-    "wind_percentile",
-    "station_altitude_m",
-    "goal_altitude_m",
+INFO = Block(
+    "common info scalars",
+    "I_",
+    (
+        col("altitude_m", "m", "balloon altitude", reset=True),
+        col("downrange_m", "m", "balloon downrange distance", reset=True),
+        col("cable_length_m", "m", "deployed cable length", reset=True),
+        col("tension_winch_n", "N", "tension at the winch", reset=True),
+        col("tension_balloon_n", "N", "tension at the balloon", reset=True),
+        col("tension_ratio_max", "", "largest tension/strength at the hinges", reset=True),
+        col("dynamic_pressure_pa", "Pa", "dynamic pressure on the balloon", reset=True),
+        col("helium_mass_kg", "kg", "helium in the balloon", reset=True),
+        col("wind_speed_mps", "m/s", "wind speed at the balloon", reset=True),
+        col("broken", "", "the cable broke", kind="bool", reset=True),
+        col("wind_percentile", "", "the episode's wind percentile (NaN: none)", reset=True),
+        col("station_altitude_m", "m", "static equilibrium altitude on the full cable", reset=True),
+        col("goal_altitude_m", "m", "the episode's goal altitude", reset=True),
+        col("reward_progress", "", "gamma Phi(s') - Phi(s)"),
+        col("reward_tension", "", "overload penalty"),
+        col("reward_dynamic_pressure", "", "dynamic-pressure penalty"),
+        col("reward_helium", "", "helium-vented penalty"),
+        col("reward_break", "", "cable-break penalty"),
+        col("reward_ground", "", "out-of-lift penalty"),
+        col("reward_success", "", "success bonus"),
+        col("reward_time", "", "time cost"),
+        col("cost", "", "1 when the step's peak ratio reaches cost_threshold"),
+        col("is_success", "", "the task succeeded", kind="bool"),
+        col("diverged", "", "the integration failed", kind="bool"),
+        col("ground_contact", "", "out of lift (slack cable or ground)", kind="bool"),
+        col("winch_rate_mps", "m/s", "winch rate at the end of the step"),
+        col("vent_rate_kgps", "kg/s", "mean valve rate over the step"),
+        col("tension_ratio_peak", "", "peak tension/strength over the step"),
+        col("episode_peak_tension_ratio", "", "peak tension/strength over the episode"),
+        col("helium_vented_kg", "kg", "helium let out through the valve so far"),
+        col("time_s", "s", "simulated time of the episode"),
+        col("station_time_s", "s", "time on station so far"),
+    ),
 )
+"""The info row's common scalars (plus the arrays tensions_n and strengths_n); a task's own
+(step-only) follow. The reset ones come first."""
+
+INFO_RESET = tuple(c.name for c in INFO.columns if c.reset)
 """Scalar info entries after a reset (plus the arrays tensions_n and strengths_n)."""
-
-INFO_STEP_ONLY = (
-    "reward_progress",
-    "reward_tension",
-    "reward_dynamic_pressure",
-    "reward_helium",
-    "reward_break",
-    "reward_ground",
-    "reward_success",
-    "reward_time",
-    "cost",
-    "is_success",
-    "diverged",
-    "ground_contact",
-    "winch_rate_mps",
-    "vent_rate_kgps",
-    "tension_ratio_peak",
-    "episode_peak_tension_ratio",
-    "helium_vented_kg",
-    "time_s",
-    "station_time_s",
-)
+INFO_STEP_ONLY = tuple(c.name for c in INFO.columns if not c.reset)
 """Scalar info entries that only a step reports."""
-
-INFO_SCALARS = INFO_RESET + INFO_STEP_ONLY
-INFO_BOOL = frozenset(("broken", "is_success", "diverged", "ground_contact"))
-_I = {key: i for i, key in enumerate(INFO_SCALARS)}
-I_REWARD0 = _I["reward_progress"]
+INFO_SCALARS = INFO.names
+INFO_BOOL = frozenset(c.name for c in INFO.columns if c.kind == "bool")
+assert INFO_SCALARS == INFO_RESET + INFO_STEP_ONLY  # reset ones first: a reset row's prefix
+I_REWARD0 = INFO.index("reward_progress")
 I_COST, I_SUCCESS, I_DIVERGED, I_GROUND = (
-    _I["cost"],
-    _I["is_success"],
-    _I["diverged"],
-    _I["ground_contact"],
+    INFO.index("cost"),
+    INFO.index("is_success"),
+    INFO.index("diverged"),
+    INFO.index("ground_contact"),
 )
-I_WINCH, I_VENT, I_PEAK_STEP = _I["winch_rate_mps"], _I["vent_rate_kgps"], _I["tension_ratio_peak"]
-I_PEAK_EP, I_VENTED, I_TIME = _I["episode_peak_tension_ratio"], _I["helium_vented_kg"], _I["time_s"]
-I_DWELL = _I["station_time_s"]
-N_INFO = len(INFO_SCALARS)
+I_WINCH, I_VENT, I_PEAK_STEP = (
+    INFO.index("winch_rate_mps"),
+    INFO.index("vent_rate_kgps"),
+    INFO.index("tension_ratio_peak"),
+)
+I_PEAK_EP, I_VENTED, I_TIME = (
+    INFO.index("episode_peak_tension_ratio"),
+    INFO.index("helium_vented_kg"),
+    INFO.index("time_s"),
+)
+I_DWELL = INFO.index("station_time_s")
+N_INFO = INFO.size
 
 
 @njit(cache=True, inline="always")
@@ -148,15 +210,9 @@ def commands(tp, actions, aux, ep, cmd, vent):
 
 
 @njit(cache=True, inline="always")
-def _potential(tp, drow, y, k, e):
-    """Phi(s) = scale x phi(s), phi in [0, 1] the fraction of the task done (deploy: 1 -
-    |altitude - goal| / goal; retrieve: 1 - L / drum capacity), clipped. Phi(terminal) = 0 is
-    the caller's."""
-    if tp[T_DEPLOY] > 0.5:
-        goal = e[E_GOAL]
-        phi = 1.0 - abs(drow[pc.D_Z] - goal) / goal
-    else:
-        phi = 1.0 - y[2 * k] / tp[T_FULL_L]
+def scaled_potential(tp, phi):
+    """Phi(s) = scale x phi, phi in [0, 1] the fraction of the task done (the task's
+    ``potential``), clipped (a NaN reads 0). Phi(terminal) = 0 is the caller's."""
     if not phi >= 0.0:  # also a NaN altitude
         phi = 0.0
     return tp[T_POT_SCALE] * min(phi, 1.0)
@@ -218,199 +274,218 @@ def _observe(tp, drow, y, aux, ep, obs):
         obs[j] = v
 
 
-@njit(cache=True)
-def reset_rows(tp, index, diag, ys, aux, ep, info, obs):
-    """After a reset of the systems at ``index``: potential, info (step-only entries zero) and
-    observation rows."""
-    n = int(tp[T_N])
-    k = int(tp[T_K])
-    for b in index:
-        ep[b, E_POT] = _potential(tp, diag[b], ys[b], k, ep[b])
-        ep[b, E_DWELL] = 0.0
-        for j in range(info.shape[1]):
-            info[b, j] = 0.0
-        _diag_info(tp, diag[b], ys[b], k, n, ep[b, E_PCT], ep[b, E_STATION], ep[b, E_GOAL], info[b])
-        _observe(tp, diag[b], ys[b], aux[b], ep[b], obs[b])
+# ---------------------------------------------------------------------- the per-task step
 
 
-@njit(cache=True)
-def _update_row(tp, d, y, auxb, e, row, obsb, reward, terminated, truncated, b):
-    """One system's reward, flags, info row and observation after its physics step.
+def _fingerprint(*parts) -> str:
+    """A digest of what a task's kernels are compiled from, stable across processes: each
+    compiled function by its module, name and the source file it is defined in (so that
+    editing a task's file, even one outside the package, recompiles its kernels), other
+    values by pickle."""
+    h = hashlib.sha256()
+    for p in parts:
+        py = getattr(p, "py_func", None)
+        if py is not None:
+            h.update(f"{py.__module__}:{py.__qualname__}".encode())
+            try:
+                with open(inspect.getfile(py), "rb") as fh:
+                    h.update(fh.read())
+            except (OSError, TypeError):  # no source file: its bytecode
+                h.update(py.__code__.co_code)
+        else:
+            h.update(pickle.dumps(p))
+    return h.hexdigest()
 
-    The reward contract (see the envs' docs): every per-step penalty is at most its weight / N
-    (N the episode's largest step count), so its sum over any episode is at most its weight;
-    progress is gamma Phi(s') - Phi(s) with Phi(terminal) = 0.
+
+def _task_njit(**options):
+    """``numba.njit`` for the closures :func:`make_kernels` builds, with a disk cache keyed by
+    the task's fingerprint.
+
+    numba keys a closure's cache entry on a pickle of its cells, and a pickled dispatcher holds
+    a per-process id, so numba's own key would miss in every new process (each would compile
+    the task's step anew). The key here replaces the cells' pickle by the fingerprint (the
+    closure's last cell), otherwise it is the package's :class:`~tether_gym._numba_cache.
+    KernelCache` (stamped with the kernel files, never an error).
     """
-    n = int(tp[T_N])
-    k = int(tp[T_K])
-    dt = tp[T_DT]
-    thr = tp[T_TENSION_THR]
-    inv_n = tp[T_INV_N]
-    e[E_STEPS] += 1.0
-    e[E_ELAPSED] = e[E_STEPS] * dt
-    ratio = d[pc.D_PEAK]
-    e[E_PEAK] = max(e[E_PEAK], ratio)
-    excess = min(max(ratio - thr, 0.0) / (1.0 - thr), 1.0)
-    r_tension = -tp[T_W_TENSION] * excess**2 * inv_n
-    q_excess = d[pc.D_Q] / tp[T_QLIM] - 1.0
-    q_excess = min(q_excess, 1.0) if q_excess > 0.0 else 0.0
-    r_q = -tp[T_W_Q] * q_excess * inv_n
-    r_helium = -tp[T_W_HELIUM] * min(max((auxb[pc.A_VALVE] - e[E_VALVE0]) / e[E_HE0], 0.0), 1.0)
-    r_time = -tp[T_W_TIME] * inv_n
-    broken = d[pc.D_BROKEN] > 0.5
-    diverged = auxb[pc.A_DIVERGED] > 0.5
-    # A balloon that has lost its lift comes down: a slack cable (which the rigid-link
-    # model cannot represent) or the balloon at the ground ends the episode.
-    grounded = (d[pc.D_SLACK] > 0.5 or d[pc.D_Z] <= 0.0) and not broken
-    if tp[T_DEPLOY] > 0.5:
-        # On station: within the band of the goal altitude (the target, or where the target
-        # is out of reach the station altitude, then with the whole cable out), for
-        # T_WINDOW seconds in a row; with no window (0 s), settled at that step instead (the
-        # speed of a balloon in gusts is seldom below the settle speed for long).
-        here = abs(d[pc.D_Z] - e[E_GOAL]) <= tp[T_BAND]
-        if e[E_STATION_GOAL] > 0.5:
-            here = here and y[2 * k] >= tp[T_FULL_L] - 1.0
-        e[E_DWELL] = e[E_DWELL] + dt if here else 0.0
-        goal = (
-            here
-            and e[E_DWELL] >= tp[T_WINDOW] - 1e-9
-            and (tp[T_WINDOW] > 0.0 or math.hypot(d[pc.D_VX], d[pc.D_VZ]) <= tp[T_SETTLE])
-        )
-    else:
-        goal = y[2 * k] <= tp[T_SUCCESS_L]
-    success = goal and not broken and not diverged and not grounded
-    term = broken or diverged or success or grounded
-    pot = 0.0 if term else _potential(tp, d, y, k, e)
-    r_progress = tp[T_GAMMA] * pot - e[E_POT]
-    e[E_POT] = pot
-    r_break = -tp[T_W_BREAK] if broken else 0.0
-    r_ground = -tp[T_W_BREAK] if grounded else 0.0
-    r_success = tp[T_W_SUCCESS] if success else 0.0
-    reward[b] = r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success + r_time
-    terminated[b] = term
-    truncated[b] = (not term) and e[E_ELAPSED] >= tp[T_EPISODE_S] - 1e-9
-    _diag_info(tp, d, y, k, n, e[E_PCT], e[E_STATION], e[E_GOAL], row)
-    row[I_REWARD0] = r_progress
-    row[I_REWARD0 + 1] = r_tension
-    row[I_REWARD0 + 2] = r_q
-    row[I_REWARD0 + 3] = r_helium
-    row[I_REWARD0 + 4] = r_break
-    row[I_REWARD0 + 5] = r_ground
-    row[I_REWARD0 + 6] = r_success
-    row[I_REWARD0 + 7] = r_time
-    row[I_COST] = 1.0 if ratio >= tp[T_COST_THR] else 0.0
-    row[I_SUCCESS] = 1.0 if success else 0.0
-    row[I_DIVERGED] = 1.0 if diverged else 0.0
-    row[I_GROUND] = 1.0 if grounded else 0.0
-    row[I_WINCH] = y[2 * k + 1]
-    row[I_VENT] = d[pc.D_VENT_RATE]
-    row[I_PEAK_STEP] = ratio
-    row[I_PEAK_EP] = e[E_PEAK]
-    row[I_VENTED] = auxb[pc.A_VALVE]
-    row[I_TIME] = e[E_ELAPSED]
-    row[I_DWELL] = e[E_DWELL]
-    _observe(tp, d, y, auxb, e, obsb)
+    import numba
+
+    from tether_gym import _numba_cache
+
+    def wrap(func):
+        dispatcher = numba.njit(**options)(func)
+        base = _numba_cache.KernelCache
+        if base is None or not hasattr(dispatcher, "enable_caching"):  # pragma: no cover
+            return dispatcher
+
+        class _TaskKernelCache(base):
+            def _index_key(self, sig, codegen):
+                key = super()._index_key(sig, codegen)
+                cells = self._py_func.__closure__ or ()
+                names = self._py_func.__code__.co_freevars
+                fp = dict(zip(names, (c.cell_contents for c in cells), strict=True))["fingerprint"]
+                return (key[0], key[1], (key[2][0], fp))
+
+        try:
+            dispatcher._cache = _TaskKernelCache(dispatcher.py_func)
+        except Exception:  # no usable cache location: the package's cache warns and compiles
+            _numba_cache.enable_cache(dispatcher)
+        return dispatcher
+
+    return wrap
 
 
-@njit(cache=True)
-def update(tp, diag, ys, aux, ep, info, obs, reward, terminated, truncated):
-    """Rewards, flags, info and observations after the physics step (see the envs' docs)."""
-    for b in range(ys.shape[0]):
-        _update_row(
-            tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
-        )
+class Kernels:
+    """A task's compiled step: ``reset_rows``, ``update``, ``step_serial``, ``step_parallel``
+    (see :func:`make_kernels`); ``commands`` is the common one."""
+
+    def __init__(self, reset_rows, update, step_serial, step_parallel, fingerprint):
+        self.commands = commands
+        self.reset_rows = reset_rows
+        self.update = update
+        self.step_serial = step_serial
+        self.step_parallel = step_parallel
+        self.fingerprint = fingerprint
 
 
-# The whole step in one call (numba backend): commands, physics, task logic, row by row.
-@njit(cache=True)
-def _step_serial(
-    tp,
-    prm,
-    nodes,
-    area,
-    cum,
-    wtables,
-    widx,
-    gustf,
-    actions,
-    ys,
-    aux,
-    ep,
-    diag,
-    info,
-    obs,
-    cmd,
-    vent,
-    reward,
-    terminated,
-    truncated,
-    carry,
-):
-    dt = tp[T_DT]
-    for b in range(ys.shape[0]):
-        _command_row(tp, actions, aux[b], ep[b], cmd, vent, b)
-        pc.advance_one(
-            prm,
-            nodes,
-            area,
-            cum,
-            wtables[widx[b]],
-            gustf[b],
-            ys[b],
-            aux[b],
-            cmd[b],
-            vent[b],
-            dt,
-            diag[b],
-            carry[b],
-        )
-        _update_row(
-            tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
-        )
+def make_kernels(potential, judge) -> Kernels:
+    """The task's kernels, the generic step closed over its two compiled functions.
 
+    Args:
+        potential: ``potential(tp, d, y, k, e) -> phi``, the fraction of the task done in
+            [0, 1] (clipped here; a NaN reads 0) of the state (diagnostic row d, packed state
+            y with k segments, episode row e).
+        judge: ``judge(tp, d, y, k, e, row) -> (goal, r_task)``, after the step: whether the
+            goal is reached (success unless the cable broke, the integration diverged or the
+            balloon came down), and the task's own reward term (0.0 for none), which it may
+            report in its info columns of ``row``; it may update its episode rows of ``e``.
+    """
+    fingerprint = _fingerprint(potential, judge, "make_kernels v1")
 
-@njit(cache=True, parallel=True)
-def _step_parallel(
-    tp,
-    prm,
-    nodes,
-    area,
-    cum,
-    wtables,
-    widx,
-    gustf,
-    actions,
-    ys,
-    aux,
-    ep,
-    diag,
-    info,
-    obs,
-    cmd,
-    vent,
-    reward,
-    terminated,
-    truncated,
-    carry,
-):
-    dt = tp[T_DT]
-    for b in prange(ys.shape[0]):
-        _command_row(tp, actions, aux[b], ep[b], cmd, vent, b)
-        pc.advance_one(
-            prm,
-            nodes,
-            area,
-            cum,
-            wtables[widx[b]],
-            gustf[b],
-            ys[b],
-            aux[b],
-            cmd[b],
-            vent[b],
-            dt,
-            diag[b],
-            carry[b],
-        )
-        _update_row(
-            tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
-        )
+    @_task_njit()
+    def reset_rows(tp, index, diag, ys, aux, ep, info, obs):
+        """After a reset of the systems at ``index``: potential, info (step-only entries zero)
+        and observation rows."""
+        n = int(tp[T_N])
+        k = int(tp[T_K])
+        for b in index:
+            ep[b, E_POT] = scaled_potential(tp, potential(tp, diag[b], ys[b], k, ep[b]))
+            ep[b, E_DWELL] = 0.0
+            for j in range(info.shape[1]):
+                info[b, j] = 0.0
+            _diag_info(
+                tp, diag[b], ys[b], k, n, ep[b, E_PCT], ep[b, E_STATION], ep[b, E_GOAL], info[b]
+            )
+            _observe(tp, diag[b], ys[b], aux[b], ep[b], obs[b])
+        return len(fingerprint)
+
+    @_task_njit()
+    def update_row(tp, d, y, auxb, e, row, obsb, reward, terminated, truncated, b):
+        """One system's reward, flags, info row and observation after its physics step.
+
+        The reward contract (see the envs' docs): every per-step penalty is at most its
+        weight / N (N the episode's largest step count), so its sum over any episode is at
+        most its weight; progress is gamma Phi(s') - Phi(s) with Phi(terminal) = 0.
+        """
+        n = int(tp[T_N])
+        k = int(tp[T_K])
+        dt = tp[T_DT]
+        thr = tp[T_TENSION_THR]
+        inv_n = tp[T_INV_N]
+        e[E_STEPS] += 1.0
+        e[E_ELAPSED] = e[E_STEPS] * dt
+        ratio = d[pc.D_PEAK]
+        e[E_PEAK] = max(e[E_PEAK], ratio)
+        excess = min(max(ratio - thr, 0.0) / (1.0 - thr), 1.0)
+        r_tension = -tp[T_W_TENSION] * excess**2 * inv_n
+        q_excess = d[pc.D_Q] / tp[T_QLIM] - 1.0
+        q_excess = min(q_excess, 1.0) if q_excess > 0.0 else 0.0
+        r_q = -tp[T_W_Q] * q_excess * inv_n
+        r_helium = -tp[T_W_HELIUM] * min(max((auxb[pc.A_VALVE] - e[E_VALVE0]) / e[E_HE0], 0.0), 1.0)
+        r_time = -tp[T_W_TIME] * inv_n
+        broken = d[pc.D_BROKEN] > 0.5
+        diverged = auxb[pc.A_DIVERGED] > 0.5
+        # A balloon that has lost its lift comes down: a slack cable (which the rigid-link
+        # model cannot represent) or the balloon at the ground ends the episode.
+        grounded = (d[pc.D_SLACK] > 0.5 or d[pc.D_Z] <= 0.0) and not broken
+        goal, r_task = judge(tp, d, y, k, e, row)
+        success = goal and not broken and not diverged and not grounded
+        term = broken or diverged or success or grounded
+        pot = 0.0 if term else scaled_potential(tp, potential(tp, d, y, k, e))
+        r_progress = tp[T_GAMMA] * pot - e[E_POT]
+        e[E_POT] = pot
+        r_break = -tp[T_W_BREAK] if broken else 0.0
+        r_ground = -tp[T_W_BREAK] if grounded else 0.0
+        r_success = tp[T_W_SUCCESS] if success else 0.0
+        reward[b] = (
+            r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success + r_time
+        ) + r_task
+        terminated[b] = term
+        truncated[b] = (not term) and e[E_ELAPSED] >= tp[T_EPISODE_S] - 1e-9
+        _diag_info(tp, d, y, k, n, e[E_PCT], e[E_STATION], e[E_GOAL], row)
+        row[I_REWARD0] = r_progress
+        row[I_REWARD0 + 1] = r_tension
+        row[I_REWARD0 + 2] = r_q
+        row[I_REWARD0 + 3] = r_helium
+        row[I_REWARD0 + 4] = r_break
+        row[I_REWARD0 + 5] = r_ground
+        row[I_REWARD0 + 6] = r_success
+        row[I_REWARD0 + 7] = r_time
+        row[I_COST] = 1.0 if ratio >= tp[T_COST_THR] else 0.0
+        row[I_SUCCESS] = 1.0 if success else 0.0
+        row[I_DIVERGED] = 1.0 if diverged else 0.0
+        row[I_GROUND] = 1.0 if grounded else 0.0
+        row[I_WINCH] = y[2 * k + 1]
+        row[I_VENT] = d[pc.D_VENT_RATE]
+        row[I_PEAK_STEP] = ratio
+        row[I_PEAK_EP] = e[E_PEAK]
+        row[I_VENTED] = auxb[pc.A_VALVE]
+        row[I_TIME] = e[E_ELAPSED]
+        row[I_DWELL] = e[E_DWELL]
+        _observe(tp, d, y, auxb, e, obsb)
+        return len(fingerprint)
+
+    @_task_njit()
+    def update(tp, diag, ys, aux, ep, info, obs, reward, terminated, truncated):
+        """Rewards, flags, info and observations after the physics step (see the envs' docs)."""
+        for b in range(ys.shape[0]):
+            update_row(
+                tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
+            )
+        return len(fingerprint)
+
+    # The whole step in one call (numba backend): commands, physics, task logic, row by row.
+    @_task_njit()
+    def step_serial(
+        tp, prm, nodes, area, cum, wtables, widx, gustf, actions, ys, aux, ep, diag, info, obs,
+        cmd, vent, reward, terminated, truncated, carry,
+    ):  # fmt: skip
+        dt = tp[T_DT]
+        for b in range(ys.shape[0]):
+            _command_row(tp, actions, aux[b], ep[b], cmd, vent, b)
+            pc.advance_one(
+                prm, nodes, area, cum, wtables[widx[b]], gustf[b], ys[b], aux[b], cmd[b],
+                vent[b], dt, diag[b], carry[b],
+            )  # fmt: skip
+            update_row(
+                tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
+            )
+        return len(fingerprint)
+
+    @_task_njit(parallel=True)
+    def step_parallel(
+        tp, prm, nodes, area, cum, wtables, widx, gustf, actions, ys, aux, ep, diag, info, obs,
+        cmd, vent, reward, terminated, truncated, carry,
+    ):  # fmt: skip
+        dt = tp[T_DT]
+        for b in prange(ys.shape[0]):
+            _command_row(tp, actions, aux[b], ep[b], cmd, vent, b)
+            pc.advance_one(
+                prm, nodes, area, cum, wtables[widx[b]], gustf[b], ys[b], aux[b], cmd[b],
+                vent[b], dt, diag[b], carry[b],
+            )  # fmt: skip
+            update_row(
+                tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
+            )
+        return len(fingerprint)
+
+    return Kernels(reset_rows, update, step_serial, step_parallel, fingerprint)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -30,15 +30,34 @@ from tether_gym.physics import (
     kernels,
 )
 from tether_gym.physics._validate import as_real, check_bool, check_int_range, check_range
+from tether_gym.physics.wind import WindDrift
+from tether_gym.tasks import TaskSpec, get_task, task_names
 
-TASKS = ("deploy", "retrieve")
 
-INITIAL_HELIUM_MIN = {"deploy": 0.5, "retrieve": 0.86}
-"""Smallest ``initial_helium`` of each task (the range's top is 2). Retrieval starts with the
-full 32.7 km cable out: by bisection the balloon holds it up in the 99-percentile Summer I
-wind from 0.793 of the nominal fill with 3 links, 0.821 with 5, 0.840 with 10 and 0.855 with
-50 (less in weaker winds), so 0.86 works for every n_links and percentile. Deployment's
-200 m start works from 0.5. A longer ``initial_cable_length_m`` may need more helium."""
+class _HeliumMinimum(Mapping):
+    """Task name -> its smallest ``initial_helium`` (``TaskSpec.initial_helium_min``)."""
+
+    def __getitem__(self, name: str) -> float:
+        return get_task(name).initial_helium_min
+
+    def __iter__(self):
+        return iter(task_names())
+
+    def __len__(self) -> int:
+        return len(task_names())
+
+
+INITIAL_HELIUM_MIN: Mapping[str, float] = _HeliumMinimum()
+"""Smallest ``initial_helium`` of each task (the range's top is 2): 0.5 for deployment's 200 m
+start, 0.86 for retrieval from the full cable (see :mod:`tether_gym.tasks.retrieve`). A longer
+``initial_cable_length_m`` may need more helium."""
+
+
+def __getattr__(name: str):
+    if name == "TASKS":  # the known task names (registered tasks included)
+        return task_names()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 RESET_OPTIONS = ("wind_percentile", "initial_helium", "initial_cable_length_m")
 """Keys ``reset(options=...)`` accepts (the vector environment also ``reset_mask``)."""
@@ -108,7 +127,12 @@ class RewardWeights:
 
 @dataclass(frozen=True)
 class TaskConfig:
-    """Options of a deployment or retrieval task (SI units; see the environments' tables)."""
+    """The options every task has (SI units; see the environments' tables).
+
+    A task's own config dataclass subclasses it (``DeployConfig``, ``RetrieveConfig``...:
+    ``tether_gym.tasks.get_task(name).config``) with its own options; :func:`make_config`
+    builds the task's from keyword options.
+    """
 
     task: str = "deploy"
     wind_percentile: float | tuple[float, ...] = 75.0
@@ -125,16 +149,12 @@ class TaskConfig:
     dynamic_pressure_limit_pa: float = 100.0
     observe_wind_percentile: bool = False
     initial_cable_length_m: float | None = None
-    target_altitude_m: float | None = None
-    target_band_m: float = 600.0
-    settle_speed_mps: float = 1.0
-    success_cable_length_m: float = 250.0
     integrator: str = "ros34pw2"
     gamma: float = 0.99
-    station_window_s: float = 300.0
+    wind_drift: WindDrift | None = None
 
     def __post_init__(self) -> None:
-        _check_choice("task", self.task, TASKS)
+        _check_choice("task", self.task, task_names())
         _check_choice("integrator", self.integrator, INTEGRATORS)
         fixed = self.wind_profile is not None and not isinstance(self.wind_profile, str)
         if isinstance(self.wind_percentile, (list, tuple, np.ndarray)):
@@ -175,11 +195,25 @@ class TaskConfig:
                 "observe_wind_percentile needs a percentile wind (Summer I or a named site); "
                 "a WindProfile as wind_profile has none"
             )
+        if isinstance(self.wind_drift, dict):
+            try:
+                object.__setattr__(self, "wind_drift", WindDrift(**self.wind_drift))
+            except TypeError as err:  # an unknown key
+                names = [f.name for f in dataclasses.fields(WindDrift)]
+                raise TypeError(f"wind_drift keys must be among {names}: {err}") from None
+        if self.wind_drift is not None:
+            if not isinstance(self.wind_drift, WindDrift):
+                raise TypeError(f"wind_drift must be None or a WindDrift, got {self.wind_drift!r}")
+            if fixed:
+                raise ValueError(
+                    "wind_drift drifts the wind percentile: it needs a percentile wind (Summer I "
+                    "or a named site), not a WindProfile as wind_profile"
+                )
         if not isinstance(self.gusts, (bool, np.bool_, GustModel)):
             raise TypeError(f"gusts must be a bool or a GustModel, got {self.gusts!r}")
         check_int_range("n_links", self.n_links, 1, 50)
         check_range("control_interval_s", self.control_interval_s, 0.1, 600.0, unit="s")
-        low_he = INITIAL_HELIUM_MIN[self.task]
+        low_he = get_task(self.task).initial_helium_min
         check_range("initial_helium", self.initial_helium, low_he, 2.0)
         if self.max_episode_s is not None:
             check_range("max_episode_s", self.max_episode_s, 1.0, 1e6, unit="s")
@@ -213,16 +247,7 @@ class TaskConfig:
         check_bool("observe_wind_percentile", self.observe_wind_percentile)
         if self.initial_cable_length_m is not None:  # the range needs the drum: TetherTask
             as_real("initial_cable_length_m", self.initial_cable_length_m)
-        if self.target_altitude_m is not None:
-            check_range("target_altitude_m", self.target_altitude_m, 1000.0, 40000.0, unit="m")
-        check_range("target_band_m", self.target_band_m, 0.0, 1e4, low_open=True, unit="m")
-        check_range("settle_speed_mps", self.settle_speed_mps, 0.0, 100.0, low_open=True)
-        check_range("success_cable_length_m", self.success_cable_length_m, 10.0, 1e4, unit="m")
-        self._check_reward_options()
-
-    def _check_reward_options(self) -> None:
         check_range("gamma", self.gamma, 0.0, 1.0, low_open=True)
-        check_range("station_window_s", self.station_window_s, 0.0, 1e5, unit="s")
 
     @property
     def max_steps(self) -> int:
@@ -232,10 +257,11 @@ class TaskConfig:
 
     @property
     def episode_seconds(self) -> float:
-        """The time limit, s: ``max_episode_s`` (a whole number of steps), or by default
-        20,000 s for deployment, long enough for a launch at 2 m/s, and 150,000 s for
-        retrieval, long enough for the paper's slowest retrieval at 0.25 m/s from the full
-        32.7 km, rounded up to a whole number of control intervals."""
+        """The time limit, s: ``max_episode_s`` (a whole number of steps), or by default the
+        task's (``TaskSpec.default_episode_s``: 20,000 s for deployment, long enough for a
+        launch at 2 m/s, and 150,000 s for retrieval, long enough for the paper's slowest
+        retrieval at 0.25 m/s from the full 32.7 km), rounded up to a whole number of control
+        intervals."""
         return self.max_episode_steps * self.control_interval_s
 
     @property
@@ -244,8 +270,22 @@ class TaskConfig:
         dt = self.control_interval_s
         if self.max_episode_s is not None:
             return round(self.max_episode_s / dt)
-        default = 20_000.0 if self.task == "deploy" else 150_000.0
+        default = get_task(self.task).default_episode_s
         return math.ceil(default / dt - 1e-9)
+
+
+def make_config(task: str = "deploy", **options: Any) -> TaskConfig:
+    """The task's config dataclass (``get_task(task).config``) from keyword options; an
+    option the task does not have raises TypeError naming it and the accepted ones."""
+    spec = get_task(task)
+    names = [f.name for f in dataclasses.fields(spec.config) if f.name != "task"]
+    unknown = [key for key in options if key not in names]
+    if unknown:
+        raise TypeError(
+            f"{unknown[0]!r} is not an option of task {spec.name!r} ({spec.env_id}); its "
+            f"options are {names}"
+        )
+    return spec.config(task=spec.name, **options)
 
 
 def _check_choice(name: str, value, choices: tuple[str, ...]) -> None:
@@ -277,14 +317,17 @@ def _config_for(tc: TaskConfig) -> SystemConfig:
     return dataclasses.replace(base, gusts=gusts)
 
 
-_BOOL_COLUMNS = tuple(
-    (key, j) for j, key in enumerate(_kernel.INFO_SCALARS) if key in _kernel.INFO_BOOL
-)
-_BOOL_COLUMNS_RESET = tuple((key, j) for key, j in _BOOL_COLUMNS if key in _kernel.INFO_RESET)
+def _default_goal(task: TetherTask, b: int, wind_index: int, station: float) -> tuple[float, bool]:
+    """The target altitude, or the station altitude where the full cable cannot bring the
+    balloon within ``target_band_m`` (600 m for a task without it) of the target in this
+    wind."""
+    band = getattr(task.config, "target_band_m", 600.0)
+    out_of_reach = not math.isnan(station) and station < task.target_altitude - band
+    return (station if out_of_reach else task.target_altitude), out_of_reach
 
 
 class TetherTask:
-    """B deployment or retrieval episodes stepped together (the environments' engine).
+    """B episodes of one task stepped together (the environments' engine).
 
     The systems' state lives in packed arrays (see :meth:`Simulator.step_packed`) and the
     rewards, flags, observations and info rows come from :mod:`tether_gym.envs._kernel`: a
@@ -296,11 +339,15 @@ class TetherTask:
         batch_size: number of systems B.
         backend: the simulator's backend ("auto", "numba" or "numpy"); with numba a step is
             one compiled call, with numpy the physics runs on the numpy reference path.
-        **options: fields of :class:`TaskConfig` (``task="deploy"`` or ``"retrieve"``).
+        **options: ``task`` (a name of ``tether_gym.tasks.task_names()``, default
+            ``"deploy"``) and the fields of its config (:func:`make_config`).
     """
 
     def __init__(self, batch_size: int = 1, backend: str = "auto", **options: Any) -> None:
-        self.config = TaskConfig(**options)
+        task = options.pop("task", "deploy")
+        self.spec: TaskSpec = get_task(task)
+        self.config = make_config(self.spec.name, **options)
+        self._k = self.spec.kernels
         self.sys_config = _config_for(self.config)
         self.sim = Simulator(self.sys_config, batch_size=batch_size, backend=backend)
         self.batch_size = batch_size
@@ -311,7 +358,9 @@ class TetherTask:
         self._fixed_row: int | None = None
         if isinstance(tc.wind_profile, WindProfile):
             self._fixed_row = self.sim.register_wind(tc.wind_profile)
-        for p in _percentile_choices(tc):  # the named site's table covers the percentiles
+        drift = tc.wind_drift
+        extra = [] if drift is None else [drift.low, drift.high]
+        for p in _percentile_choices(tc) + extra:  # the named site's table covers them
             self._profile_for(p)
         # Bounded wind bank: percentile -> bank row, least recently used first.
         self._wind_rows: OrderedDict[float, int] = OrderedDict()
@@ -321,16 +370,16 @@ class TetherTask:
         self.n_links = cfg.n_links
         self.obs_dim = 4 + 3 * cfg.n_links + 10 + (1 if tc.observe_wind_percentile else 0)
         self.obs_altitude_scale = cfg.float_altitude_m
-        self.target_altitude = (
-            cfg.float_altitude_m if tc.target_altitude_m is None else tc.target_altitude_m
-        )
+        target = getattr(tc, "target_altitude_m", None)
+        self.target_altitude = cfg.float_altitude_m if target is None else target
         self.full_length = cfg.drum_capacity_m
-        self.deploy_start = (
-            200.0 if tc.initial_cable_length_m is None else tc.initial_cable_length_m
+        self.start_length = (
+            float(self.spec.start_length(tc, self.full_length))
+            if tc.initial_cable_length_m is None
+            else tc.initial_cable_length_m
         )
-        self.retrieve_start = (
-            self.full_length if tc.initial_cable_length_m is None else tc.initial_cable_length_m
-        )
+        """Cable deployed at the start of an episode, m (``initial_cable_length_m`` or the
+        task's start)."""
         if tc.initial_cable_length_m is not None:
             self._check_start_length(tc.initial_cable_length_m)
         self._tp = self._task_params()
@@ -345,8 +394,18 @@ class TetherTask:
         self._gust = np.zeros(b)
         self._diag = np.zeros((b, self.sim.diag_size()))
         self._carry = np.zeros((b, self.sim.carry_size()))  # see Simulator.step_packed
-        self._ep = np.zeros((b, _kernel.N_EPISODE))
-        self._info = np.zeros((b, _kernel.N_INFO))
+        self._drift_p = np.zeros(b)  # the drifting percentile (continuous) and its mean
+        self._drift_p0 = np.zeros(b)
+        self._ep = np.zeros((b, self.spec.episode.end))
+        self._info = np.zeros((b, self.spec.info.end))
+        # Info keys and the columns of the flags (np.bool_ in info), step and reset.
+        self._info_keys = _kernel.INFO_SCALARS + self.spec.info.names
+        self._info_keys_reset = _kernel.INFO_RESET
+        cols = (*_kernel.INFO.columns, *self.spec.info.columns)
+        self._bool_columns = tuple((c.name, j) for j, c in enumerate(cols) if c.kind == "bool")
+        self._bool_columns_reset = tuple(
+            (key, j) for key, j in self._bool_columns if key in _kernel.INFO_RESET
+        )
         self._obs = np.zeros((b, self.obs_dim), dtype=np.float32)
         self._cmd = np.zeros(b)
         self._vent = np.zeros(b)
@@ -354,15 +413,25 @@ class TetherTask:
         self._terminated = np.zeros(b, dtype=bool)
         self._truncated = np.zeros(b, dtype=bool)
 
+    def __getstate__(self) -> dict:
+        # The task by name (its spec holds compiled functions and lambdas): an unpickling
+        # process finds it in its own registry (a plug-in task's module must be imported).
+        state = self.__dict__.copy()
+        state["spec"] = self.spec.name
+        del state["_k"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        state = dict(state)
+        state["spec"] = get_task(state["spec"])
+        state["_k"] = state["spec"].kernels
+        self.__dict__.update(state)
+
     def _task_params(self) -> np.ndarray:
         tc, cfg, w = self.config, self.sys_config, self.config.reward_weights
         k = _kernel
-        tp = np.zeros(k.N_TASK_PARAMS)
-        tp[k.T_DEPLOY] = 1.0 if tc.task == "deploy" else 0.0
+        tp = np.zeros(self.spec.params.end)
         tp[k.T_TARGET] = self.target_altitude
-        tp[k.T_BAND] = tc.target_band_m
-        tp[k.T_SETTLE] = tc.settle_speed_mps
-        tp[k.T_SUCCESS_L] = tc.success_cable_length_m
         tp[k.T_W_PROGRESS] = w.progress
         tp[k.T_W_TENSION] = w.tension
         tp[k.T_W_Q] = w.dynamic_pressure
@@ -385,12 +454,20 @@ class TetherTask:
         tp[k.T_K] = self.sim.params.n_segments
         n_max = tc.max_steps
         tp[k.T_GAMMA] = tc.gamma
-        tp[k.T_WINDOW] = tc.station_window_s
         tp[k.T_W_TIME] = w.time
         tp[k.T_INV_N] = 1.0 / n_max
         # The progress term's sum over any episode stays within +-progress: the leak
         # (1 - gamma) Phi of each of up to N - 1 steps plus Phi at the start.
         tp[k.T_POT_SCALE] = w.progress / (1.0 + (1.0 - tc.gamma) * (n_max - 1))
+        block = self.spec.params
+        if block.size:
+            values = [float(v) for v in self.spec.param_values(self)]
+            if len(values) != block.size:
+                raise ValueError(
+                    f"task {self.spec.name!r}: param_values gave {len(values)} values for the "
+                    f"{block.size} columns {list(block.names)}"
+                )
+            tp[block.start : block.end] = values
         return tp
 
     def _check_start_length(self, length) -> None:
@@ -489,6 +566,9 @@ class TetherTask:
                 if old_row not in busy and old_row != 0:  # row 0: the simulator's own wind
                     del rows[old]
                     self.sim.replace_wind(old_row, profile)
+                    # The station altitudes solved in the row's former wind are stale.
+                    for key in [key for key in self._station_cache if key[0] == old_row]:
+                        del self._station_cache[key]
                     row = old_row
                     break
         if row is None:
@@ -517,7 +597,7 @@ class TetherTask:
             check_range("wind_percentile", p, 50.0, 99.0)
             self._profile_for(float(p))  # a named site's own percentile range
         if "initial_helium" in options:
-            low = INITIAL_HELIUM_MIN[self.config.task]
+            low = self.spec.initial_helium_min
             check_range("initial_helium", options["initial_helium"], low, 2.0)
         if "initial_cable_length_m" in options:
             self._check_start_length(options["initial_cable_length_m"])
@@ -542,7 +622,7 @@ class TetherTask:
         if options and "initial_helium" in options:
             ratio = float(options["initial_helium"])
             helium = helium / tc.initial_helium * ratio
-        start = self.deploy_start if tc.task == "deploy" else self.retrieve_start
+        start = self.start_length
         if options and "initial_cable_length_m" in options:
             start = float(options["initial_cable_length_m"])
         y, aux, gust, rows = self._initial_rows(start, widx, pcts, helium)
@@ -556,7 +636,7 @@ class TetherTask:
             self._ep[:, _kernel.E_L0] = y[0, 2 * k]
             self._set_goals(np.arange(self.batch_size), np.full(self.batch_size, widx[0]), helium)
             self._started = True
-            _kernel.reset_rows(
+            self._k.reset_rows(
                 self._tp,
                 np.arange(self.batch_size),
                 self._diag,
@@ -571,25 +651,43 @@ class TetherTask:
         self._widx[index] = widx
         self._diag[index] = rows
         self._ep[index, _kernel.E_PCT] = pcts
+        if tc.wind_drift is not None:
+            p0 = np.clip(pcts, tc.wind_drift.low, tc.wind_drift.high)
+            self._drift_p[index] = p0
+            self._drift_p0[index] = p0
         self._ep[index, _kernel.E_HE0] = y[:, 2 * k + 2]
         self._ep[index, _kernel.E_L0] = y[:, 2 * k]
         self._ep[index, _kernel.E_ELAPSED] = 0.0
         self._ep[index, _kernel.E_STEPS] = 0.0
         self._ep[index, _kernel.E_PEAK] = 0.0
+        self._ep[index, _kernel.N_EPISODE :] = 0.0
         self._set_goals(index, widx, helium)
-        _kernel.reset_rows(
+        if self.spec.on_reset is not None:
+            self.spec.on_reset(self, index)
+        self._k.reset_rows(
             self._tp, index, self._diag, self._y, self._aux, self._ep, self._info, self._obs
         )
 
-    def station_altitude(self, wind_index: int, helium: float) -> float:
-        """The static equilibrium altitude on the full cable (drum capacity) in a wind-bank
-        row's mean wind with ``helium`` kg, m (NaN where the balloon cannot hold the full cable
-        up); cached per (wind, helium)."""
-        key = (int(wind_index), float(helium))
+    def station_altitude(
+        self, wind_index: int, helium: float, length_m: float | None = None
+    ) -> float:
+        """The static equilibrium altitude on ``length_m`` of cable (default the full cable,
+        the drum capacity) in a wind-bank row's mean wind with ``helium`` kg, m (NaN where the
+        balloon cannot hold that cable up); cached per (wind, helium, length)."""
+        length = self.full_length if length_m is None else float(length_m)
+        key = (
+            (int(wind_index), float(helium))
+            if length_m is None
+            else (
+                int(wind_index),
+                float(helium),
+                length,
+            )
+        )
         if key not in self._station_cache:
             try:
                 st = self.sim.equilibrium(
-                    np.full(1, self.full_length),
+                    np.full(1, length),
                     wind_index=np.array([key[0]], dtype=np.intp),
                     helium_mass=np.full(1, key[1]),
                 )
@@ -600,15 +698,16 @@ class TetherTask:
         return self._station_cache[key]
 
     def _set_goals(self, index: np.ndarray, widx: np.ndarray, helium: float) -> None:
-        """Each episode's station altitude and goal: the target altitude, or where the full
-        cable cannot bring the balloon within the band of it in this wind, the station."""
-        band = self.config.target_band_m
+        """Each episode's station altitude and goal (``TaskSpec.goal``; by default the target
+        altitude, or where the full cable cannot bring the balloon within the band of it in
+        this wind, the station)."""
+        rule = self.spec.goal or _default_goal
         for b, w in zip(index, widx, strict=True):
             station = self.station_altitude(int(w), helium)
-            out_of_reach = not math.isnan(station) and station < self.target_altitude - band
+            goal, station_goal = rule(self, int(b), int(w), station)
             self._ep[b, _kernel.E_STATION] = station
-            self._ep[b, _kernel.E_GOAL] = station if out_of_reach else self.target_altitude
-            self._ep[b, _kernel.E_STATION_GOAL] = 1.0 if out_of_reach else 0.0
+            self._ep[b, _kernel.E_GOAL] = goal
+            self._ep[b, _kernel.E_STATION_GOAL] = 1.0 if station_goal else 0.0
             self._ep[b, _kernel.E_DWELL] = 0.0
 
     _START_CACHE_SIZE = 4096
@@ -670,6 +769,8 @@ class TetherTask:
         dt = self.config.control_interval_s
         if self.sys_config.gusts is not None:
             self._gust = self.sim.advance_gusts(self._gust, dt, rngs)
+        if self.config.wind_drift is not None:
+            self._drift(dt, rngs)
         sim = self.sim
         if sim.backend == "numba":
             args = (
@@ -693,9 +794,9 @@ class TetherTask:
             )
             if self._parallel:
                 with kernels.PARALLEL_LOCK:  # one parallel region at a time in a process
-                    _kernel._step_parallel(*args)
+                    self._k.step_parallel(*args)
             else:
-                _kernel._step_serial(*args)
+                self._k.step_serial(*args)
             return self._outputs(copy)
         _kernel.commands(self._tp, actions, self._aux, self._ep, self._cmd, self._vent)
         self.sim.step_packed(
@@ -709,7 +810,7 @@ class TetherTask:
             self._diag,
             self._carry,
         )
-        _kernel.update(
+        self._k.update(
             self._tp,
             self._diag,
             self._y,
@@ -722,6 +823,36 @@ class TetherTask:
             self._truncated,
         )
         return self._outputs(copy)
+
+    def _drift(self, dt: float, rngs: Sequence[np.random.Generator]) -> None:
+        """Advance each system's drifting percentile (one normal draw from its generator) and
+        move the systems whose quantised percentile changed to its wind-bank row.
+
+        The integrator carries its last evaluation into the next step and checks the carry
+        only against the state, the gust factor and the winch acceleration: a system whose
+        wind row changes gets a fresh carry, or its first stage would use the old wind.
+        """
+        drift = self.config.wind_drift
+        z = np.array([r.standard_normal() for r in rngs])
+        self._drift_p = drift.step(self._drift_p, self._drift_p0, dt, z)
+        q = drift.quantise(self._drift_p)
+        moved = np.flatnonzero(q != self._ep[:, _kernel.E_PCT])
+        if moved.size == 0:
+            return
+        for b in moved:
+            keep = np.ones(self.batch_size, dtype=bool)
+            keep[b] = False
+            busy = {int(w) for w in np.unique(self._widx[keep])}
+            w = self._wind_index(float(q[b]), busy)
+            self._widx[b] = w
+            self._carry[b] = 0.0  # invalidate: the carried evaluation is of the old wind
+            self._ep[b, _kernel.E_PCT] = q[b]
+            station = self.station_altitude(w, float(self._ep[b, _kernel.E_HE0]))
+            self._ep[b, _kernel.E_STATION] = station
+            if self.spec.goal_follows_drift:
+                goal, station_goal = (self.spec.goal or _default_goal)(self, int(b), w, station)
+                self._ep[b, _kernel.E_GOAL] = goal
+                self._ep[b, _kernel.E_STATION_GOAL] = 1.0 if station_goal else 0.0
 
     def _outputs(self, copy: bool):
         if not copy:
@@ -737,11 +868,12 @@ class TetherTask:
     def info_arrays(self, step: bool = True) -> dict[str, np.ndarray]:
         """The info of every system as arrays: the :data:`INFO_KEYS` diagnostics and the wind
         percentile, and with ``step`` also the step's terms (zero in rows just reset)."""
-        keys = _kernel.INFO_SCALARS if step else _kernel.INFO_RESET
+        keys = self._info_keys if step else self._info_keys_reset
+        flags = {key for key, _ in self._bool_columns}
         info: dict[str, np.ndarray] = {}
         for j, key in enumerate(keys):
             col = self._info[:, j]
-            info[key] = col > 0.5 if key in _kernel.INFO_BOOL else col.copy()
+            info[key] = col > 0.5 if key in flags else col.copy()
         info["tensions_n"], info["strengths_n"] = self._hinge()
         return info
 
@@ -749,8 +881,8 @@ class TetherTask:
         """System ``i``'s info: numpy scalars of fixed dtypes (``np.float64``, ``np.bool_``
         for the flags) and the two hinge arrays."""
         vals = self._info[i]
-        info = dict(zip(_kernel.INFO_SCALARS if step else _kernel.INFO_RESET, vals, strict=False))
-        for key, j in _BOOL_COLUMNS if step else _BOOL_COLUMNS_RESET:
+        info = dict(zip(self._info_keys if step else self._info_keys_reset, vals, strict=False))
+        for key, j in self._bool_columns if step else self._bool_columns_reset:
             info[key] = vals[j] > 0.5
         h, n1 = kernels.D_HINGE, self.n_links + 1
         hinge = self._diag[i, h : h + 2 * n1].copy()

@@ -12,14 +12,15 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from tether_gym.envs.core import TASKS, check_actions
+from tether_gym.envs.core import check_actions
 from tether_gym.envs.vector import _BatchedBase
+from tether_gym.tasks import get_task
 
 __all__ = ["SB3VecEnv"]
 
 
 class SB3VecEnv(_BatchedBase, VecEnv):
-    """A stable-baselines3 ``VecEnv`` of ``num_envs`` deployment or retrieval systems stepped
+    """A stable-baselines3 ``VecEnv`` of ``num_envs`` systems of one task stepped
     together (same-step autoreset, as SB3's own vector envs).
 
     ``infos[i]`` holds the single env's info; at an episode's end also ``terminal_observation``
@@ -34,7 +35,8 @@ class SB3VecEnv(_BatchedBase, VecEnv):
     (pickle and cloudpickle) with its episodes' state.
 
     Args:
-        task: ``"deploy"`` or ``"retrieve"``.
+        task: a task name (``tether_gym.tasks.task_names()``: ``"deploy"``, ``"retrieve"``,
+            or a registered plug-in task) or its Gymnasium id.
         num_envs: number of sub-environments.
         render_mode: ``"rgb_array"`` or None.
         **options: the single environment's keyword arguments (see ``DeployEnv``).
@@ -47,9 +49,7 @@ class SB3VecEnv(_BatchedBase, VecEnv):
         render_mode: str | None = None,
         **options: Any,
     ) -> None:
-        if task not in TASKS:
-            raise ValueError(f"task must be 'deploy' or 'retrieve', got {task!r}")
-        self.task_name = task
+        self.task_name = get_task(task).name  # ValueError/TypeError naming the known tasks
         self._init_batched(num_envs, render_mode, options)
         VecEnv.__init__(
             self, int(num_envs), self.single_observation_space, self.single_action_space

@@ -16,6 +16,7 @@ from gymnasium import spaces
 from gymnasium.envs.registration import EnvSpec
 
 from tether_gym.envs.core import TetherTask, check_actions, observation_bounds
+from tether_gym.tasks import get_task
 
 _DOC_COMMON = """
     ## Action Space
@@ -201,10 +202,13 @@ _DOC_COMMON = """
 
 
 class TetherEnv(gym.Env):
-    """Common base of the deployment and retrieval environments (one system)."""
+    """The environment of one system of any task: ``TetherEnv(task=name, **options)`` (a
+    name of ``tether_gym.tasks.task_names()``, default ``"deploy"``), the base of the
+    built-in tasks' classes (which fix the task) and the entry point of a plug-in task's
+    Gymnasium id. See ``DeployEnv`` for the tables."""
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
-    task_name = "deploy"
+    task_name: str | None = None
     _spec: EnvSpec | None = None
     max_episode_steps: int = 0
 
@@ -216,7 +220,8 @@ class TetherEnv(gym.Env):
             )
         self.render_mode = render_mode
         self._options = dict(options)
-        self.task = TetherTask(1, task=self.task_name, **options)
+        self.task = TetherTask(1, task=_task_of(type(self), options), **options)
+        self.task_name = self.task.spec.name
         low, high = observation_bounds(self.task.n_links, self.task.config.observe_wind_percentile)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.max_episode_steps = self.task.config.max_episode_steps
@@ -311,63 +316,32 @@ class TetherEnv(gym.Env):
             self._window = None
 
 
+def _task_doc(name: str) -> str:
+    return get_task(name).doc + _DOC_COMMON
+
+
 class DeployEnv(TetherEnv):
-    __doc__ = (
-        """Launch a 30,000,000 ft^3 tethered balloon from a short cable to station at 100,000 ft.
-
-    ## Description
-    The balloon-tether system of Doyle and Vorachek's feasibility study: a spherical
-    zero-pressure balloon that expands as it rises, on a tapered glass-fibre tether of N rigid
-    links paid out from a winch at the origin, in a Summer I wind profile of a chosen
-    percentile. The agent sets the winch rate and the helium vent rate every
-    ``control_interval_s`` seconds. Paying out slowly holds the balloon in the high winds near
-    40,000 ft and can break the cable at the winch; paying out fast lets it rise.
-
-    The task succeeds when the balloon is on station, without breaking the cable, for
-    ``station_window_s`` seconds in a row (default 300 s: a balloon rising through the band
-    does not count, and gusts, which keep its speed above 1 m/s much of the time, do not
-    defeat a launch); with ``station_window_s=0`` it succeeds at the first step on station
-    with the balloon settled (speed <= ``settle_speed_mps``), v0's rule. On station means
-    within ``target_band_m`` (600 m) of the goal altitude. The goal is the target
-    (``target_altitude_m``, default 100,000 ft = 30,480 m) where the wind allows it; where it
-    does not, the station altitude: the static equilibrium altitude of the balloon on the
-    whole cable (drum capacity) in the episode's mean wind, ``info["station_altitude_m"]``
-    (computed at reset, cached per wind profile and helium), and then on station also needs
-    the cable fully out. The target counts as out of reach when the station altitude is below
-    the target by more than the band: the station is near 31.1 km in the 50-percentile wind,
-    30.6 km in the 75th, 28.9 km in the 90th, 27.1 km in the 95th and 22.2 km in the 99th
-    (the paper's finding that a 90-percentile wind keeps the balloon from 100,000 ft).
-    ``info["goal_altitude_m"]`` is the episode's goal and ``info["station_time_s"]`` the
-    time on station so far.
-
-    ## Starting State
-    Static equilibrium with ``initial_cable_length_m`` (default 200 m) deployed, the winch at
-    rest, helium ``initial_helium`` x the nominal fill (which just fills the balloon at
-    100,000 ft), in the episode's wind (drawn from the seed when several are allowed).
-"""
-        + _DOC_COMMON
-    )
+    __doc__ = _task_doc("deploy")
     task_name = "deploy"
 
 
 class RetrieveEnv(TetherEnv):
-    __doc__ = (
-        """Bring a tethered balloon on station at 100,000 ft back down to the winch.
-
-    ## Description
-    The same system as ``Deploy-v1``, starting on station; the agent reels the cable in and
-    may vent helium to lower the lift. Reeling in fast drags the balloon down through the
-    wind and raises the tension (the paper had to winch an order of magnitude slower than at
-    launch and valve 20 % of the helium). The task succeeds when the deployed cable is
-    shorter than ``success_cable_length_m`` (default 250 m) without breaking it.
-
-    ## Starting State
-    Static equilibrium with the whole cable deployed (32.7 km, the balloon near 100,000 ft),
-    the winch at rest, the nominal helium fill, in the episode's wind.
-"""
-        + _DOC_COMMON
-    )
+    __doc__ = _task_doc("retrieve")
     task_name = "retrieve"
+
+
+def _task_of(cls, options: dict) -> str:
+    """The task of an environment class: its own (then a ``task`` option is a TypeError, as
+    a duplicate argument), or for the generic classes the ``task`` option (popped), default
+    ``"deploy"``."""
+    if cls.task_name is None:
+        return options.pop("task", "deploy")
+    if "task" in options:
+        raise TypeError(
+            f"{cls.__name__} got multiple values for 'task' (it is the {cls.task_name!r} task's "
+            "environment; use TetherEnv(task=...) for another task)"
+        )
+    return cls.task_name
 
 
 def _as_action(action) -> np.ndarray:

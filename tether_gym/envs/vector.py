@@ -57,7 +57,7 @@ class _BatchedBase:
     the same for every sub-environment (``render_mode``, ``metadata``, ``spec``, ``task``...).
     """
 
-    task_name = "deploy"
+    task_name: str | None = None
     render_mode: str | None = None
 
     def _init_batched(self, num_envs: int, render_mode: str | None, options: dict) -> None:
@@ -66,7 +66,18 @@ class _BatchedBase:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
         self.render_mode = render_mode
-        self.task = TetherTask(int(num_envs), task=self.task_name, **options)
+        options = dict(options)
+        if self.task_name is None:  # the generic class: the task option
+            task = options.pop("task", "deploy")
+        elif "task" in options:
+            raise TypeError(
+                f"{type(self).__name__} got multiple values for 'task' (it is the "
+                f"{self.task_name!r} task's; use TetherVectorEnv(n, task=...) for another)"
+            )
+        else:
+            task = self.task_name
+        self.task = TetherTask(int(num_envs), task=task, **options)
+        self.task_name = self.task.spec.name
         low, high = observation_bounds(self.task.n_links, self.task.config.observe_wind_percentile)
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.max_episode_steps = self.task.config.max_episode_steps
@@ -168,7 +179,8 @@ class _BatchedBase:
 
 
 class TetherVectorEnv(_BatchedBase, VectorEnv):
-    """Batched deployment/retrieval environments, a Gymnasium ``VectorEnv``.
+    """Batched environments of one task, a Gymnasium ``VectorEnv`` (``TetherVectorEnv(n,
+    task=name, ...)`` for any task; the built-in tasks' classes fix theirs).
 
     Its outputs equal those of ``gymnasium.vector.SyncVectorEnv`` over single environments
     with the same ``autoreset_mode``, seeds and actions (observations, rewards, flags, infos
@@ -377,7 +389,8 @@ def make_sb3_vec_env(
     task: str = "deploy", num_envs: int = 1, render_mode: str | None = None, **options: Any
 ):
     """A stable-baselines3 ``VecEnv`` on the batched simulator (same-step autoreset): an
-    :class:`~tether_gym.envs.sb3.SB3VecEnv`. See there."""
+    :class:`~tether_gym.envs.sb3.SB3VecEnv`. ``task``: a name of
+    ``tether_gym.tasks.task_names()`` (or its Gymnasium id). See there."""
     from tether_gym.envs.sb3 import SB3VecEnv
 
     return SB3VecEnv(task, num_envs, render_mode=render_mode, **options)

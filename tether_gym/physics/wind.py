@@ -484,3 +484,68 @@ class GustModel:
     def apply(self, mean_speed: ArrayLike, xi: ArrayLike) -> np.ndarray:
         """Gusty speed (m/s): ``mean_speed * (1 + intensity * xi)``, clipped at >= 0."""
         return np.maximum(np.asarray(mean_speed) * (1.0 + self.intensity * np.asarray(xi)), 0.0)
+
+
+# --------------------------------------------------------------------------------------
+# A drifting mean wind
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class WindDrift:
+    """A mean wind whose percentile drifts slowly over an episode: a bounded, mean-reverting
+    (Ornstein-Uhlenbeck) process of the percentile, quantised.
+
+    The percentile p starts at the episode's own (drawn at reset) and reverts to it:
+    p' = p0 + (p - p0) exp(-dt / tau) + s sqrt(1 - exp(-2 dt / tau)) N(0, 1), clipped to
+    [``low``, ``high``], with tau = ``reversion_h`` hours and the stationary spread
+    s = ``rate_pct_per_h`` x sqrt(tau / 2 h) (so that over much less than tau the percentile
+    moves by about ``rate_pct_per_h`` per sqrt(hour)). The wind the system flies is the
+    profile of p rounded to ``quantum_pct``: a bounded set of wind-bank rows
+    ((high - low) / quantum + 1 at most), each solved once, and the mean wind changes in steps
+    of one quantum (about 1 % of the speed per 0.5 percentile near the 75th). The normal draws
+    come from the episode's generator after the gusts' (same seed, same episode).
+
+    Attributes:
+        low, high: the percentile's bounds, in [50, 99] (a named site's own range).
+        rate_pct_per_h: the drift's typical rate, percentile per sqrt(hour), in [0, 100].
+        reversion_h: the mean-reversion time tau, hours, in (0, 1000].
+        quantum_pct: the percentile's resolution, in [0.05, 10].
+    """
+
+    low: float = 50.0
+    high: float = 99.0
+    rate_pct_per_h: float = 5.0
+    reversion_h: float = 6.0
+    quantum_pct: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name, lo, hi in (
+            ("low", 50.0, 99.0),
+            ("high", 50.0, 99.0),
+            ("rate_pct_per_h", 0.0, 100.0),
+            ("reversion_h", 0.0, 1000.0),
+            ("quantum_pct", 0.05, 10.0),
+        ):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise TypeError(f"wind_drift.{name} must be a real number, got {v!r}")
+            ok = lo < v <= hi if name == "reversion_h" else lo <= v <= hi
+            if not (math.isfinite(v) and ok):
+                bracket = "(" if name == "reversion_h" else "["
+                raise ValueError(
+                    f"wind_drift.{name} must be in {bracket}{lo:g}, {hi:g}], got {v!r}"
+                )
+        if self.low > self.high:
+            raise ValueError(f"wind_drift needs low <= high, got {self.low!r} > {self.high!r}")
+
+    def step(self, p: np.ndarray, p0: np.ndarray, dt: float, z: np.ndarray) -> np.ndarray:
+        """The continuous percentiles after ``dt`` seconds, from standard normals ``z``."""
+        tau = self.reversion_h * 3600.0
+        a = math.exp(-dt / tau)
+        spread = self.rate_pct_per_h * math.sqrt(self.reversion_h / 2.0)
+        b = spread * math.sqrt(-math.expm1(-2.0 * dt / tau))
+        return np.clip(p0 + (p - p0) * a + b * z, self.low, self.high)
+
+    def quantise(self, p: np.ndarray) -> np.ndarray:
+        """The percentile of the wind flown: ``p`` rounded to the quantum (within bounds)."""
+        q = self.quantum_pct
+        return np.clip(np.round(np.round(np.asarray(p) / q) * q, 6), self.low, self.high)

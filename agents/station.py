@@ -1,0 +1,101 @@
+"""A rule-based station keeper for ``tether_gym/Station-v1``: tension feedback on the winch.
+
+:class:`TensionFeedback` pays cable out when the worst hinge's tension/strength rises above a
+set point (a gust: more cable lets the balloon give way and relieves the tension) and
+otherwise steers the deployed length toward a target: the station cable, lengthened when the
+balloon sits below the station altitude (a stronger mean wind) and shortened when it sits
+above, proportional with deadbands. It never vents (helium lost costs reward and cannot be
+put back).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.base import MAX_PAYOUT_MPS, MAX_REEL_IN_MPS, Agent, winch_action
+
+DRUM_CAPACITY_M = 32_655.5728
+"""The paper's drum capacity, m (the observation's cable-length scale)."""
+FLOAT_ALTITUDE_M = 30_480.0
+"""The observation's altitude scale, m."""
+
+
+class TensionFeedback(Agent):
+    """Proportional tension-and-altitude feedback on the winch rate, with deadbands.
+
+    The station altitude is the altitude of the first observation after ``reset`` (the
+    episode starts on station), so the agent is stateful.
+
+    Args:
+        task: ``"station"`` (any task's observation works; the rule is for station keeping).
+        n_links, observe_wind_percentile: the observation layout.
+        set_point: tension/strength above which it pays out, in (0, 1).
+        deadband: half-width of the tension deadband around the set point.
+        tension_gain_mps: pay-out rate per unit of ratio above set point + deadband, m/s.
+        station_cable_length_m: the station cable (the environment's
+            ``station_cable_length_m``).
+        altitude_gain: metres of cable per metre of altitude below the station.
+        length_gain_per_s: winch rate per metre of length error, 1/s.
+        length_deadband_m: no winching for a length error below this, m.
+    """
+
+    name = "tension-feedback"
+    stateless = False
+
+    def __init__(
+        self,
+        task: str = "station",
+        n_links: int = 3,
+        observe_wind_percentile: bool = False,
+        set_point: float = 0.62,
+        deadband: float = 0.03,
+        tension_gain_mps: float = 60.0,
+        station_cable_length_m: float = 31_000.0,
+        altitude_gain: float = 1.5,
+        length_gain_per_s: float = 0.01,
+        length_deadband_m: float = 30.0,
+    ) -> None:
+        super().__init__(task, n_links, observe_wind_percentile)
+        for name, value, lo, hi in (
+            ("set_point", set_point, 0.0, 1.0),
+            ("deadband", deadband, 0.0, 0.5),
+            ("tension_gain_mps", tension_gain_mps, 0.0, 1e4),
+            ("station_cable_length_m", station_cable_length_m, 1000.0, DRUM_CAPACITY_M),
+            ("altitude_gain", altitude_gain, 0.0, 100.0),
+            ("length_gain_per_s", length_gain_per_s, 0.0, 10.0),
+            ("length_deadband_m", length_deadband_m, 0.0, 1e4),
+        ):
+            if not (isinstance(value, (int, float)) and lo <= value <= hi):
+                raise ValueError(f"{name} must be in [{lo:g}, {hi:g}], got {value!r}")
+        self.set_point = float(set_point)
+        self.deadband = float(deadband)
+        self.tension_gain_mps = float(tension_gain_mps)
+        self.station_cable_length_m = float(station_cable_length_m)
+        self.altitude_gain = float(altitude_gain)
+        self.length_gain_per_s = float(length_gain_per_s)
+        self.length_deadband_m = float(length_deadband_m)
+        self._z0: float | None = None
+
+    def reset(self, seed: int | None = None) -> None:
+        self._z0 = None
+
+    def winch_rate_mps(self, observation: np.ndarray) -> float:
+        """The commanded winch rate, m/s (> 0 pays out)."""
+        obs = self._check_obs(observation)
+        z = float(obs[self.idx("altitude")]) * FLOAT_ALTITUDE_M
+        length = float(obs[self.idx("cable_length")]) * DRUM_CAPACITY_M
+        ratio = float(obs[self.idx("tension_ratio_worst")])
+        if self._z0 is None:
+            self._z0 = z
+        target = self.station_cable_length_m + self.altitude_gain * (self._z0 - z)
+        target = min(max(target, 1000.0), DRUM_CAPACITY_M)
+        error = target - length
+        rate = 0.0 if abs(error) < self.length_deadband_m else self.length_gain_per_s * error
+        over = ratio - (self.set_point + self.deadband)
+        if over > 0.0:  # a gust: give way, whatever the length says
+            rate = max(rate, self.tension_gain_mps * over)
+        return float(np.clip(rate, -MAX_REEL_IN_MPS, MAX_PAYOUT_MPS))
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        w = float(winch_action(self.winch_rate_mps(observation)))
+        return np.array([w, -1.0], dtype=np.float32)
