@@ -25,7 +25,11 @@ import tether_gym  # noqa: F401  (registers the environments)
 from agents.base import ENV_IDS, Agent, check_task
 
 SUITES = {"tiny": 2, "small": 10, "full": 50}
-DEFAULT_PERCENTILES = {"deploy": (75.0, 90.0, 95.0), "retrieve": (75.0, 90.0)}
+DEFAULT_PERCENTILES = {
+    "deploy": (75.0, 90.0, 95.0),
+    "retrieve": (75.0, 90.0),
+    "station": (75.0, 90.0),
+}
 
 # Per-episode metrics (keys of each episode's record) and the aggregated ones of a table row.
 EPISODE_KEYS = (
@@ -360,7 +364,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--task",
         nargs="+",
-        choices=("deploy", "retrieve"),
+        choices=("deploy", "retrieve", "station"),
         default=["deploy"],
         help="one task, or both (one table each, one plot row each)",
     )

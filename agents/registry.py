@@ -8,6 +8,7 @@ from typing import Any
 from agents.base import Agent, check_task
 from agents.policy import load_policy, resolve_policy_dir, shipped_policies
 from agents.rule_based import ConstantRate, RandomAgent, TensionLimited
+from agents.station import TensionFeedback
 
 RULE_BASED = (
     "constant-slow",
@@ -50,6 +51,8 @@ def make_agent(
         return TensionLimited(task, **layout, **kwargs)
     if key == "random":
         return RandomAgent(task, **layout, **kwargs)
+    if key == "tension-feedback":
+        return TensionFeedback(task, **layout, **kwargs)
     if key in ("ppo", "sac"):
         key = f"{key}-{task}"
     try:

@@ -9,9 +9,10 @@ import pytest
 from tether_gym.envs import DeployEnv, RetrieveEnv, WindDrift
 from tether_gym.envs.core import TetherTask
 from tether_gym.physics import WindProfile
+from tether_gym.physics.kernels import C_VALID
 
 # A fast drift, so that a short episode crosses several quanta.
-FAST = WindDrift(low=60.0, high=95.0, rate_pct_per_h=120.0, reversion_h=2.0, quantum_pct=0.5)
+FAST = WindDrift(low=60.0, high=95.0, rate_pct_per_h=100.0, reversion_h=2.0, quantum_pct=0.5)
 
 
 def _episode(task: TetherTask, seeds, steps: int = 40, zero_carry: bool = False):
@@ -20,15 +21,16 @@ def _episode(task: TetherTask, seeds, steps: int = 40, zero_carry: bool = False)
     act = np.random.default_rng(99).uniform(-1, 1, size=(steps, len(seeds), 2))
     out = []
     for a in act:
-        if zero_carry:
-            task._carry[:] = 0.0
+        if zero_carry:  # every system evaluates its state afresh
+            task._carry[:, C_VALID] = 0.0
         r, te, tr = task.step(a, rngs)
         out.append((r, te, tr, task.observe(), task._info.copy(), task._widx.copy()))
     return out
 
 
 def _opts(**kw):
-    return dict(task="deploy", gusts=True, wind_drift=FAST, initial_cable_length_m=3000.0, **kw)
+    # No gusts: a changing gust factor alone would invalidate the carry every step.
+    return dict(task="deploy", gusts=False, wind_drift=FAST, initial_cable_length_m=3000.0, **kw)
 
 
 def test_same_seed_same_drifting_episode_and_the_drift_moves_within_bounds():
@@ -50,11 +52,22 @@ def _stale_carry_task(**options):
 
     class Stale(TetherTask):
         def _drift(self, dt, rngs):
-            carry = self._carry.copy()
+            valid = self._carry[:, C_VALID].copy()
             super()._drift(dt, rngs)
-            self._carry[:] = carry
+            self._carry[:, C_VALID] = valid
 
     return Stale(3, **options)
+
+
+def test_a_fresh_evaluation_equals_the_kept_one_in_a_steady_wind():
+    """The reference of the next test: without a wind change, evaluating afresh every step
+    changes nothing (the kept evaluation is the state's, bit for bit)."""
+    opts = {**_opts(), "wind_drift": None}
+    kept = _episode(TetherTask(3, **opts), [1, 2, 3], steps=25)
+    fresh = _episode(TetherTask(3, **opts), [1, 2, 3], steps=25, zero_carry=True)
+    for x, y in zip(kept, fresh, strict=True):
+        for u, v in zip(x, y, strict=True):
+            assert np.array_equal(u, v)
 
 
 @pytest.mark.parametrize("batch", [3, 40])  # serial and threaded kernels

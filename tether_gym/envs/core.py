@@ -845,7 +845,9 @@ class TetherTask:
             busy = {int(w) for w in np.unique(self._widx[keep])}
             w = self._wind_index(float(q[b]), busy)
             self._widx[b] = w
-            self._carry[b] = 0.0  # invalidate: the carried evaluation is of the old wind
+            # Invalidate the kept evaluation (of the old wind); the Jacobian blocks may stay
+            # (ROS34PW2 is a W-method: an approximate Jacobian keeps its order).
+            self._carry[b, kernels.C_VALID] = 0.0
             self._ep[b, _kernel.E_PCT] = q[b]
             station = self.station_altitude(w, float(self._ep[b, _kernel.E_HE0]))
             self._ep[b, _kernel.E_STATION] = station

@@ -4,6 +4,8 @@ physics internals.
 * ``advance_one``: one control step of one packed system (see ``Simulator.step_packed``);
 * the packed rows' column constants (``A_*`` of the aux row, ``D_*`` of the diagnostic row,
   declared in :mod:`tether_gym.physics.layout`);
+* ``C_VALID``, the carry row's flag of its kept evaluation (0: the next step evaluates
+  afresh; set it when a system's wind row changes between steps);
 * ``njit``/``prange`` (numba with the package's cache, see :mod:`tether_gym._numba_cache`),
   ``PARALLEL_MIN_BATCH`` and ``PARALLEL_LOCK`` (every call into a threaded kernel holds it).
 """
@@ -16,6 +18,7 @@ from tether_gym.physics._compiled import (
     A_DUCTS,
     A_TIME,
     A_VALVE,
+    C_VALID,
     D_ACCEL,
     D_BROKEN,
     D_CABLE_MASS,
@@ -45,6 +48,7 @@ __all__ = [
     "A_DUCTS",
     "A_TIME",
     "A_VALVE",
+    "C_VALID",
     "D_ACCEL",
     "D_BROKEN",
     "D_CABLE_MASS",

@@ -53,6 +53,8 @@ class StationConfig(TaskConfig):
     station_reward: float = 100.0
 
     def __post_init__(self) -> None:
+        if self.gusts is True:  # gusts on: the station's bursts (the evaluator passes True)
+            object.__setattr__(self, "gusts", GUSTS)
         super().__post_init__()
         check_range(
             "station_cable_length_m", self.station_cable_length_m, 5000.0, 32_655.0, unit="m"
@@ -148,7 +150,7 @@ DOC = """Keep a tethered balloon on station at float for hours, riding the gusts
     | ``station_band_m`` | float | 1000 | half-width of the band around the station altitude, m, in (0, 1e4] |
     | ``station_reward`` | float | 100 | reward of a whole episode on station, in [0, 1e6] |
     | ``wind_drift`` | WindDrift, dict or None | ``WindDrift()`` | the drifting mean wind (None: a steady mean wind) |
-    | ``gusts`` | bool or GustModel | True | gusts on the mean wind |
+    | ``gusts`` | bool or GustModel | ``GUSTS`` | gusts on the mean wind (True: ``GUSTS``, intensity 0.2 and 120 s, the station's bursts; False: none) |
 """  # noqa: E501
 
 SPEC = register_task(
