@@ -149,20 +149,17 @@ _DOC_COMMON = """
     | ``gusts`` | bool or GustModel | False | Ornstein-Uhlenbeck gusts on top of the mean wind |
     | ``n_links`` | int | 3 | number of cable links N, in [1, 50] |
     | ``control_interval_s`` | float | 10 | simulated seconds per step, in [0.1, 600] |
-    | ``initial_helium`` | float | 1.0 | helium at the start / the nominal fill (1.5: the paper's excess-helium case); deploy [0.5, 2], retrieve [0.86, 2] (below 0.86 the balloon cannot hold the full cable up in the 99-percentile wind with up to 50 links) |
+    | ``initial_helium`` | float | 1.0 | helium at the start / the nominal fill (1.5: the paper's excess-helium case); deploy [0.5, 2], retrieve and station [0.86, 2] (below 0.86 the balloon cannot hold the full cable up in the 99-percentile wind with up to 50 links) |
     | ``max_episode_s`` | float or None | None | time limit, s, in [1, 1e6] and a multiple of ``control_interval_s`` (None: the task's default) |
     | ``reward_weights`` | RewardWeights or dict | defaults | weights of the reward terms |
     | ``tension_threshold`` | float | 0.7 | tension/strength ratio where the overload penalty starts |
     | ``cost_threshold`` | float | 0.8 | tension/strength ratio that sets ``cost`` = 1 |
     | ``dynamic_pressure_limit_pa`` | float | 100 | the balloon's design dynamic pressure, Pa |
     | ``observe_wind_percentile`` | bool | False | append the percentile to the observation |
-    | ``initial_cable_length_m`` | float or None | None | starting cable length (deploy 200 m; retrieve full length) |
-    | ``target_altitude_m`` | float or None | None | deploy: target altitude, m (None: the float altitude, 30,480 m; lower it for a task that strong winds allow) |
-    | ``target_band_m`` | float | 600 | deploy: success band around the goal altitude (the target, or the station altitude where the target is out of reach) |
-    | ``settle_speed_mps`` | float | 1.0 | deploy: balloon speed below which it counts as settled (only with ``station_window_s=0``) |
-    | ``station_window_s`` | float | 300 | deploy: time the balloon must stay on station (in the band, and with the station as goal the cable fully out) before success; 0: one step |
+    | ``initial_cable_length_m`` | float or None | None | starting cable length (deploy 200 m; retrieve full length; station 31 km) |
     | ``gamma`` | float | 0.99 | discount of the potential-based progress term (use the trainer's) |
-    | ``success_cable_length_m`` | float | 250 | retrieve: success when the cable is this short |
+    | ``wind_drift`` | WindDrift, dict or None | None (Station-v1: ``WindDrift(rate_pct_per_h=10)``) | a drifting mean wind: the percentile wanders between bounds, quantised (``tether_gym.envs.WindDrift``); needs a percentile wind |
+    | task options | | | the task's own, in its "Task options" table above |
     | ``render_mode`` | str or None | None | ``"rgb_array"`` or ``"human"`` |
 
     ``reset(options=...)`` accepts ``wind_percentile``, ``initial_helium`` and
