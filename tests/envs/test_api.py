@@ -52,14 +52,14 @@ EXTRA_STEP_KEYS = (
 # --------------------------------------------------------------------------- registration
 
 
-def test_both_ids_are_registered():
-    assert tether_gym.ENV_IDS == (DEPLOY, RETRIEVE)
+def test_the_builtin_ids_are_registered():
+    assert tether_gym.ENV_IDS == (DEPLOY, RETRIEVE, "tether_gym/Station-v1")
     for env_id in tether_gym.ENV_IDS:
         spec = gym.spec(env_id)
         assert spec.vector_entry_point is not None, f"{env_id} has no vector_entry_point"
 
 
-@pytest.mark.parametrize("env_id", [DEPLOY, RETRIEVE])
+@pytest.mark.parametrize("env_id", [DEPLOY, RETRIEVE, "tether_gym/Station-v1"])
 def test_gymnasium_env_checker(env_id):
     # The default configuration (short time limit only), so the checker sees the real spaces.
     env = gym.make(env_id, max_episode_s=50.0)

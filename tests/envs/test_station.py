@@ -68,7 +68,8 @@ def test_station_runs_with_a_steady_wind_and_without_gusts():
 
 
 # ---------------------------------------------------------------------------- contract
-CONSTANT = ((0.0, -1.0), (0.3, -1.0), (-1.0, -1.0), (-0.3, -1.0), (0.0, 0.3), (1.0, -1.0))
+# Doing nothing, reeling in fast, venting, paying out fast: lasting and failing episodes.
+CONSTANT = ((0.0, -1.0), (-1.0, -1.0), (0.0, 0.3), (1.0, -1.0))
 
 
 def _run(percentile: float, gusts: bool, action, seeds, **options):

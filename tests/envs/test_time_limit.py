@@ -14,7 +14,7 @@ from gymnasium.wrappers import TimeAwareObservation, TimeLimit
 import tether_gym
 from tether_gym.envs import DeployEnv, DeployVectorEnv, TaskConfig
 
-DEPLOY, RETRIEVE = tether_gym.ENV_IDS
+DEPLOY, RETRIEVE = tether_gym.ENV_IDS[:2]
 ZERO = np.zeros(2, np.float32)
 
 

@@ -11,6 +11,7 @@ from tether_gym.envs.core import (
     TaskConfig,
     TetherTask,
     make_config,
+    observation_dim,
     observation_names,
 )
 from tether_gym.envs.tether_env import DeployEnv, RetrieveEnv, TetherEnv
@@ -39,6 +40,7 @@ __all__ = [
     "WindDrift",
     "make_config",
     "make_sb3_vec_env",
+    "observation_dim",
     "observation_names",
 ]
 

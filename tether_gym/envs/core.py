@@ -368,7 +368,7 @@ class TetherTask:
         self._start_cache: dict[tuple[float, int, float], tuple] = {}
         self._station_cache: dict[tuple[int, float], float] = {}
         self.n_links = cfg.n_links
-        self.obs_dim = 4 + 3 * cfg.n_links + 10 + (1 if tc.observe_wind_percentile else 0)
+        self.obs_dim = observation_dim(cfg.n_links, tc.observe_wind_percentile)
         self.obs_altitude_scale = cfg.float_altitude_m
         target = getattr(tc, "target_altitude_m", None)
         self.target_altitude = cfg.float_altitude_m if target is None else target
@@ -896,31 +896,64 @@ class TetherTask:
         return self._obs.copy()
 
 
+OBS_CLIP = 1e6
+"""The observation's components are clipped to [-OBS_CLIP, OBS_CLIP] (NaN reads 0)."""
+
+
+@dataclass(frozen=True)
+class ObsField:
+    """A run of the observation's components: ``name`` (``name_1`` .. ``name_N`` for a
+    per-link run), its width (1 or "N"), its bounds after scaling (the clip where the quantity
+    has none), its unit and scale (value = quantity / scale)."""
+
+    name: str
+    low: float
+    high: float
+    unit: str = "-"
+    scale: str = "1"
+    per_link: bool = False
+
+
+OBSERVATION = (
+    ObsField("altitude", -OBS_CLIP, OBS_CLIP, "m", "30,480 (the target float altitude)"),
+    ObsField("downrange", -OBS_CLIP, OBS_CLIP, "m", "30,480"),
+    ObsField("velocity_x", -OBS_CLIP, OBS_CLIP, "m/s", "20"),
+    ObsField("velocity_z", -OBS_CLIP, OBS_CLIP, "m/s", "20"),
+    ObsField("sin_phi", -1.0, 1.0, per_link=True),
+    ObsField("cos_phi", -1.0, 1.0, per_link=True),
+    ObsField("phi_rate", -OBS_CLIP, OBS_CLIP, "rad/s", "0.01", per_link=True),
+    ObsField("cable_length", 0.0, 1.0, "m", "drum capacity (32.7 km)"),
+    ObsField("winch_rate", -1.0, 1.0, "m/s", "15"),
+    ObsField("tension_ratio_winch", 0.0, OBS_CLIP),
+    ObsField("tension_ratio_worst", 0.0, OBS_CLIP),
+    ObsField("dynamic_pressure", 0.0, OBS_CLIP, "Pa", "dynamic_pressure_limit_pa"),
+    ObsField("helium_left", 0.0, 1.0),  # the valve only vents
+    ObsField("lift_margin", -OBS_CLIP, 1.0),
+    ObsField("wind_speed", -OBS_CLIP, OBS_CLIP, "m/s", "50"),
+    ObsField("time_left", 0.0, 1.0),
+    ObsField("n_links", 0.0, 5.0, "-", "10"),
+)
+"""The observation's layout, declared once (every task shares it; the compiled
+``_kernel._observe`` writes it): names, bounds and ``obs_dim`` derive from it."""
+OBS_WIND_PERCENTILE = ObsField("wind_percentile", 0.0, 1.0, "-", "(p - 50) / 49")
+"""The optional last component (``observe_wind_percentile``)."""
+
+
+def _obs_fields(observe_wind_percentile: bool) -> tuple[ObsField, ...]:
+    return OBSERVATION + ((OBS_WIND_PERCENTILE,) if observe_wind_percentile else ())
+
+
 def observation_names(n_links: int = 3, observe_wind_percentile: bool = False) -> list[str]:
     """Names of the observation's components, in order (see the environments' table)."""
-    names = ["altitude", "downrange", "velocity_x", "velocity_z"]
-    names += [f"sin_phi_{i + 1}" for i in range(n_links)]
-    names += [f"cos_phi_{i + 1}" for i in range(n_links)]
-    names += [f"phi_rate_{i + 1}" for i in range(n_links)]
-    names += [
-        "cable_length",
-        "winch_rate",
-        "tension_ratio_winch",
-        "tension_ratio_worst",
-        "dynamic_pressure",
-        "helium_left",
-        "lift_margin",
-        "wind_speed",
-        "time_left",
-        "n_links",
-    ]
-    if observe_wind_percentile:
-        names.append("wind_percentile")
+    names: list[str] = []
+    for f in _obs_fields(observe_wind_percentile):
+        names += [f"{f.name}_{i + 1}" for i in range(n_links)] if f.per_link else [f.name]
     return names
 
 
-OBS_CLIP = 1e6
-"""The observation's components are clipped to [-OBS_CLIP, OBS_CLIP] (NaN reads 0)."""
+def observation_dim(n_links: int = 3, observe_wind_percentile: bool = False) -> int:
+    """The observation's length: 14 + 3 N (+1 with the percentile)."""
+    return len(observation_names(n_links, observe_wind_percentile))
 
 
 def observation_bounds(
@@ -928,25 +961,9 @@ def observation_bounds(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) float32 bounds of the observation (see the environments' table): the
     quantity's own bounds where it has them, else the clip +-OBS_CLIP."""
-    big = OBS_CLIP
-    n = n_links
-    bounds = [(-big, big)] * 4  # altitude, downrange, velocities
-    bounds += [(-1.0, 1.0)] * (2 * n)  # sin, cos
-    bounds += [(-big, big)] * n  # angular rates
-    bounds += [
-        (0.0, 1.0),  # cable length / drum capacity
-        (-1.0, 1.0),  # winch rate / largest pay-out rate
-        (0.0, big),  # tension ratios
-        (0.0, big),
-        (0.0, big),  # dynamic pressure
-        (0.0, 1.0),  # helium left (the valve only vents)
-        (-big, 1.0),  # lift margin
-        (-big, big),  # wind speed
-        (0.0, 1.0),  # time left
-        (0.0, 5.0),  # number of links / 10
-    ]
-    if observe_wind_percentile:
-        bounds.append((0.0, 1.0))
+    bounds: list[tuple[float, float]] = []
+    for f in _obs_fields(observe_wind_percentile):
+        bounds += [(f.low, f.high)] * (n_links if f.per_link else 1)
     lo, hi = np.array(bounds, dtype=np.float32).T
     return lo.copy(), hi.copy()
 
