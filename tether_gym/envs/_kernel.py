@@ -489,3 +489,21 @@ def make_kernels(potential, judge) -> Kernels:
         return len(fingerprint)
 
     return Kernels(reset_rows, update, step_serial, step_parallel, fingerprint)
+
+
+_ALIASES = {
+    "_step_serial": "step_serial",
+    "_step_parallel": "step_parallel",
+    "update": "update",
+    "reset_rows": "reset_rows",
+}
+
+
+def __getattr__(name: str):
+    # The module-level kernels of before the tasks were plug-ins are the deployment task's
+    # (kept for tools and tests that name them; a task's own: get_task(name).kernels).
+    if name in _ALIASES:
+        from tether_gym.tasks import get_task
+
+        return getattr(get_task("deploy").kernels, _ALIASES[name])
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
