@@ -57,7 +57,11 @@ SPLITS = {"train": (0, 2**29), "validation": (2**29, 2**30), "test": (2**30, 2**
 TRAIN_SEED_BLOCK = 10_000  # train-split seeds per training seed (sub-environments s*1e4 + i)
 SUITE_BLOCK = 1_000  # test-split seeds per suite block (--seed)
 SUITES = {"tiny": 2, "small": 10, "full": 100}
-DEFAULT_PERCENTILES = {"deploy": (75.0, 90.0, 95.0), "retrieve": (75.0, 90.0)}
+DEFAULT_PERCENTILES = {
+    "deploy": (75.0, 90.0, 95.0),
+    "retrieve": (75.0, 90.0),
+    "station": (75.0, 90.0),
+}
 FALLBACK_PERCENTILES = (75.0, 90.0, 95.0)  # a task not listed above (e.g. a new one)
 VALIDATION_EPISODES = 8  # per percentile, the training callback's default
 
