@@ -55,6 +55,75 @@ _SRE = np.ascontiguousarray(_LOG_SPHERE_RE)
 _SCD = np.ascontiguousarray(_SPHERE_CD)
 
 WK_ROWS = 33
+# Rows of evaluate_one's workspace (one vector of K, or N + 1, per quantity; indexed in place:
+# a view per quantity cost an atomic reference count each, about half the evaluation's time).
+(
+    W_LAM,
+    W_CS,
+    W_SN,
+    W_PX,
+    W_PZ,
+    W_VX,
+    W_VZ,
+    W_AX,
+    W_AZ,
+    W_CX,
+    W_CZ,
+    W_CVX,
+    W_CVZ,
+    W_CAX,
+    W_CAZ,
+    W_RHS,
+    W_INERTIA,
+    W_ABOVE,
+    W_Y,
+    W_GCX,
+    W_GCZ,
+    W_LAMD,
+    W_LAMDD,
+    W_M,
+    W_MD,
+    W_FX,
+    W_FZ,
+    W_CTOP,
+    W_AREA_H,
+    W_GX,
+    W_GZ,
+    W_ARM,
+) = (
+    0,
+    1,
+    2,
+    3,
+    4,
+    5,
+    6,
+    7,
+    8,
+    9,
+    10,
+    11,
+    12,
+    13,
+    14,
+    15,
+    16,
+    17,
+    18,
+    19,
+    20,
+    21,
+    22,
+    23,
+    24,
+    25,
+    26,
+    27,
+    29,
+    30,
+    31,
+    32,
+)
 
 
 @njit(cache=True)
@@ -85,7 +154,7 @@ def gauss_offset(q):
     return N_PARAMS + q * (q - 1)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def load_rules(prm, link):
     """chain.load_rules: up to two Gauss rules (q_a, factor_a, q_b, factor_b; q_b = 0 when
     there is one) for a link of length ``link``."""
@@ -156,9 +225,14 @@ def _atmos(z):
     return t, p, p / (_R_AIR * t)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _cable(nodes, area, cum, rho_c, s):
-    """Area and cumulative mass at arc length s (piecewise-linear area)."""
+    """Area and cumulative mass at arc length s (piecewise-linear area).
+
+    The node below s is guessed from the first spacing (exact on the usual uniform table,
+    ~1,300 nodes of 25 m) and corrected by a step or two; a table far from uniform falls back
+    to bisection. Either way it is the last node <= s, so the result does not depend on the
+    search (a bisection cost ~200 ns, most of a short cable's evaluation)."""
     if s < 0.0:
         s = 0.0
     if s > nodes[-1]:
@@ -178,7 +252,23 @@ def _cable(nodes, area, cum, rho_c, s):
     return area[i] + slope * d, cum[i] + rho_c * (area[i] * d + 0.5 * slope * d * d)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
+def _interp_clamped(x, xp, fp):
+    """np.interp(x, xp, fp) for a short increasing table (the same formula, without the
+    ~180 ns numba's np.interp costs per scalar call)."""
+    if x <= xp[0]:
+        return fp[0]
+    top = xp.size - 1
+    if x >= xp[top]:
+        return fp[top]
+    j = 0
+    while xp[j + 1] <= x:
+        j += 1
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    return slope * (x - xp[j]) + fp[j]
+
+
+@njit(cache=True)
 def _density(prm, dz, z):
     """chain.density_at: the tabulated US76 density at z, kg/m^3."""
     off = int(prm[P_RHOOFF])
@@ -194,7 +284,7 @@ def _density(prm, dz, z):
     return prm[off + i] + f * (prm[off + i + 1] - prm[off + i])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _wind(row, dz, z):
     g = row.size
     fz = z / dz
@@ -218,6 +308,34 @@ def evaluate_one(
     kinetic energy and the gravitational potential energy. Returns (helium held, drag rate,
     balloon x, balloon z). ``wk`` is scratch space from :func:`workspace` (no allocation here).
     """
+    return _evaluate(
+        prm,
+        nodes,
+        area,
+        cum,
+        wrow,
+        gustf,
+        psi,
+        0,
+        psid,
+        0,
+        length,
+        rate,
+        accel,
+        helium,
+        full,
+        out,
+        wk,
+    )
+
+
+@njit(cache=True)
+def _evaluate(
+    prm, nodes, area, cum, wrow, gustf, pa, ia, pb, ib, length, rate, accel, helium, full, out, wk
+):
+    """evaluate_one with the angles at pa[ia:ia + K] and their rates at pb[ib:ib + K] (the
+    compiled callers pass a packed state and offsets: a view per call would cost two atomic
+    reference counts)."""
     n = int(prm[P_N])
     pitch = prm[P_PITCH] > 0.5
     k = n + (1 if pitch else 0)
@@ -227,89 +345,72 @@ def evaluate_one(
     link_d = rate / n
     link_dd = accel / n
 
-    lam = wk[0, :k]
-    lamd = wk[21, :k]
-    lamd[:] = 0.0
-    lamdd = wk[22, :k]
-    lamdd[:] = 0.0
+    for _i in range(k):
+        wk[W_LAMD, _i] = 0.0
+    for _i in range(k):
+        wk[W_LAMDD, _i] = 0.0
     for j in range(n):
-        lam[j] = link
-        lamd[j] = link_d
-        lamdd[j] = link_dd
+        wk[W_LAM, j] = link
+        wk[W_LAMD, j] = link_d
+        wk[W_LAMDD, j] = link_dd
     if pitch:
-        lam[n] = prm[P_LH]
+        wk[W_LAM, n] = prm[P_LH]
 
-    m = wk[23, :k]
-
-    m[:] = 0.0
-    md = wk[24, :k]
-    md[:] = 0.0
-    ctop = wk[27, :n]  # cumulative mass (from the balloon end) at each link's top
+    for _i in range(k):
+        wk[W_M, _i] = 0.0
+    for _i in range(k):
+        wk[W_MD, _i] = 0.0
+    # cumulative mass (from the balloon end) at each link's top
     a_prev, c_prev = _cable(nodes, area, cum, rho_c, length)  # hinge 0 at s = L
     frac_prev = 1.0
-    area_h = wk[29, : n + 1]
-    area_h[0] = a_prev
+    wk[W_AREA_H, 0] = a_prev
     for i in range(n):
         frac = (n - i - 1) / n
         a_top, c_top = _cable(nodes, area, cum, rho_c, length * frac)
-        area_h[i + 1] = a_top
-        m[i] = c_prev - c_top
-        md[i] = rate * (rho_c * a_prev * frac_prev - rho_c * a_top * frac)
-        ctop[i] = c_top
+        wk[W_AREA_H, i + 1] = a_top
+        wk[W_M, i] = c_prev - c_top
+        wk[W_MD, i] = rate * (rho_c * a_prev * frac_prev - rho_c * a_top * frac)
+        wk[W_CTOP, i] = c_top
         a_prev, c_prev, frac_prev = a_top, c_top, frac
     if pitch:
-        m[n] = prm[P_MH]
+        wk[W_M, n] = prm[P_MH]
 
     # Kinematics (positions, velocities, bias accelerations of segment ends and centres).
-    cs = wk[1, :k]
-    sn = wk[2, :k]
-    px = wk[3, :k]
-    pz = wk[4, :k]
-    vx = wk[5, :k]
-    vz = wk[6, :k]
-    ax = wk[7, :k]
-    az = wk[8, :k]
-    cx = wk[9, :k]
-    cz = wk[10, :k]
-    cvx = wk[11, :k]
-    cvz = wk[12, :k]
-    cax = wk[13, :k]
-    caz = wk[14, :k]
     ex = ez = evx = evz = eax = eaz = 0.0
     for j in range(k):
-        c = math.cos(psi[j])
-        s = math.sin(psi[j])
-        cs[j] = c
-        sn[j] = s
-        dpx = lam[j] * c
-        dpz = lam[j] * s
-        w = psid[j]
-        dvx = -lam[j] * w * s + lamd[j] * c
-        dvz = lam[j] * w * c + lamd[j] * s
-        dax = -lam[j] * w * w * c - 2.0 * lamd[j] * w * s + lamdd[j] * c
-        daz = -lam[j] * w * w * s + 2.0 * lamd[j] * w * c + lamdd[j] * s
-        cx[j] = ex + 0.5 * dpx
-        cz[j] = ez + 0.5 * dpz
-        cvx[j] = evx + 0.5 * dvx
-        cvz[j] = evz + 0.5 * dvz
-        cax[j] = eax + 0.5 * dax
-        caz[j] = eaz + 0.5 * daz
+        c = math.cos(pa[ia + j])
+        s = math.sin(pa[ia + j])
+        wk[W_CS, j] = c
+        wk[W_SN, j] = s
+        dpx = wk[W_LAM, j] * c
+        dpz = wk[W_LAM, j] * s
+        w = pb[ib + j]
+        dvx = -wk[W_LAM, j] * w * s + wk[W_LAMD, j] * c
+        dvz = wk[W_LAM, j] * w * c + wk[W_LAMD, j] * s
+        dax = -wk[W_LAM, j] * w * w * c - 2.0 * wk[W_LAMD, j] * w * s + wk[W_LAMDD, j] * c
+        daz = -wk[W_LAM, j] * w * w * s + 2.0 * wk[W_LAMD, j] * w * c + wk[W_LAMDD, j] * s
+        wk[W_CX, j] = ex + 0.5 * dpx
+        wk[W_CZ, j] = ez + 0.5 * dpz
+        wk[W_CVX, j] = evx + 0.5 * dvx
+        wk[W_CVZ, j] = evz + 0.5 * dvz
+        wk[W_CAX, j] = eax + 0.5 * dax
+        wk[W_CAZ, j] = eaz + 0.5 * daz
         ex += dpx
         ez += dpz
         evx += dvx
         evz += dvz
         eax += dax
         eaz += daz
-        px[j] = ex
-        pz[j] = ez
-        vx[j] = evx
-        vz[j] = evz
-        ax[j] = eax
-        az[j] = eaz
-    qx = px[k - 1]
-    qz = pz[k - 1] + (0.0 if pitch else prm[P_LH])
-    qvx, qvz = vx[k - 1], vz[k - 1]
-    qax, qaz = ax[k - 1], az[k - 1]
+        wk[W_PX, j] = ex
+        wk[W_PZ, j] = ez
+        wk[W_VX, j] = evx
+        wk[W_VZ, j] = evz
+        wk[W_AX, j] = eax
+        wk[W_AZ, j] = eaz
+    qx = wk[W_PX, k - 1]
+    qz = wk[W_PZ, k - 1] + (0.0 if pitch else prm[P_LH])
+    qvx, qvz = wk[W_VX, k - 1], wk[W_VZ, k - 1]
+    qax, qaz = wk[W_AX, k - 1], wk[W_AZ, k - 1]
 
     # External forces on the links, integrated along each link: at the quadrature points u_q
     # (fractions of the link from its lower hinge, weights w_q) with the local air, wind,
@@ -317,16 +418,17 @@ def evaluate_one(
     # gx, gz: its first moment sum_q u_q F_q, which enters the segment's own generalised force
     # (a point at fraction u moves with the lower hinge plus u times the link's motion). The
     # paper's centre rule is the single point u = 1/2.
-    fx = wk[25, :k]
-    fx[:] = 0.0
-    fz = wk[26, :k]
-    fz[:] = 0.0
-    gx = wk[30, :k]
-    gx[:] = 0.0
-    gz = wk[31, :k]
-    gz[:] = 0.0
-    arm = wk[32, :k]  # where the weight acts, as a fraction of the segment
-    arm[:] = 0.5
+    for _i in range(k):
+        wk[W_FX, _i] = 0.0
+    for _i in range(k):
+        wk[W_FZ, _i] = 0.0
+    for _i in range(k):
+        wk[W_GX, _i] = 0.0
+    for _i in range(k):
+        wk[W_GZ, _i] = 0.0
+    # where the weight acts, as a fraction of the segment
+    for _i in range(k):
+        wk[W_ARM, _i] = 0.5
     drag_rate = 0.0
     wdz = prm[P_WDZ]
     cdn = prm[P_CDN]
@@ -334,15 +436,15 @@ def evaluate_one(
     wcm = prm[P_WCM] > 0.5
     q_a, f_a, q_b, f_b = load_rules(prm, link)
     for j in range(n):
-        c = cs[j]
-        s = sn[j]
-        dpx = lam[j] * c
-        dpz = lam[j] * s
-        dvx = -lam[j] * psid[j] * s + lamd[j] * c
-        dvz = lam[j] * psid[j] * c + lamd[j] * s
-        hz = cz[j] - 0.5 * dpz  # the lower hinge and its velocity
-        hvx = cvx[j] - 0.5 * dvx
-        hvz = cvz[j] - 0.5 * dvz
+        c = wk[W_CS, j]
+        s = wk[W_SN, j]
+        dpx = wk[W_LAM, j] * c
+        dpz = wk[W_LAM, j] * s
+        dvx = -wk[W_LAM, j] * pb[ib + j] * s + wk[W_LAMD, j] * c
+        dvz = wk[W_LAM, j] * pb[ib + j] * c + wk[W_LAMD, j] * s
+        hz = wk[W_CZ, j] - 0.5 * dpz  # the lower hinge and its velocity
+        hvx = wk[W_CVX, j] - 0.5 * dvx
+        hvz = wk[W_CVZ, j] - 0.5 * dvz
         s_lo = length * (n - j) / n
         m_above = 0.0
         for t in range(q_a + q_b):
@@ -368,19 +470,19 @@ def evaluate_one(
             qf = 0.5 * rho * d_q * link * wq
             fqx = qf * cdn * un * rnx + qf * cft * math.pi * abs(ut) * ut * c
             fqz = qf * cdn * un * rnz + qf * cft * math.pi * abs(ut) * ut * s
-            fx[j] += fqx
-            fz[j] += fqz
-            gx[j] += uq * fqx
-            gz[j] += uq * fqz
-            m_above += wq * (c_q - ctop[j])
+            wk[W_FX, j] += fqx
+            wk[W_FZ, j] += fqz
+            wk[W_GX, j] += uq * fqx
+            wk[W_GZ, j] += uq * fqz
+            m_above += wq * (c_q - wk[W_CTOP, j])
             rate_j = rho * cdn * d_q * (un + abs(ut)) / (rho_c * a_q)
             if rate_j > drag_rate:
                 drag_rate = rate_j
         if wcm:  # the centre of mass: u_cm = int_0^1 (mass of the link above u) du / m
-            arm[j] = m_above / m[j]
+            wk[W_ARM, j] = m_above / wk[W_M, j]
     for j in range(k):
-        fz[j] -= m[j] * g
-        gz[j] -= arm[j] * m[j] * g
+        wk[W_FZ, j] -= wk[W_M, j] * g
+        wk[W_GZ, j] -= wk[W_ARM, j] * wk[W_M, j] * g
 
     # Balloon.
     tq, pq, rhoq = _atmos(qz)
@@ -396,7 +498,7 @@ def evaluate_one(
         mu = sutherland_viscosity(tq)
         re = rhoq * spd * 2.0 * radius / mu
         lre = math.log(re if re > 1.0 else 1.0)
-        cd = np.interp(lre, _SRE, _SCD)
+        cd = _interp_clamped(lre, _SRE, _SCD)
     else:
         cd = prm[P_CD]
     dq = 0.5 * rhoq * cd * math.pi * radius * radius * spd
@@ -411,106 +513,114 @@ def evaluate_one(
     # Generalized forces.
     eqx = fqx - mq * qax
     eqz = fqz - mq * qaz
-    rhs = wk[15, :k]
     sfx = eqx
     sfz = eqz
-    inertia = wk[16, :k]
     for j in range(k - 1, -1, -1):
-        ix = m[j] * cax[j] + md[j] * cvx[j]  # inertial terms, at the segment's centre
-        iz = m[j] * caz[j] + md[j] * cvz[j]
-        efx = fx[j] - ix
-        efz = fz[j] - iz
-        rx = gx[j] - 0.5 * ix + sfx
-        rz = gz[j] - 0.5 * iz + sfz
-        rhs[j] = lam[j] * (-sn[j] * rx + cs[j] * rz)
+        ix = (
+            wk[W_M, j] * wk[W_CAX, j] + wk[W_MD, j] * wk[W_CVX, j]
+        )  # inertial terms, at the segment's centre
+        iz = wk[W_M, j] * wk[W_CAZ, j] + wk[W_MD, j] * wk[W_CVZ, j]
+        efx = wk[W_FX, j] - ix
+        efz = wk[W_FZ, j] - iz
+        rx = wk[W_GX, j] - 0.5 * ix + sfx
+        rz = wk[W_GZ, j] - 0.5 * iz + sfz
+        wk[W_RHS, j] = wk[W_LAM, j] * (-wk[W_SN, j] * rx + wk[W_CS, j] * rz)
         sfx += efx
         sfz += efz
-        inertia[j] = m[j] * lam[j] * lam[j] / 12.0
-        idot = (md[j] * lam[j] * lam[j] + 2.0 * m[j] * lam[j] * lamd[j]) / 12.0
-        rhs[j] -= idot * psid[j]
+        wk[W_INERTIA, j] = wk[W_M, j] * wk[W_LAM, j] * wk[W_LAM, j] / 12.0
+        idot = (
+            wk[W_MD, j] * wk[W_LAM, j] * wk[W_LAM, j]
+            + 2.0 * wk[W_M, j] * wk[W_LAM, j] * wk[W_LAMD, j]
+        ) / 12.0
+        wk[W_RHS, j] -= idot * pb[ib + j]
     if pitch:
-        inertia[n] += (2.0 / 3.0) * ms * radius * radius
+        wk[W_INERTIA, n] += (2.0 / 3.0) * ms * radius * radius
 
     # Mass matrix and its Cholesky solve (M is symmetric positive definite).
-    above = wk[17, :k]
     acc_m = mq
     for j in range(k - 1, -1, -1):
-        above[j] = acc_m
-        acc_m += m[j]
-    mm = wk[WK_ROWS : WK_ROWS + k, :k]
+        wk[W_ABOVE, j] = acc_m
+        acc_m += wk[W_M, j]
     for a in range(k):
         for b in range(k):
             kk = a if a > b else b
-            w = above[kk] + (0.25 if a == b else 0.5) * m[kk]
-            mm[a, b] = lam[a] * lam[b] * (cs[a] * cs[b] + sn[a] * sn[b]) * w
-        mm[a, a] += inertia[a]
+            w = wk[W_ABOVE, kk] + (0.25 if a == b else 0.5) * wk[W_M, kk]
+            wk[WK_ROWS + a, b] = (
+                wk[W_LAM, a]
+                * wk[W_LAM, b]
+                * (wk[W_CS, a] * wk[W_CS, b] + wk[W_SN, a] * wk[W_SN, b])
+                * w
+            )
+        wk[WK_ROWS + a, a] += wk[W_INERTIA, a]
     for a in range(k):
-        sdiag = mm[a, a]
+        sdiag = wk[WK_ROWS + a, a]
         for c in range(a):
-            sdiag -= mm[a, c] * mm[a, c]
-        mm[a, a] = math.sqrt(sdiag)
+            sdiag -= wk[WK_ROWS + a, c] * wk[WK_ROWS + a, c]
+        wk[WK_ROWS + a, a] = math.sqrt(sdiag)
         for b in range(a + 1, k):
-            v = mm[b, a]
+            v = wk[WK_ROWS + b, a]
             for c in range(a):
-                v -= mm[b, c] * mm[a, c]
-            mm[b, a] = v / mm[a, a]
-    y = wk[18, :k]
+                v -= wk[WK_ROWS + b, c] * wk[WK_ROWS + a, c]
+            wk[WK_ROWS + b, a] = v / wk[WK_ROWS + a, a]
     for a in range(k):
-        v = rhs[a]
+        v = wk[W_RHS, a]
         for c in range(a):
-            v -= mm[a, c] * y[c]
-        y[a] = v / mm[a, a]
+            v -= wk[WK_ROWS + a, c] * wk[W_Y, c]
+        wk[W_Y, a] = v / wk[WK_ROWS + a, a]
     for a in range(k - 1, -1, -1):
-        v = y[a]
+        v = wk[W_Y, a]
         for c in range(a + 1, k):
-            v -= mm[c, a] * out[c]
-        out[a] = v / mm[a, a]
+            v -= wk[WK_ROWS + c, a] * out[c]
+        out[a] = v / wk[WK_ROWS + a, a]
 
     if full:
         # Point accelerations with psi_ddot, then the hinge forces (sums over what is above).
         ex2 = ez2 = 0.0
-        gcx = wk[19, :k]
-        gcz = wk[20, :k]
         for j in range(k):
-            dx2 = -lam[j] * out[j] * sn[j]
-            dz2 = lam[j] * out[j] * cs[j]
-            acx = cax[j] + ex2 + 0.5 * dx2
-            acz = caz[j] + ez2 + 0.5 * dz2
+            dx2 = -wk[W_LAM, j] * out[j] * wk[W_SN, j]
+            dz2 = wk[W_LAM, j] * out[j] * wk[W_CS, j]
+            acx = wk[W_CAX, j] + ex2 + 0.5 * dx2
+            acz = wk[W_CAZ, j] + ez2 + 0.5 * dz2
             ex2 += dx2
             ez2 += dz2
-            gcx[j] = m[j] * acx + md[j] * cvx[j] - fx[j]
-            gcz[j] = m[j] * acz + md[j] * cvz[j] - fz[j]
+            wk[W_GCX, j] = wk[W_M, j] * acx + wk[W_MD, j] * wk[W_CVX, j] - wk[W_FX, j]
+            wk[W_GCZ, j] = wk[W_M, j] * acz + wk[W_MD, j] * wk[W_CVZ, j] - wk[W_FZ, j]
         gqx = mq * (qax + ex2) - fqx
         gqz = mq * (qaz + ez2) - fqz
         topx, topz = gqx, gqz
         if pitch:
-            topx += gcx[n]
-            topz += gcz[n]
+            topx += wk[W_GCX, n]
+            topz += wk[W_GCZ, n]
         base = k
         out[base + 2 * n] = topx
         out[base + 2 * n + 1] = topz
         sx, sz = gqx, gqz
         for j in range(k - 1, -1, -1):
-            sx += gcx[j]
-            sz += gcz[j]
+            sx += wk[W_GCX, j]
+            sz += wk[W_GCZ, j]
             if j < n:
                 out[base + 2 * j] = sx
                 out[base + 2 * j + 1] = sz
         ke = mq * (qvx * qvx + qvz * qvz)
         pe = (ms + he) * qz
         for j in range(k):
-            ke += m[j] * (cvx[j] * cvx[j] + cvz[j] * cvz[j]) + inertia[j] * psid[j] * psid[j]
-            pe += m[j] * (cz[j] + (arm[j] - 0.5) * lam[j] * sn[j])  # where the weight acts
+            ke += (
+                wk[W_M, j] * (wk[W_CVX, j] * wk[W_CVX, j] + wk[W_CVZ, j] * wk[W_CVZ, j])
+                + wk[W_INERTIA, j] * pb[ib + j] * pb[ib + j]
+            )
+            pe += wk[W_M, j] * (
+                wk[W_CZ, j] + (wk[W_ARM, j] - 0.5) * wk[W_LAM, j] * wk[W_SN, j]
+            )  # where the weight acts
         out[base + 2 * (n + 1)] = 0.5 * ke
         out[base + 2 * (n + 1) + 1] = g * pe
         for i in range(n + 1):
-            out[base + 2 * (n + 1) + 2 + i] = area_h[i]
+            out[base + 2 * (n + 1) + 2 + i] = wk[W_AREA_H, i]
         off = base + 2 * (n + 1) + 2 + (n + 1)
         out[off] = 0.0
         out[off + 1] = 0.0
         for i in range(n):
-            out[off + 2 * (i + 1)] = px[i]
-            out[off + 2 * (i + 1) + 1] = pz[i]
+            out[off + 2 * (i + 1)] = wk[W_PX, i]
+            out[off + 2 * (i + 1) + 1] = wk[W_PZ, i]
         off += 2 * (n + 1)
         out[off] = qx
         out[off + 1] = qz
@@ -524,22 +634,24 @@ def evaluate_one(
         out[off + 9] = rhoq
         out[off + 10] = mq
         for i in range(n):
-            out[off + 11 + i] = m[i]
+            out[off + 11 + i] = wk[W_M, i]
     return he, drag_rate, qx, qz
 
 
 @njit(cache=True, inline="always")
 def _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, accel, full, out, wk):
     """evaluate_one on a packed state y = (psi, psi_dot, L, L_dot, helium)."""
-    return evaluate_one(
+    return _evaluate(
         prm,
         nodes,
         area,
         cum,
         wrow,
         gustf,
-        y[:k],
-        y[k : 2 * k],
+        y,
+        0,
+        y,
+        k,
         y[2 * k],
         y[2 * k + 1],
         accel,
@@ -789,9 +901,9 @@ def _peak_of(prm, out, n, k, peak):
 
 @njit(cache=True, inline="always")
 def _out_of_lift(out, psi, n, k):
-    """Whether a full evaluation shows a hinge in compression (a slack cable, which rigid links
-    cannot represent), or the balloon or a hinge of the cable below the winch's level (the
-    ground: the cable would lie on it)."""
+    """Whether a full evaluation (angles psi[:K]; a packed y will do) shows a hinge in
+    compression (a slack cable, which rigid links cannot represent), or the balloon or a hinge
+    of the cable below the winch's level (the ground: the cable would lie on it)."""
     off = full_size(n, k) - 11 - n
     if out[off + 1] <= 0.0:
         return True
@@ -805,6 +917,12 @@ def _out_of_lift(out, psi, n, k):
     return False
 
 
+# Vectors of _ros_attempt in its flat work array ws (2K each, FS and RHS2 K): the four stages,
+# the stage state, the J-coupling, the new state, the stage's f and the solve's right side.
+WS_K1, WS_K2, WS_K3, WS_K4, WS_YST, WS_U, WS_YNEW, WS_FS, WS_RHS2 = range(9)
+WS_ROWS = 9
+
+
 @njit(cache=True)
 def scratch_layout(n: int, k: int):
     """Offsets of ros_step_one's work arrays in one scratch row: the evaluation workspace, the
@@ -812,7 +930,7 @@ def scratch_layout(n: int, k: int):
     evaluation for the Jacobian; then advance_one's result and backup vectors; the end."""
     o_wk = 0
     o_ws = o_wk + (WK_ROWS + k) * (k + 1)
-    o_seg = o_ws + 9 * 2 * k
+    o_seg = o_ws + WS_ROWS * 2 * k
     o_f0 = o_seg + winch.MAX_SEGMENTS * winch.N_SEG_COLS
     o_mat = o_f0 + k
     o_piv = o_mat + k * k
@@ -849,48 +967,42 @@ def _lu_factor(m, piv, k):
 
 
 @njit(cache=True)
-def _lu_solve(m, piv, k, x):
-    """Solve in place with the factors of :func:`_lu_factor`."""
+def _lu_solve(m, piv, k, x, o):
+    """Solve in place for x[o:o + k] with the factors of :func:`_lu_factor`."""
     for c in range(k):
         p = int(piv[c])
         if p != c:
-            tmp = x[c]
-            x[c] = x[p]
-            x[p] = tmp
+            tmp = x[o + c]
+            x[o + c] = x[o + p]
+            x[o + p] = tmp
     for r in range(k):
-        v = x[r]
+        v = x[o + r]
         for c in range(r):
-            v -= m[r, c] * x[c]
-        x[r] = v
+            v -= m[r, c] * x[o + c]
+        x[o + r] = v
     for r in range(k - 1, -1, -1):
-        v = x[r]
+        v = x[o + r]
         for c in range(r + 1, k):
-            v -= m[r, c] * x[c]
-        x[r] = v / m[r, r]
+            v -= m[r, c] * x[o + c]
+        x[o + r] = v / m[r, r]
 
 
 @njit(cache=True)
-def _jacobian(prm, nodes, area, cum, wrow, gustf, psi, psid, ln, ld, acc, he, f0, ja, jb, wk, tmp):
+def _jacobian(prm, nodes, area, cum, wrow, gustf, y, k, ln, ld, acc, he, f0, ja, jb, wk, tmp):
     """Forward-difference Jacobian of psi_ddot in the angles (A) and their rates (B), K x K
-    each, row-major into ``ja``/``jb``; 2K evaluations. Returns whether it is finite."""
-    n = int(prm[P_N])
-    k = n + (1 if prm[P_PITCH] > 0.5 else 0)
+    each, row-major into ``ja``/``jb``; 2K evaluations at the angles y[:K] and rates
+    y[K:2K] (restored). Returns whether it is finite."""
     ok = True
-    for j in range(k):
-        save = psi[j]
+    for j in range(2 * k):
+        save = y[j]
         eps = 1e-7 * max(1.0, abs(save))
-        psi[j] = save + eps
-        evaluate_one(prm, nodes, area, cum, wrow, gustf, psi, psid, ln, ld, acc, he, False, tmp, wk)
-        psi[j] = save
+        y[j] = save + eps
+        _evaluate(prm, nodes, area, cum, wrow, gustf, y, 0, y, k, ln, ld, acc, he, False, tmp, wk)
+        y[j] = save
+        jac = ja if j < k else jb
+        c = j if j < k else j - k
         for r in range(k):
-            ja[r * k + j] = (tmp[r] - f0[r]) / eps
-        save = psid[j]
-        eps = 1e-7 * max(1.0, abs(save))
-        psid[j] = save + eps
-        evaluate_one(prm, nodes, area, cum, wrow, gustf, psi, psid, ln, ld, acc, he, False, tmp, wk)
-        psid[j] = save
-        for r in range(k):
-            jb[r * k + j] = (tmp[r] - f0[r]) / eps
+            jac[r * k + c] = (tmp[r] - f0[r]) / eps
     for i in range(k * k):
         if not (math.isfinite(ja[i]) and math.isfinite(jb[i])):
             ok = False
@@ -898,17 +1010,19 @@ def _jacobian(prm, nodes, area, cum, wrow, gustf, psi, psid, ln, ld, acc, he, f0
 
 
 @njit(cache=True)
-def _ros_stage_eval(prm, nodes, area, cum, wrow, gustf, yst, k, seg, i, tau, acc, he, out, wk):
-    """psi_ddot of a stage state (angles and rates in ``yst``) tau s into segment i; returns
-    the lowest altitude of the balloon and the cable's hinges there."""
+def _ros_stage_eval(prm, nodes, area, cum, wrow, gustf, ws, m, k, seg, i, tau, acc, he, wk):
+    """psi_ddot of the stage state (ws's WS_YST vector) tau s into segment i, into the WS_FS
+    vector; returns the lowest altitude of the balloon and the cable's hinges there."""
     ln, ld = winch.kinematics(seg, i, tau)
-    _he, _drag, _qx, qz = evaluate_one(
-        prm, nodes, area, cum, wrow, gustf, yst[:k], yst[k:], ln, ld, acc, he, False, out, wk
+    o = WS_YST * m
+    fs = ws[WS_FS * m :]
+    _he, _drag, _qx, qz = _evaluate(
+        prm, nodes, area, cum, wrow, gustf, ws, o, ws, o + k, ln, ld, acc, he, False, fs, wk
     )
     n = int(prm[P_N])
     z = 0.0
     for j in range(n):
-        z += ln / n * math.sin(yst[j])
+        z += ln / n * math.sin(ws[o + j])
         qz = min(qz, z)
     return qz
 
@@ -939,10 +1053,10 @@ def _ros_attempt(
     piv,
 ):
     """One ROS34PW2 step of the angles and rates from tau to tau + h within segment i (the
-    winch's L(t) exact); writes the new angles and rates into ws[6]. Returns ROS_OK, or
-    ROS_FAILED (a non-finite result or a link rate of 100 rad/s or more), or ROS_GROUND (a
-    stage put the balloon or the cable below the winch's level, the ground: out of lift, the
-    model ends there)."""
+    winch's L(t) exact); writes the new angles and rates into ws's WS_YNEW vector (``ws``
+    flat, WS_ROWS vectors of 2K). Returns ROS_OK, or ROS_FAILED (a non-finite result or a
+    link rate of 100 rad/s or more), or ROS_GROUND (a stage put the balloon or the cable
+    below the winch's level, the ground: out of lift, the model ends there)."""
     m = 2 * k
     gh = _RW_GAMMA * h
     # Iteration matrix of the angle-rate block: I - gamma h B - (gamma h)^2 A.
@@ -952,73 +1066,69 @@ def _ros_attempt(
         mat[r, r] += 1.0
     if not _lu_factor(mat, piv, k):
         return ROS_FAILED
-    k1 = ws[0, :m]
-    k2 = ws[1, :m]
-    k3 = ws[2, :m]
-    k4 = ws[3, :m]
-    yst = ws[4, :m]
-    u = ws[5, :m]
-    ynew = ws[6, :m]
-    fs = ws[7, :k]
-    rhs2 = ws[8, :k]
-    stages = (k1, k2, k3, k4)
+    k1, k2, k3 = WS_K1 * m, WS_K2 * m, WS_K3 * m
+    yst, u, fs, rhs2 = WS_YST * m, WS_U * m, WS_FS * m, WS_RHS2 * m
     for s in range(4):
-        kk = stages[s]
+        kk = s * m  # this stage's vector (WS_K1 .. WS_K4)
         # Stage state and its f.
         if s == 0:
             for j in range(m):
-                yst[j] = y[j]
+                ws[yst + j] = y[j]
             for j in range(k):
-                fs[j] = f0[j]
+                ws[fs + j] = f0[j]
         else:
             for j in range(m):
                 if s == 1:
-                    yst[j] = y[j] + _RW_A21 * k1[j]
+                    ws[yst + j] = y[j] + _RW_A21 * ws[k1 + j]
                 elif s == 2:
-                    yst[j] = y[j] + _RW_A31 * k1[j] + _RW_A32 * k2[j]
+                    ws[yst + j] = y[j] + _RW_A31 * ws[k1 + j] + _RW_A32 * ws[k2 + j]
                 else:
-                    yst[j] = y[j] + k3[j]
+                    ws[yst + j] = y[j] + ws[k3 + j]
             c = _RW_C2 if s == 1 else (_RW_C3 if s == 2 else 1.0)
             he = max(he_at - va * c * h, 0.0)
             qz = _ros_stage_eval(
-                prm, nodes, area, cum, wrow, gustf, yst, k, seg, i, tau + c * h, acc, he, fs, wk
+                prm, nodes, area, cum, wrow, gustf, ws, m, k, seg, i, tau + c * h, acc, he, wk
             )
             if qz <= 0.0:
                 return ROS_GROUND
         # u = sum_j g_sj k_j (the J-coupling of the earlier stages).
         for j in range(m):
             if s == 0:
-                u[j] = 0.0
+                ws[u + j] = 0.0
             elif s == 1:
-                u[j] = _RW_G21 * k1[j]
+                ws[u + j] = _RW_G21 * ws[k1 + j]
             elif s == 2:
-                u[j] = _RW_G31 * k1[j] + _RW_G32 * k2[j]
+                ws[u + j] = _RW_G31 * ws[k1 + j] + _RW_G32 * ws[k2 + j]
             else:
-                u[j] = _RW_G41 * k1[j] + _RW_G42 * k2[j] + _RW_G43 * k3[j]
+                ws[u + j] = _RW_G41 * ws[k1 + j] + _RW_G42 * ws[k2 + j] + _RW_G43 * ws[k3 + j]
         # rhs = h f(stage) + h J u, with J = [[0, I], [A, B]]: (r1, r2).
         for j in range(k):
-            kk[j] = h * (yst[k + j] + u[k + j])
-            v = fs[j]
+            ws[kk + j] = h * (ws[yst + k + j] + ws[u + k + j])
+            v = ws[fs + j]
             for c in range(k):
-                v += ja[j * k + c] * u[c] + jb[j * k + c] * u[k + c]
-            kk[k + j] = h * v
+                v += ja[j * k + c] * ws[u + c] + jb[j * k + c] * ws[u + k + c]
+            ws[kk + k + j] = h * v
         # (I - gamma h J)(x, v) = (r1, r2): M v = r2 + gamma h A r1, x = r1 + gamma h v.
         for j in range(k):
-            v = kk[k + j]
+            v = ws[kk + k + j]
             for c in range(k):
-                v += gh * ja[j * k + c] * kk[c]
-            rhs2[j] = v
-        _lu_solve(mat, piv, k, rhs2)
+                v += gh * ja[j * k + c] * ws[kk + c]
+            ws[rhs2 + j] = v
+        _lu_solve(mat, piv, k, ws, rhs2)
         for j in range(k):
-            kk[k + j] = rhs2[j]
-            kk[j] += gh * rhs2[j]
+            ws[kk + k + j] = ws[rhs2 + j]
+            ws[kk + j] += gh * ws[rhs2 + j]
     ok = True
+    k4 = WS_K4 * m
+    ynew = WS_YNEW * m
     for j in range(m):
-        ynew[j] = y[j] + _RW_B1 * k1[j] + _RW_B2 * k2[j] + _RW_B3 * k3[j] + _RW_B4 * k4[j]
-        if not math.isfinite(ynew[j]):
+        v = y[j] + _RW_B1 * ws[k1 + j] + _RW_B2 * ws[k2 + j] + _RW_B3 * ws[k3 + j]
+        v += _RW_B4 * ws[k4 + j]
+        ws[ynew + j] = v
+        if not math.isfinite(v):
             ok = False
     for j in range(k):
-        if abs(ynew[k + j]) >= 100.0:
+        if abs(ws[ynew + k + j]) >= 100.0:
             ok = False
     return ROS_OK if ok else ROS_FAILED
 
@@ -1059,7 +1169,7 @@ def ros_step_one(
     # Every work array is a view of one scratch row (see scratch_layout): no allocation here.
     o_wk, o_ws, o_seg, o_f0, o_mat, o_piv, o_tmp, _end = scratch_layout(n, k)
     wk = scratch[o_wk:o_ws].reshape((WK_ROWS + k, k + 1))
-    ws = scratch[o_ws:o_seg].reshape((9, m))
+    ws = scratch[o_ws:o_seg]
     seg = scratch[o_seg:o_f0].reshape((winch.MAX_SEGMENTS, winch.N_SEG_COLS))
     mat = scratch[o_mat:o_piv].reshape((k, k))
     piv = scratch[o_piv:o_tmp]
@@ -1119,15 +1229,17 @@ def ros_step_one(
             he_now = max(he0 - va * (t_seg + tau), 0.0)
             ln, ld = winch.kinematics(seg, i, tau)
             if not have_f:
-                evaluate_one(
+                _evaluate(
                     prm,
                     nodes,
                     area,
                     cum,
                     wrow,
                     gustf,
-                    y[:k],
-                    y[k:m],
+                    y,
+                    0,
+                    y,
+                    k,
                     ln,
                     ld,
                     acc,
@@ -1139,7 +1251,7 @@ def ros_step_one(
                 evals += 1
                 have_f = True
             peak = _peak_of(prm, out, n, k, peak)
-            slack = slack or _out_of_lift(out, y[:k], n, k)
+            slack = slack or _out_of_lift(out, y, n, k)
             for j in range(k):
                 f0[j] = out[j]
             fresh = False
@@ -1155,8 +1267,8 @@ def ros_step_one(
                     cum,
                     wrow,
                     gustf,
-                    y[:k],
-                    y[k:m],
+                    y,
+                    k,
                     ln,
                     ld,
                     acc,
@@ -1221,7 +1333,7 @@ def ros_step_one(
             if dur - tau <= 1e-12 * dur:
                 tau = dur
             for j in range(m):
-                y[j] = ws[6, j]
+                y[j] = ws[WS_YNEW * m + j]
             ln, ld = winch.kinematics(seg, i, tau)
             y[2 * k] = ln
             y[2 * k + 1] = ld
@@ -1236,15 +1348,17 @@ def ros_step_one(
         if i < nseg - 1 and acc != 0.0:
             # The tension jumps with the winch's acceleration: check the end of a ramp or a
             # brake with its own acceleration too (the next segment starts with the new one).
-            evaluate_one(
+            _evaluate(
                 prm,
                 nodes,
                 area,
                 cum,
                 wrow,
                 gustf,
-                y[:k],
-                y[k:m],
+                y,
+                0,
+                y,
+                k,
                 y[2 * k],
                 y[2 * k + 1],
                 acc,
@@ -1255,7 +1369,7 @@ def ros_step_one(
             )
             evals += 1
             peak = _peak_of(prm, out, n, k, peak)
-            slack = slack or _out_of_lift(out, y[:k], n, k)
+            slack = slack or _out_of_lift(out, y, n, k)
     carry[C_JVALID] = 1.0 if jvalid else 0.0
     excess = 0.0
     if not failed:
@@ -1268,7 +1382,7 @@ def ros_step_one(
         else:
             he = out[full_size(n, k) - 11 - n + 4]  # the evaluation's helium held
         peak = _peak_of(prm, out, n, k, peak)
-        slack = slack or _out_of_lift(out, y[:k], n, k)
+        slack = slack or _out_of_lift(out, y, n, k)
         excess = max(y[2 * k + 2] - he, 0.0)
         y[2 * k + 2] -= excess
     res[0] = steps
@@ -1339,7 +1453,8 @@ def diag_size(n: int) -> int:
 
 @njit(cache=True)
 def diagnose_one(prm, out, psi, peak_in, drow):
-    """Fill a diagnostic row from a full evaluation ``out`` of the state with angles ``psi``.
+    """Fill a diagnostic row from a full evaluation ``out`` of the state with angles
+    ``psi[:K]`` (a packed y will do).
 
     The same quantities as :meth:`Simulator.diagnostics` (net lift, tension ratios, the slack
     and broken flags), computed in the same order.
@@ -1469,7 +1584,7 @@ def advance_one(
     if failed or not alive:  # otherwise the step left the final state's evaluation in out
         wk = scratch[: (WK_ROWS + k) * (k + 1)].reshape((WK_ROWS + k, k + 1))
         _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, accel, True, out, wk)
-    diagnose_one(prm, out, y[:k], res[1], drow)
+    diagnose_one(prm, out, y, res[1], drow)
     if res[8] > 0.5 and not failed:  # out of lift inside the step (ROS34PW2 checks each stage 1)
         drow[D_SLACK] = 1.0
         drow[D_BROKEN] = 0.0
