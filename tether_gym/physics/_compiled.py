@@ -227,12 +227,7 @@ def _atmos(z):
 
 @njit(cache=True)
 def _cable(nodes, area, cum, rho_c, s):
-    """Area and cumulative mass at arc length s (piecewise-linear area).
-
-    The node below s is guessed from the first spacing (exact on the usual uniform table,
-    ~1,300 nodes of 25 m) and corrected by a step or two; a table far from uniform falls back
-    to bisection. Either way it is the last node <= s, so the result does not depend on the
-    search (a bisection cost ~200 ns, most of a short cable's evaluation)."""
+    """Area and cumulative mass at arc length s (piecewise-linear area)."""
     if s < 0.0:
         s = 0.0
     if s > nodes[-1]:
@@ -636,6 +631,115 @@ def _evaluate(
         for i in range(n):
             out[off + 11 + i] = wk[W_M, i]
     return he, drag_rate, qx, qz
+
+
+@njit(cache=True)
+def _shift_accel(prm, y, k, out, da, wk):
+    """Move a full evaluation ``out`` of the packed state y from its winch acceleration a to
+    a + da, in place (psi_ddot and the hinge forces; nothing else depends on it).
+
+    Both are affine in the acceleration, which enters only as the links' length
+    acceleration (the bias accelerations of the chain's points), so this is exact up to
+    round-off and costs a fraction of an evaluation: the derivative is the response of the
+    mass matrix (rebuilt from the angles, lengths and masses in ``out``) to those
+    accelerations alone. It saves an evaluation where the acceleration jumps at a known
+    state: the end of a ramp (checked with the ramp's acceleration, continued with the
+    next segment's) and the start of a step whose carried evaluation had another one.
+    ``wk`` is scratch (from :func:`workspace`).
+    """
+    n = int(prm[P_N])
+    pitch = k > n
+    link = y[2 * k] / n
+    base = k
+    off = full_size(n, k) - 11 - n
+    mq = out[off + 10]
+    for j in range(k):
+        wk[W_CS, j] = math.cos(y[j])
+        wk[W_SN, j] = math.sin(y[j])
+        wk[W_LAM, j] = link if j < n else prm[P_LH]
+        wk[W_M, j] = out[off + 11 + j] if j < n else prm[P_MH]
+    # Unit acceleration: bias accelerations of the segments' centres and the balloon.
+    ex = ez = 0.0
+    for j in range(k):
+        dd = 1.0 / n if j < n else 0.0
+        dax = dd * wk[W_CS, j]
+        daz = dd * wk[W_SN, j]
+        wk[W_CAX, j] = ex + 0.5 * dax
+        wk[W_CAZ, j] = ez + 0.5 * daz
+        ex += dax
+        ez += daz
+    sfx = -mq * ex
+    sfz = -mq * ez
+    for j in range(k - 1, -1, -1):
+        ix = wk[W_M, j] * wk[W_CAX, j]
+        iz = wk[W_M, j] * wk[W_CAZ, j]
+        rx = -0.5 * ix + sfx
+        rz = -0.5 * iz + sfz
+        wk[W_RHS, j] = wk[W_LAM, j] * (-wk[W_SN, j] * rx + wk[W_CS, j] * rz)
+        sfx -= ix
+        sfz -= iz
+        wk[W_INERTIA, j] = wk[W_M, j] * wk[W_LAM, j] * wk[W_LAM, j] / 12.0
+    if pitch:
+        radius = sphere_radius(out[off + 5])
+        wk[W_INERTIA, n] += (2.0 / 3.0) * prm[P_MS] * radius * radius
+    # The mass matrix and its Cholesky solve, as in _evaluate.
+    acc_m = mq
+    for j in range(k - 1, -1, -1):
+        wk[W_ABOVE, j] = acc_m
+        acc_m += wk[W_M, j]
+    for a in range(k):
+        for b in range(k):
+            kk = a if a > b else b
+            w = wk[W_ABOVE, kk] + (0.25 if a == b else 0.5) * wk[W_M, kk]
+            cc = wk[W_CS, a] * wk[W_CS, b] + wk[W_SN, a] * wk[W_SN, b]
+            wk[WK_ROWS + a, b] = wk[W_LAM, a] * wk[W_LAM, b] * cc * w
+        wk[WK_ROWS + a, a] += wk[W_INERTIA, a]
+    for a in range(k):
+        sdiag = wk[WK_ROWS + a, a]
+        for c in range(a):
+            sdiag -= wk[WK_ROWS + a, c] * wk[WK_ROWS + a, c]
+        wk[WK_ROWS + a, a] = math.sqrt(sdiag)
+        for b in range(a + 1, k):
+            v = wk[WK_ROWS + b, a]
+            for c in range(a):
+                v -= wk[WK_ROWS + b, c] * wk[WK_ROWS + a, c]
+            wk[WK_ROWS + b, a] = v / wk[WK_ROWS + a, a]
+    for a in range(k):
+        v = wk[W_RHS, a]
+        for c in range(a):
+            v -= wk[WK_ROWS + a, c] * wk[W_Y, c]
+        wk[W_Y, a] = v / wk[WK_ROWS + a, a]
+    for a in range(k - 1, -1, -1):  # the derivative of psi_ddot, into the W_LAMDD row
+        v = wk[W_Y, a]
+        for c in range(a + 1, k):
+            v -= wk[WK_ROWS + c, a] * wk[W_LAMDD, c]
+        wk[W_LAMDD, a] = v / wk[WK_ROWS + a, a]
+    # The hinge forces' derivative: the sums over what is above each hinge.
+    ex2 = ez2 = 0.0
+    for j in range(k):
+        dx2 = -wk[W_LAM, j] * wk[W_LAMDD, j] * wk[W_SN, j]
+        dz2 = wk[W_LAM, j] * wk[W_LAMDD, j] * wk[W_CS, j]
+        wk[W_GCX, j] = wk[W_M, j] * (wk[W_CAX, j] + ex2 + 0.5 * dx2)
+        wk[W_GCZ, j] = wk[W_M, j] * (wk[W_CAZ, j] + ez2 + 0.5 * dz2)
+        ex2 += dx2
+        ez2 += dz2
+    gqx = mq * (ex + ex2)
+    gqz = mq * (ez + ez2)
+    topx, topz = gqx, gqz
+    if pitch:
+        topx += wk[W_GCX, n]
+        topz += wk[W_GCZ, n]
+    out[base + 2 * n] += da * topx
+    out[base + 2 * n + 1] += da * topz
+    sx, sz = gqx, gqz
+    for j in range(k - 1, -1, -1):
+        sx += wk[W_GCX, j]
+        sz += wk[W_GCZ, j]
+        if j < n:
+            out[base + 2 * j] += da * sx
+            out[base + 2 * j + 1] += da * sz
+    for j in range(k):
+        out[j] += da * wk[W_LAMDD, j]
 
 
 @njit(cache=True, inline="always")
@@ -1188,6 +1292,9 @@ def ros_step_one(
                 break
     have_f = False
     first = True
+    ready = False  # out holds the full evaluation of the present state at ready_acc
+    ready_acc = 0.0
+    f_acc = 0.0
     f0 = scratch[o_f0:o_mat]
     evals = 0
     steps = 0
@@ -1207,10 +1314,21 @@ def ros_step_one(
             y[2 * k] = seg[i, winch.S_L1]
             y[2 * k + 1] = seg[i, winch.S_V1]
             first = False
+            ready = False
             continue
-        # The carried evaluation serves only the first segment, with its acceleration.
-        have_f = first and carry_ok and carry[C_ACCEL] == acc_i
+        # A full evaluation of the present state may serve as the segment's first stage:
+        # the carried one (first segment only) or the check at the end of the last ramp,
+        # moved to this segment's acceleration (exact: see _shift_accel).
+        if first and carry_ok:
+            have_f = True
+            f_acc = carry[C_ACCEL]
+        else:
+            have_f = ready and seg[i, winch.S_L0] == y[2 * k] and seg[i, winch.S_V0] == y[2 * k + 1]
+            f_acc = ready_acc
+        if have_f and f_acc != acc_i:
+            _shift_accel(prm, y, k, out, acc_i - f_acc, wk)
         first = False
+        ready = False
         acc = acc_i
         cap = prm[P_HSTEP] if acc == 0.0 else prm[P_HRAMP]
         # Resolve the balloon's swing about the winch on a short cable (period about
@@ -1370,6 +1488,8 @@ def ros_step_one(
             evals += 1
             peak = _peak_of(prm, out, n, k, peak)
             slack = slack or _out_of_lift(out, y, n, k)
+            ready = True
+            ready_acc = acc
     carry[C_JVALID] = 1.0 if jvalid else 0.0
     excess = 0.0
     if not failed:
