@@ -184,7 +184,7 @@ class SystemConfig:
     max_ramp_step_s: float = 5.0
     jacobian_max_age: int = 30
     jacobian_length_change: float = 0.2
-    jacobian_angle_change_rad: float = 0.02
+    jacobian_angle_change_rad: float = 0.04
     steps_per_swing: float = 3.0
     max_substep_s: float = 2.5
     max_substep_winch_s: float = 1.0
