@@ -1028,6 +1028,19 @@ WS_ROWS = 9
 
 
 @njit(cache=True)
+def carry_matches(carry, y, gustf, off_y):
+    """Whether the carry row's full evaluation is that of the packed state y under gust factor
+    ``gustf`` (valid, the same gust factor, y equal bit for bit): the one test both
+    integrators make before reusing it (a row changed from outside is never reused)."""
+    if not (carry[C_VALID] > 0.5 and carry[C_GUSTF] == gustf):
+        return False
+    for j in range(y.size):
+        if carry[off_y + j] != y[j]:
+            return False
+    return True
+
+
+@njit(cache=True)
 def scratch_layout(n: int, k: int):
     """Offsets of ros_step_one's work arrays in one scratch row: the evaluation workspace, the
     stage vectors, the winch segments, f0, the iteration matrix and its pivots, a full
@@ -1263,7 +1276,6 @@ def ros_step_one(
     """
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
-    nv = 2 * k + 3
     m = 2 * k
     off_y, off_out, off_a, off_b, _size = carry_offsets(n, k)
     out = carry[off_out:off_a]
@@ -1284,12 +1296,7 @@ def ros_step_one(
     he0 = y[2 * k + 2]
     va = min(vent, he0 / dt)
     # Is the carried evaluation that of this state (same y, gust and first acceleration)?
-    carry_ok = carry[C_VALID] > 0.5 and carry[C_GUSTF] == gustf
-    if carry_ok:
-        for j in range(nv):
-            if carry[off_y + j] != y[j]:
-                carry_ok = False
-                break
+    carry_ok = carry_matches(carry, y, gustf, off_y)
     have_f = False
     first = True
     ready = False  # out holds the full evaluation of the present state at ready_acc
@@ -1663,12 +1670,8 @@ def advance_one(
     rk4 = prm[P_INTEG] < 0.5
     if alive and rk4:
         start_drag = -1.0
-        if carry[C_VALID] > 0.5 and carry[C_GUSTF] == gustf and carry[C_ACCEL] == 0.0:
+        if carry[C_ACCEL] == 0.0 and carry_matches(carry, y, gustf, off_y):
             start_drag = carry[C_DRAG]
-            for j in range(nv):
-                if carry[off_y + j] != y[j]:
-                    start_drag = -1.0
-                    break
         carry[C_VALID] = 0.0
         step_one(
             prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, out, start_drag
