@@ -14,7 +14,12 @@ Measures (see issue "Speed"):
   5. ``import tether_gym`` time and the first step's latency (compilation included);
   6. the median time of an ``rgb_array`` frame (``env.render()``) of Deploy-v1.
 
-    python scripts/benchmark.py [--quick] [--json PATH]
+    python scripts/benchmark.py [--quick] [--json PATH] [--cpu-time]
+
+``--cpu-time`` times every in-process measure in process CPU time with one numba thread: on a
+shared, loaded machine wall time moves by a factor of two from run to run while CPU time
+moves by a few per cent; the ratios then compare one core with one core (the vector env's
+wall-clock ratio on an idle machine is this times its thread scaling).
 """
 
 from __future__ import annotations
@@ -28,6 +33,14 @@ import time
 from datetime import date
 
 import numpy as np
+
+_CLOCK = [time.perf_counter]
+
+
+def _now() -> float:
+    """The benchmark's clock: wall time, or process CPU time with ``--cpu-time``."""
+    return _CLOCK[0]()
+
 
 TARGETS = {
     "single_env_vs_cartpole": 0.35,
@@ -53,13 +66,13 @@ def _cartpole_steps_per_s(seconds: float, repeats: int = 3) -> float:
     rng = np.random.default_rng(0)
     best = 0.0
     for _ in range(repeats):
-        n, t0 = 0, time.perf_counter()
-        while time.perf_counter() - t0 < seconds / repeats:
+        n, t0 = 0, _now()
+        while _now() - t0 < seconds / repeats:
             _o, _r, term, trunc, _i = env.step(int(rng.integers(2)))
             n += 1
             if term or trunc:
                 env.reset()
-        best = max(best, n / (time.perf_counter() - t0))
+        best = max(best, n / (_now() - t0))
     return best
 
 
@@ -83,7 +96,7 @@ def _tether_single_steps_per_s(episodes: int, max_retrieve_s: float | None, seed
         for ep in range(episodes):
             obs, _ = env.reset(seed=seed + ep)
             he0 = None
-            t0 = time.perf_counter()
+            t0 = _now()
             while True:
                 if task.endswith("Deploy-v1"):
                     a = np.array([10.0 / 15.0, -1.0], np.float32)
@@ -96,7 +109,7 @@ def _tether_single_steps_per_s(episodes: int, max_retrieve_s: float | None, seed
                 steps += 1
                 if term or trunc:
                     break
-            wall += time.perf_counter() - t0
+            wall += _now() - t0
         out[task] = {"steps": steps, "seconds": wall, "steps_per_s": steps / wall}
     total_steps = sum(v["steps"] for v in out.values())
     total_wall = sum(v["seconds"] for v in out.values())
@@ -122,10 +135,10 @@ def _vector_steps_per_s(num_envs: int, steps: int) -> float:
     rng = np.random.default_rng(0)
     act = np.column_stack((rng.uniform(0.3, 0.9, num_envs), -np.ones(num_envs))).astype(np.float32)
     env.step(act)  # warm-up (compilation)
-    t0 = time.perf_counter()
+    t0 = _now()
     for _ in range(steps):
         env.step(act)
-    return num_envs * steps / (time.perf_counter() - t0)
+    return num_envs * steps / (_now() - t0)
 
 
 def _vector_episodes_steps_per_s(num_envs: int, max_retrieve_s: float | None) -> dict:
@@ -150,7 +163,7 @@ def _vector_episodes_steps_per_s(num_envs: int, max_retrieve_s: float | None) ->
         )
         obs, _ = env.reset(seed=0)
         act = np.empty((num_envs, 2), np.float32)
-        t0 = time.perf_counter()
+        t0 = _now()
         for _ in range(steps):
             if task.endswith("Deploy-v1"):
                 act[:] = (10.0 / 15.0, -1.0)
@@ -158,7 +171,7 @@ def _vector_episodes_steps_per_s(num_envs: int, max_retrieve_s: float | None) ->
                 act[:, 0] = -1.0 / 5.0
                 act[:, 1] = np.where(obs[:, -5] > 0.8, 1.0, -1.0)
             obs, _r, _te, _tr, _i = env.step(act)
-        wall = time.perf_counter() - t0
+        wall = _now() - t0
         out[task] = {"env_steps": num_envs * steps, "seconds": wall}
     total = sum(v["env_steps"] for v in out.values())
     out["both"] = {"env_steps_per_s": total / sum(v["seconds"] for v in out.values())}
@@ -175,25 +188,25 @@ def _ppo_fps(env_id: str, timesteps: int) -> float:
     torch.set_num_threads(1)
     venv = make_vec_env(env_id, n_envs=1, seed=0)
     model = PPO("MlpPolicy", venv, n_steps=512, batch_size=64, n_epochs=4, seed=0, device="cpu")
-    t0 = time.perf_counter()
+    t0 = _now()
     model.learn(total_timesteps=timesteps)
-    return timesteps / (time.perf_counter() - t0)
+    return timesteps / (_now() - t0)
 
 
 def _reference_case(sim, state0, cmds, vents) -> dict:
     """One scenario with the default integrator and with DOP853 (rtol 1e-10)."""
     from tether_gym.physics import reference
 
-    t0 = time.perf_counter()
+    t0 = _now()
     state, tw, evals = state0, [], []
     for c, v in zip(cmds, vents, strict=True):
         state, d = sim.step(state, c, v, 10.0)
         tw.append(d.tension_winch[0])
         evals.append(int(d.evaluations[0]))
-    fast_wall = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    fast_wall = _now() - t0
+    t0 = _now()
     _states, ref, nfev = reference.run(sim, state0, cmds, vents)
-    ref_wall = time.perf_counter() - t0
+    ref_wall = _now() - t0
     tw, rtw = np.array(tw), np.array([r.tension_winch[0] for r in ref])
     return {
         "steps": len(cmds),
@@ -273,11 +286,11 @@ def _vector_noisy_steps_per_s(num_envs: int, steps: int) -> float:
     rng = np.random.default_rng(0)
     act = np.empty((num_envs, 2), np.float32)
     act[:, 1] = -1.0
-    t0 = time.perf_counter()
+    t0 = _now()
     for _ in range(steps):
         act[:, 0] = (10.0 + rng.uniform(-3.0, 3.0, num_envs)) / 15.0
         env.step(act)
-    return num_envs * steps / (time.perf_counter() - t0)
+    return num_envs * steps / (_now() - t0)
 
 
 def _import_time() -> float:
@@ -312,9 +325,9 @@ def _render_frame_ms(frames: int) -> float:
     times = []
     for _ in range(frames):
         env.step(action)
-        t0 = time.perf_counter()
+        t0 = _now()
         env.render()
-        times.append(time.perf_counter() - t0)
+        times.append(_now() - t0)
     env.close()
     return float(np.median(times) * 1e3)
 
@@ -323,10 +336,21 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a reduced run (under a minute)")
     ap.add_argument("--json", type=str, default=None, help="write the figures to this file")
+    ap.add_argument(
+        "--cpu-time",
+        action="store_true",
+        help="time in process CPU time with one numba thread (robust on a loaded machine)",
+    )
     args = ap.parse_args(argv)
     q = args.quick
+    _CLOCK[0] = time.process_time if args.cpu_time else time.perf_counter
+    if args.cpu_time:
+        import numba
+
+        numba.set_num_threads(1)
 
     res: dict = {"date": date.today().isoformat(), "machine": _machine(), "quick": q}
+    res["clock"] = "process CPU time, 1 numba thread" if args.cpu_time else "wall time"
     res["import_s"] = _import_time()
     res["first_step_s"] = _first_step_latency()
     cart = _cartpole_steps_per_s(0.5 if q else 3.0)
@@ -388,7 +412,10 @@ def main(argv: list[str] | None = None) -> int:
         ("import tether_gym", "import_s", "<=", "{:.2f} s"),
         ("rgb_array frame, Deploy-v1 (median)", "render_frame_ms", "<=", "{:.1f} ms"),
     ]
-    print(f"tether_gym benchmark, {res['date']}, {res['machine']}{' (quick)' if q else ''}")
+    print(
+        f"tether_gym benchmark, {res['date']}, {res['machine']}{' (quick)' if q else ''}, "
+        f"{res['clock']}"
+    )
     print(f"{'measure':44} {'target':>10} {'measured':>12}  met")
     table = []
     for label, key, op, fmt in rows:

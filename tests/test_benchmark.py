@@ -29,3 +29,19 @@ def test_benchmark_quick_reports_every_measure(tmp_path):
     assert res["reference_final_altitude_rel_err"] < 1e-3, res["reference"]
     assert res["reference_peak_tension_rel_err"] < 1e-3, res["reference"]
     assert res["reference_worst_sample_rel_err"] < 1e-2, res["reference"]
+
+
+def test_every_in_process_timer_reads_the_selectable_clock():
+    """--cpu-time works by swapping the one clock every in-process measure reads."""
+    import time
+
+    spec = importlib.util.spec_from_file_location("benchmark_clock", SCRIPT)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert bench._CLOCK[0] is time.perf_counter  # wall time by default
+    ticks = iter(range(1000))
+    bench._CLOCK[0] = lambda: float(next(ticks))  # a fake clock: one tick per reading
+    assert bench._now() == 0.0 and bench._now() == 1.0
+    source = SCRIPT.read_text()
+    in_process = source.split("def _import_time")[0] + source.split("def _render_frame_ms")[1]
+    assert "perf_counter()" not in in_process.replace("[time.perf_counter]", "")
