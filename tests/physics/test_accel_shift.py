@@ -13,7 +13,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from tether_gym.physics import Simulator, SystemConfig
@@ -57,6 +57,9 @@ def _full(sim: Simulator, y: np.ndarray, accel: float) -> np.ndarray:
     a_from=st.floats(-0.5, 0.5),
     a_to=st.floats(-0.5, 0.5),
 )
+@example(  # at rest in equilibrium: psi_ddot ~ 1e-18, judged on its physical scale
+    n_links=1, pitch=False, length=200.0, kick=0.0, spin=0.0, rate=0.0, a_from=0.0, a_to=0.5
+)
 def test_shift_equals_a_direct_evaluation(n_links, pitch, length, kick, spin, rate, a_from, a_to):
     sim = _sim(n_links, pitch)
     k = sim.params.n_segments
@@ -69,7 +72,9 @@ def test_shift_equals_a_direct_evaluation(n_links, pitch, length, kick, spin, ra
     C._shift_accel(sim.kernel_tables()[0], y, k, shifted, a_to - a_from, C.workspace(k))
     direct = _full(sim, y, a_to)
     n_forces = k + 2 * (n_links + 1)  # psi_ddot and the hinge forces move; the rest must not
-    scale_a = np.max(np.abs(direct[:k])) + 1e-12
+    # psi_ddot's scale: g / link length (near zero at equilibrium, where relative errors mean
+    # nothing); the tensions' scale: the largest hinge force.
+    scale_a = max(np.max(np.abs(direct[:k])), 9.81 * n_links / length)
     scale_f = np.max(np.abs(direct[k:n_forces]))
     np.testing.assert_allclose(shifted[:k], direct[:k], rtol=0, atol=1e-9 * scale_a)
     np.testing.assert_allclose(

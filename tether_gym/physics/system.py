@@ -181,7 +181,7 @@ class SystemConfig:
     gravity: float = G0
     integrator: str = "ros34pw2"
     max_step_s: float = 10.0
-    max_ramp_step_s: float = 5.0
+    max_ramp_step_s: float = 7.0
     jacobian_max_age: int = 30
     jacobian_length_change: float = 0.2
     jacobian_angle_change_rad: float = 0.04
