@@ -360,7 +360,7 @@ def test_batch_gives_each_system_its_solo_result(cfg3: SystemConfig) -> None:
     n_steps = 30
 
     def commands(k: int) -> tuple[np.ndarray, np.ndarray]:
-        winch = np.array([10.0, -3.0 if k < 20 else 4.0, 0.0 if k < 10 else 15.0])
+        winch = np.array([10.0, -3.0 if k < 20 else 8.0, 0.0 if k < 10 else 15.0])
         vent = np.array([0.0, 0.5, 1.0 if k % 2 else 0.0])
         return winch, vent
 
