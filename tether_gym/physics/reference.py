@@ -153,7 +153,7 @@ def run(
             solver=None,
         )
         d = sim.diagnostics(new, accel=np.array([acc]))
-        excess = max(helium - _held(sim, new, acc), 0.0)
+        excess = max(helium - float(sim.helium_held(new)[0]), 0.0)
         if excess > 0.0:  # duct venting at full volume, as the simulator does
             helium -= excess
             ducts += excess
@@ -168,19 +168,3 @@ def run(
         states.append(new)
         diags.append(d)
     return states, diags, nfev
-
-
-def _held(sim: Simulator, state: SimState, accel: float) -> float:
-    """Helium the envelope holds at this state (the rest leaves through the ducts), kg."""
-    ev = sim._evaluate(
-        state.psi,
-        state.psi_dot,
-        state.cable_length,
-        state.winch_rate,
-        np.array([accel]),
-        state.helium_mass,
-        state.wind_index,
-        state.gust,
-        full=True,
-    )
-    return float(ev.helium_held[0])

@@ -1267,6 +1267,22 @@ class Simulator:
                 rows[:, at : at + f.size(n)] = value
         return rows
 
+    def helium_held(self, state: SimState) -> np.ndarray:
+        """Helium each envelope holds in ``state`` (B,), kg: at most what fills the design
+        volume at the balloon's altitude; the rest leaves through the ducts."""
+        ev = self._evaluate(
+            state.psi,
+            state.psi_dot,
+            state.cable_length,
+            state.winch_rate,
+            np.zeros(state.batch_size),  # the gas does not depend on the winch
+            state.helium_mass,
+            state.wind_index,
+            state.gust,
+            full=True,
+        )
+        return ev.helium_held.copy()
+
     def diagnostics_packed(self, y, aux, wind_index, gust, diag) -> Diagnostics:
         """The full :class:`Diagnostics` that :meth:`step` would have returned for packed
         arrays and their diagnostic rows (for rendering and analysis; not the hot loop)."""
