@@ -181,10 +181,10 @@ class SystemConfig:
     gravity: float = G0
     integrator: str = "ros34pw2"
     max_step_s: float = 10.0
-    max_ramp_step_s: float = 5.0
+    max_ramp_step_s: float = 7.0
     jacobian_max_age: int = 30
     jacobian_length_change: float = 0.2
-    jacobian_angle_change_rad: float = 0.02
+    jacobian_angle_change_rad: float = 0.04
     steps_per_swing: float = 3.0
     max_substep_s: float = 2.5
     max_substep_winch_s: float = 1.0
@@ -1266,6 +1266,22 @@ class Simulator:
             else:
                 rows[:, at : at + f.size(n)] = value
         return rows
+
+    def helium_held(self, state: SimState) -> np.ndarray:
+        """Helium each envelope holds in ``state`` (B,), kg: at most what fills the design
+        volume at the balloon's altitude; the rest leaves through the ducts."""
+        ev = self._evaluate(
+            state.psi,
+            state.psi_dot,
+            state.cable_length,
+            state.winch_rate,
+            np.zeros(state.batch_size),  # the gas does not depend on the winch
+            state.helium_mass,
+            state.wind_index,
+            state.gust,
+            full=True,
+        )
+        return ev.helium_held.copy()
 
     def diagnostics_packed(self, y, aux, wind_index, gust, diag) -> Diagnostics:
         """The full :class:`Diagnostics` that :meth:`step` would have returned for packed
