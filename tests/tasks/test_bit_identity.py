@@ -1,11 +1,19 @@
-"""The acceptance test of the tasks-as-plug-ins refactor: seeded episodes hash as before it.
+"""Seeded episodes hash as recorded: the tasks refactor's acceptance test, now a regression guard.
 
-The digests below were generated on main at 48bb23f (before ``tether_gym.tasks`` existed) by
-``python tests/tasks/test_bit_identity.py``: sha256 over every step's observation, reward,
-flags and info (keys in order, dtypes and bytes) of Deploy-v1 and Retrieve-v1, random and
-constant actions, gusts on and off, single env (``gymnasium.make``), the native vector env
-(``gymnasium.make_vec``, 8 envs) and the SB3 adapter. A refactor that changes one bit of one
-episode, one info key or its order fails here.
+sha256 over every step's observation, reward, flags and info (keys in order, dtypes and bytes)
+of Deploy-v1 and Retrieve-v1, random and constant actions, gusts on and off, single env
+(``gymnasium.make``), the native vector env (``gymnasium.make_vec``, 8 and 40 envs) and the
+SB3 adapter, with episodes that succeed, break and ground. The digests were first made on main
+at 48bb23f, before ``tether_gym.tasks`` existed, and matched the refactored tree; they were
+regenerated once, deliberately, when the engine's integration rules changed (the acceleration
+shift at ramp ends, 7 s ramp steps, the 0.04 rad Jacobian rule), by
+``python tests/tasks/test_bit_identity.py``. A change of one bit of one episode, one info key
+or its order fails here; a deliberate numerical change regenerates the table and says so in
+its commit.
+
+Bit-identity is promised on one machine: numba compiles for the host CPU, so another CPU model
+(or numpy/numba version) may round differently. The digests are checked where the platform
+matches :data:`PLATFORM`, the one they were made on, and skipped elsewhere with the reason.
 """
 
 from __future__ import annotations
@@ -18,6 +26,20 @@ import numpy as np
 import pytest
 
 import tether_gym  # noqa: F401  (registers the environments)
+
+
+def platform_key() -> str:
+    """Host CPU as LLVM names it, machine, numpy and numba versions: what rounding depends on."""
+    import platform
+
+    import llvmlite.binding
+    import numba
+
+    cpu = llvmlite.binding.get_host_cpu_name()
+    return f"{cpu}/{platform.machine()}/numpy {np.__version__}/numba {numba.__version__}"
+
+
+PLATFORM = "rocketlake/x86_64/numpy 2.4.6/numba 0.68.1"
 
 DEPLOY, RETRIEVE = "tether_gym/Deploy-v1", "tether_gym/Retrieve-v1"
 CONSTANT = {DEPLOY: (0.6, -1.0), RETRIEVE: (-0.4, 0.05)}
@@ -175,25 +197,25 @@ CASES = {
 }
 
 GOLDEN: dict[str, str] = {
-    "deploy-constant": "ade83a9cf7b56e0eb8b62db84f5a1cc6a36409152462e3edfdfc27301d12bff6",
-    "deploy-const-gust-short": "b1f295f1648f613cdcb69e0dac8378adc29312029ddbbce192a1083ac6cdb1f2",
-    "deploy-grounded": "7ae69f2564318cb0a65a5297ad495cee9c5668b78dd58bd6399717e6a5443a80",
-    "deploy-random": "c23cd1f1dd0c9f5a7cc47e440fbc8336be3e360927a6b193a91b52e277751125",
-    "deploy-random-gusts": "38c4a3322a4bd85fa2fd2c6390661893b2e0959e9037e60476758f97a24b8574",
-    "deploy-sb3-gusts": "d3f59bc54d46e3cc204560f166007240ba8a9d5a389bcbb2fc12cdae80e8f0f0",
-    "deploy-success": "82846672fdded4de7fee92fa120eb18d62381afd2361314484257c3cb427b9c4",
-    "deploy-vec-constant": "cd8655fc704126c7ee7c8bda538944a72539c55f3b344c51101e67d0ff87f97d",
-    "deploy-vec-random-gusts": "0036c86d62ffb796301633c1412fb2f7737983f857e4cceb506c5e581a8b5c07",
-    "deploy-vec40-random-gusts": "e7c7c769d11cfd5d243a19cd32acec704e71b27e259a635d0368ba0353607ca4",
-    "retrieve-break-gusts": "d0118ca809286b5459cb85704622c5a434983ad5e5fc8e944fb282b63b6de50f",
-    "retrieve-constant": "504a68b654cfe7707441d1c35d130146dd5158159fbe07b8078acaad5a6ec649",
-    "retrieve-const-gust-short": "f4213e3b5c2a3b205b8a04a55a8fc654bb241d1bdb0fdf01fcec66fc72243d0a",
-    "retrieve-random": "5844a074d3af918cc3fb7ec3576be6ff63a1f3a7442a40bf90d347d80ebcf86b",
-    "retrieve-random-gusts": "99051d835345a6de17f6fca4534a58b0d97d6a081c8d95c3851d1b9960c7710e",
-    "retrieve-sb3": "728c7d6d0dd294bd2d9244ee52ea685e7a2ec60ae764c54054e16960f4712bf3",
-    "retrieve-success": "d892938115a0b24cd9c5ba8339be2add20472981de8df1dfeea4285ac1667c09",
-    "retrieve-vec-const-gusts": "e07e4b6b3138d3ea0f37dac521e53c22466914774f793958d5c36a69be591a1d",
-    "retrieve-vec-random": "20ae8b95ce3675c72a201a1e6b96d4a298cef255d302e9edad91cb21f035c162",
+    "deploy-const-gust-short": "0880d5f114b1092db0324407b572981bf1489022a6f47b9642ecfc9b2adbd607",
+    "deploy-constant": "6156a9d1695d425abef98bb659dc2f3b8d19b6107fa937e540794398740183ce",
+    "deploy-grounded": "03be8cc90740b3e189ea4ef1e8fcff0b01f179367bfaa6c74ad9ab7550e84856",
+    "deploy-random": "905bd5778e3ac791f6e451f584bba424f9b5ee59406520c40db054b2e920d9ec",
+    "deploy-random-gusts": "080410e605756a829ff11720e499cb5798c63b1a7dfc30746a5048a2d8f2dc5e",
+    "deploy-sb3-gusts": "7bd55ed4284976abb125e568f916bcca3bcc28bf365e1a5169cd8a28ca16c186",
+    "deploy-success": "9c361fcdb10ec655c7367ec4ed304c36a1212bd235187617ce67cbbf7aa69a5a",
+    "deploy-vec-constant": "59a13942425ddd5affc8fa94394c2e7cbba996e09384fa6109b0ed37047255f4",
+    "deploy-vec-random-gusts": "26f51591d247486a4d2086449bd1f5d1859b1fdfc07f408e00701e49990f9f0b",
+    "deploy-vec40-random-gusts": "a72666a5e7872e13c476a3bb18511c49a2377f7b1c3a9ef82634c93a06b4c0aa",
+    "retrieve-break-gusts": "c647539dc0c669694ff5d4acd959e5aef6a3e80fb5dda2b901a32f08de54d758",
+    "retrieve-const-gust-short": "17a342892205d4bb282fb4ecd381a8d55303741e3f69dee8845716ccf4e28dac",
+    "retrieve-constant": "b9acfa733816b13a424ad4add6325d1ed8d370bcdb7a9f00f93e884a91499d60",
+    "retrieve-random": "254c4e238c9a9f3c4b81b420958e99acee0fae9a432292f455606ca957894ce3",
+    "retrieve-random-gusts": "9ca90844f603400ba7d79fab9edb9a257a3a0f1a87d394a062fe1df2df51ccb9",
+    "retrieve-sb3": "47882d8b2e670411855c5e2848af0bda2db8024f51273d684a12664507d90f5e",
+    "retrieve-success": "fbe0a5153dca8f4d397e36f9a6ad3e68a3e932b132ba6c98079dfd38061ba96e",
+    "retrieve-vec-const-gusts": "7e62c9a6bf91cc9cce60e943700d0247c2c82fdece89faafab9e0ae959e1a679",
+    "retrieve-vec-random": "8d08771e514af9df25f1dc765fd27bb55ea0cf291e3d2878a67cbe69b472a590",
 }
 
 
@@ -209,10 +231,13 @@ def digest(name: str) -> str:
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_seeded_episodes_hash_as_before_the_refactor(name):
+    if platform_key() != PLATFORM:
+        pytest.skip(f"digests made on {PLATFORM}, this is {platform_key()}")
     assert digest(name) == GOLDEN[name], f"{name}: the episodes changed"
 
 
 if __name__ == "__main__":  # print the table of digests (for regenerating GOLDEN)
     names = sys.argv[1:] or sorted(CASES)
+    print(f"# PLATFORM = {platform_key()!r}")
     for n in names:
         print(f'    "{n}": "{digest(n)}",')
