@@ -5,9 +5,13 @@ All three act on the raw observation of either task (see :class:`agents.base.Age
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+from typing import Any
+
 import numpy as np
 
-from agents.base import MAX_PAYOUT_MPS, MAX_REEL_IN_MPS, Agent, winch_action
+from agents.base import MAX_PAYOUT_MPS, MAX_REEL_IN_MPS, Agent, check_task, winch_action
 
 # The paper's constant rates (Doyle & Vorachek 1968 name slow, intermediate and fast launches but
 # not their values; these are tether_gym's choices). Retrieval is an order of magnitude slower,
@@ -15,6 +19,10 @@ from agents.base import MAX_PAYOUT_MPS, MAX_REEL_IN_MPS, Agent, winch_action
 LAUNCH_RATES_MPS = {"slow": 2.5, "intermediate": 5.0, "fast": 10.0}
 RETRIEVAL_RATES_MPS = {"slow": 0.25, "intermediate": 0.5, "fast": 1.0}
 RETRIEVAL_VALVED_FRACTION = 0.2
+
+TUNED_CONTROLLERS_PATH = Path(__file__).with_name("tuned_controllers.json")
+"""Tension-limited parameters tuned on the training seeds by ``scripts/tune_controller.py``,
+one entry per task with the command, budget and scores that produced them."""
 
 
 def _action(winch: float, vent: float) -> np.ndarray:
@@ -164,6 +172,52 @@ class TensionLimited(Agent):
         return _action(
             float(winch_action(self.winch_rate_mps(observation))), self.vent_action(observation)
         )
+
+    def act_batch(self, observations: np.ndarray) -> np.ndarray:
+        """Actions (B, 2) for observations (B, obs_dim): :meth:`act` row by row, vectorised
+        (the same float64 arithmetic, so bit-identical; the tuner and planner call it often)."""
+        obs = self._check_obs(observations)
+        if obs.ndim != 2:
+            raise ValueError(f"observations must have shape (B, obs_dim), got {obs.shape}")
+        r = obs[:, self._ratio]
+        margin = np.clip((self.set_fraction - r) / self.band, 0.0, 1.0)
+        out = np.empty((obs.shape[0], 2), dtype=np.float32)
+        if self.task == "retrieve":
+            rate = -self.reel_in_mps * (self.floor + (1.0 - self.floor) * margin)
+            open_ = (r > self.set_fraction) & (
+                obs[:, self._helium] > 1.0 - self.max_vented_fraction
+            )
+            out[:, 1] = np.where(
+                open_, np.clip((r - self.set_fraction) / self.band, 0.0, 1.0), -1.0
+            )
+        else:
+            rate = self.cruise_mps + (MAX_PAYOUT_MPS - self.cruise_mps) * (1.0 - margin)
+            out[:, 1] = -1.0
+        out[:, 0] = winch_action(rate)
+        return out
+
+
+def tuned_parameters(task: str) -> dict[str, float]:
+    """The tuned TensionLimited keyword arguments for ``task`` (from
+    :data:`TUNED_CONTROLLERS_PATH`; its entry also records how they were found)."""
+    check_task(task)
+    doc = json.loads(TUNED_CONTROLLERS_PATH.read_text())
+    if task not in doc:
+        raise ValueError(f"{TUNED_CONTROLLERS_PATH.name} has no tuned parameters for {task!r}")
+    return {k: float(v) for k, v in doc[task]["params"].items()}
+
+
+class TunedTensionLimited(TensionLimited):
+    """:class:`TensionLimited` with the parameters tuned for its task on the training seeds
+    (``agents/tuned_controllers.json``: CMA-ES over the task's parameters maximising the mean
+    return over the train split at every percentile, gusts on; the file records the command,
+    budget and train / held-out scores). Keyword arguments override single parameters."""
+
+    name = "tension-limited-tuned"
+
+    def __init__(self, task: str = "deploy", **kwargs: Any) -> None:
+        layout = {k: kwargs.pop(k) for k in ("n_links", "observe_wind_percentile") if k in kwargs}
+        super().__init__(task, **{**tuned_parameters(task), **kwargs}, **layout)
 
 
 class RandomAgent(Agent):
