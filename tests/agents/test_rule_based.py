@@ -5,10 +5,12 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import agents
 from agents.base import MAX_PAYOUT_MPS, MAX_REEL_IN_MPS
-from agents.rule_based import ConstantRate, RandomAgent, TensionLimited
+from agents.rule_based import ConstantRate, RandomAgent, TensionLimited, tuned_parameters
 from tether_gym.envs import observation_names
 
 NAMES = observation_names(3)
@@ -156,3 +158,43 @@ def test_agents_follow_the_layout_for_other_link_counts():
     )
     a = agent.act(obs)
     assert a[1] > 0  # it read the ratio and the helium from their places
+
+
+@pytest.mark.parametrize("task", ["deploy", "retrieve"])
+@settings(max_examples=25, deadline=None)
+@given(
+    data=st.data(),
+    set_fraction=st.floats(0.3, 0.95),
+    band_ratio=st.floats(0.05, 0.95),
+    floor=st.floats(0.0, 1.0),
+)
+def test_tension_limited_batch_is_its_single_action(task, data, set_fraction, band_ratio, floor):
+    """act_batch is act row by row, bit for bit, over random observations and parameters."""
+    agent = TensionLimited(
+        task, set_fraction=set_fraction, band=band_ratio * set_fraction, floor=floor
+    )
+    n = len(agent.obs_names)
+    rows = data.draw(
+        st.lists(
+            st.lists(st.floats(-0.5, 1.5, width=32), min_size=n, max_size=n),
+            min_size=1,
+            max_size=8,
+        )
+    )
+    obs = np.array(rows, dtype=np.float32)
+    batch = agent.act_batch(obs)
+    assert batch.dtype == np.float32
+    np.testing.assert_array_equal(batch, np.stack([agent.act(o) for o in obs]))
+
+
+def test_tuned_controller_loads_its_parameters():
+    for task in ("deploy", "retrieve"):
+        tuned = agents.make_agent("tension-limited-tuned", task)
+        assert tuned.name == "tension-limited-tuned"
+        params = tuned_parameters(task)
+        assert params  # the JSON has an entry per task
+        for key, value in params.items():
+            assert getattr(tuned, key) == value
+        assert params != {k: getattr(TensionLimited(task), k) for k in params}
+    slower = agents.make_agent("tension-limited-tuned", "deploy", cruise_mps=3.0)
+    assert slower.cruise_mps == 3.0
