@@ -7,15 +7,19 @@ from typing import Any
 
 from agents.base import Agent, check_task
 from agents.policy import load_policy, resolve_policy_dir, shipped_policies
-from agents.rule_based import ConstantRate, RandomAgent, TensionLimited
+from agents.rule_based import ConstantRate, RandomAgent, TensionLimited, TunedTensionLimited
 
 RULE_BASED = (
     "constant-slow",
     "constant-intermediate",
     "constant-fast",
     "tension-limited",
+    "tension-limited-tuned",
     "random",
 )
+PLANNERS = ("mpc",)
+"""Planners ``make_agent`` builds but ``list_agents`` leaves out: at tens of milliseconds per
+decision they are too slow for the every-agent sweeps (``scripts/evaluate.py --agent mpc``)."""
 
 
 def list_agents(task: str | None = None) -> list[str]:
@@ -37,7 +41,8 @@ def make_agent(
     """Build an agent for ``task`` by name.
 
     ``name`` is a rule-based agent (``constant-slow``, ``constant-intermediate``,
-    ``constant-fast``, ``tension-limited``, ``random``; ``kwargs`` go to its constructor), a
+    ``constant-fast``, ``tension-limited``, ``tension-limited-tuned``, ``random``), the planner
+    ``mpc`` (:class:`agents.mpc.MPCPlanner`; for these ``kwargs`` go to the constructor), a
     shipped policy (``ppo-deploy``; ``ppo`` alone means ``ppo-<task>``) or the folder of a
     policy trained by ``scripts/train.py``.
     """
@@ -48,15 +53,22 @@ def make_agent(
         return ConstantRate(task, speed=key.removeprefix("constant-"), **layout, **kwargs)
     if key == "tension-limited":
         return TensionLimited(task, **layout, **kwargs)
+    if key == "tension-limited-tuned":
+        return TunedTensionLimited(task, **layout, **kwargs)
     if key == "random":
         return RandomAgent(task, **layout, **kwargs)
+    if key == "mpc":
+        from agents.mpc import MPCPlanner  # imports the planner's task machinery on demand
+
+        return MPCPlanner(task, **layout, **kwargs)
     if key in ("ppo", "sac"):
         key = f"{key}-{task}"
     try:
         resolve_policy_dir(key)
     except FileNotFoundError as err:
         raise ValueError(
-            f"unknown agent {str(name)!r}: expected one of {list_agents()} or a policy folder"
+            f"unknown agent {str(name)!r}: expected one of {[*list_agents(), *PLANNERS]} or a "
+            "policy folder"
         ) from err
     agent = load_policy(key, **kwargs)
     if agent.task != task:

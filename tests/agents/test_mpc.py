@@ -1,0 +1,142 @@
+"""The CEM planner: deterministic, within bounds, never below "hold" when its model is exact,
+safe at the episode's end, and usable through the evaluator (with its option identification)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import agents
+from agents.evaluation import run_episodes
+from agents.mpc import HOLD_ACTION, MPCPlanner
+from tether_gym.envs.core import TetherTask
+
+SMALL = {"horizon": 6, "block": 2, "population": 8, "iterations": 2, "elites": 3}
+ENV_IDS = {"deploy": "tether_gym/Deploy-v1", "retrieve": "tether_gym/Retrieve-v1"}
+
+
+def _episode(task, options, seed, agent=None, fixed=None):
+    """(actions, return, info) of one episode with the planner (or a fixed action)."""
+    env = gym.make(ENV_IDS[task], **options)
+    obs, info = env.reset(seed=seed)
+    if agent is not None:
+        agent.reset(seed)
+    actions, ret = [], 0.0
+    while True:
+        a = agent.act(obs) if agent is not None else np.asarray(fixed, dtype=np.float32)
+        actions.append(a)
+        obs, r, term, trunc, info = env.step(a)
+        ret += float(r)
+        if term or trunc:
+            break
+    env.close()
+    return np.array(actions), ret, info
+
+
+def test_planner_is_deterministic_for_a_seed():
+    opts = {"wind_percentile": 90.0, "gusts": True, "max_episode_s": 80.0}
+    runs = [
+        _episode("retrieve", opts, 5, MPCPlanner("retrieve", env_options=opts, **SMALL))
+        for _ in range(2)
+    ]
+    assert np.array_equal(runs[0][0], runs[1][0])
+    assert runs[0][1] == runs[1][1]
+    other = _episode("retrieve", opts, 6, MPCPlanner("retrieve", env_options=opts, **SMALL))
+    assert not np.array_equal(runs[0][0], other[0])  # the seed matters (gusts, sampling)
+
+
+@pytest.mark.parametrize(("task", "pct"), [("deploy", 95.0), ("retrieve", 90.0)])
+def test_planner_never_scores_below_holding_on_a_short_episode(task, pct):
+    """With the gusts known the model is exact and a horizon past the episode's end sees the
+    whole return, so the kept plan can only improve on "hold the winch, valve closed"."""
+    opts = {"wind_percentile": pct, "gusts": True, "max_episode_s": 60.0}
+    planner = MPCPlanner(task, env_options=opts, **{**SMALL, "horizon": 8})
+    _, mpc_return, _ = _episode(task, opts, 2, planner)
+    _, hold_return, _ = _episode(task, opts, 2, fixed=HOLD_ACTION)
+    assert mpc_return >= hold_return - 1e-9
+    assert mpc_return > hold_return + 1e-6  # holding is not optimal: it should find better
+
+
+@pytest.mark.parametrize(("task", "gusts"), [("deploy", "known"), ("retrieve", "mean")])
+def test_actions_stay_in_bounds(task, gusts):
+    opts = {"wind_percentile": 75.0, "gusts": True, "max_episode_s": 50.0}
+    planner = MPCPlanner(
+        task, env_options=opts, init_std=2.0, gusts=gusts, **{**SMALL, "horizon": 4}
+    )
+    actions, _, _ = _episode(task, opts, 0, planner)
+    assert actions.dtype == np.float32 and actions.shape[1] == 2
+    assert np.all(actions >= -1.0) and np.all(actions <= 1.0)
+    if task == "deploy":
+        assert np.all(actions[:, 1] <= 0.0)  # launches never vent
+
+
+def test_planner_handles_the_episode_end():
+    """A retrieval 150 m from success ends within the horizon; rollouts past a terminal step
+    score nothing more, and acting after the end returns the hold action."""
+    opts = {"wind_percentile": 75.0, "gusts": True, "initial_cable_length_m": 400.0}
+    planner = MPCPlanner("retrieve", env_options=opts, **SMALL)
+    actions, ret, info = _episode("retrieve", opts, 1, planner)
+    assert info["is_success"] and len(actions) <= 6
+    assert ret > 90.0
+    after = planner.act(np.zeros(len(planner.obs_names), dtype=np.float32))
+    assert np.array_equal(after, HOLD_ACTION.astype(np.float32))
+    # Planning from a terminal state itself: finite and in bounds.
+    task = TetherTask(1, task="retrieve", **opts)
+    rng = np.random.default_rng(1)
+    task.reset([0], [rng], None)
+    while True:
+        _, term, _ = task.step(np.array([[-1.0, -1.0]]), [rng])
+        if term[0]:
+            break
+    fresh = MPCPlanner("retrieve", **SMALL)
+    a = fresh.plan(task, 0, rng)
+    assert np.all(np.isfinite(a)) and np.all(np.abs(a) <= 1.0)
+
+
+def test_planner_through_the_evaluator_identifies_the_options():
+    """``evaluate.py --agent mpc`` path: the evaluator passes no options, the planner reads the
+    percentile, gusts and time limit off the observations and tracks the episode exactly."""
+    env_kwargs = {"gusts": False, "max_episode_s": 40.0}
+    made: list[MPCPlanner] = []
+
+    def make():
+        made.append(agents.make_agent("mpc", "deploy", **SMALL))
+        return made[-1]
+
+    eps = run_episodes(make, "deploy", 92.0, [3, 4], env_kwargs)
+    assert [e["steps"] for e in eps] == [4, 4]
+    for planner in made:
+        assert planner._options["wind_percentile"] == 92.0
+        assert planner._options["gusts"] is False
+        assert planner._options["max_episode_s"] == 40.0
+    again = run_episodes(make, "deploy", 92.0, [3, 4], env_kwargs)
+    assert [e["return"] for e in again] == [e["return"] for e in eps]
+
+
+def test_a_wrong_model_is_refused():
+    opts = {"wind_percentile": 90.0, "gusts": True, "max_episode_s": 40.0}
+    planner = MPCPlanner("deploy", env_options={**opts, "wind_percentile": 80.0}, **SMALL)
+    with pytest.raises(ValueError, match="replica"):
+        _episode("deploy", opts, 0, planner)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"horizon": 0}, "horizon"),
+        ({"population": 2}, "population"),
+        ({"elites": 40}, "elites"),
+        ({"gusts": "perfect"}, "gusts"),
+        ({"init_std": 0.0}, "init_std"),
+        ({"replan_every": 30}, "replan_every"),
+        ({"break_penalty": -1.0}, "break_penalty"),
+        ({"terminal_weight": -1.0}, "terminal_weight"),
+        ({"tail": -1}, "tail"),
+        ({"safe_ratio": 1.0}, "safe_ratio"),
+        ({"margin_penalty": -1.0}, "margin_penalty"),
+    ],
+)
+def test_bad_parameters_are_named(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        MPCPlanner("deploy", **kwargs)
