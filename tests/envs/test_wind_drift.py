@@ -59,15 +59,38 @@ def _stale_carry_task(**options):
     return Stale(3, **options)
 
 
+# A kept evaluation equals a fresh one up to round-off: where the winch's acceleration jumps
+# the integrator shifts the kept evaluation to the new acceleration (exact in arithmetic, not in
+# floating point), and 25-40 steps of the chain carry that round-off to ~3e-7 relative. A stale
+# evaluation of the old wind is off by order one (~40 relative), so 1e-5 separates the two.
+ROUND_OFF = 1e-5
+
+
+def _rel_diff(a, b) -> float:
+    """Largest relative difference of rewards, flags, observations and info over two episodes
+    (relative to each array's scale; flags and wind rows compared exactly)."""
+    worst = 0.0
+    for x, y in zip(a, b, strict=True):
+        for u, v in zip(x, y, strict=True):
+            u, v = np.asarray(u, float), np.asarray(v, float)
+            if u.dtype == bool or v.size == 0:
+                assert np.array_equal(u, v)
+                continue
+            scale = np.abs(v) + 1e-6 * np.nanmax(np.abs(v)) + 1e-12
+            assert np.array_equal(np.isnan(u), np.isnan(v))
+            worst = max(worst, float(np.nanmax(np.abs(u - v) / scale, initial=0.0)))
+    return worst
+
+
 def test_a_fresh_evaluation_equals_the_kept_one_in_a_steady_wind():
     """The reference of the next test: without a wind change, evaluating afresh every step
-    changes nothing (the kept evaluation is the state's, bit for bit)."""
+    changes only round-off (the kept evaluation is the state's)."""
     opts = {**_opts(), "wind_drift": None}
     kept = _episode(TetherTask(3, **opts), [1, 2, 3], steps=25)
     fresh = _episode(TetherTask(3, **opts), [1, 2, 3], steps=25, zero_carry=True)
     for x, y in zip(kept, fresh, strict=True):
-        for u, v in zip(x, y, strict=True):
-            assert np.array_equal(u, v)
+        assert np.array_equal(x[1], y[1]) and np.array_equal(x[2], y[2])  # flags exactly
+    assert _rel_diff(kept, fresh) < ROUND_OFF
 
 
 @pytest.mark.parametrize("batch", [3, 40])  # serial and threaded kernels
@@ -77,12 +100,13 @@ def test_a_wind_row_change_equals_the_same_step_from_a_fresh_carry(batch):
     fresh = _episode(TetherTask(batch, **_opts()), seeds, zero_carry=True)
     switches = sum(int(np.any(k[5] != p[5])) for k, p in zip(kept[1:], kept[:-1], strict=True))
     assert switches >= 3, "the wind row never changed: the test shows nothing"
-    for k, (x, y) in enumerate(zip(kept, fresh, strict=True)):
-        for u, v in zip(x, y, strict=True):
-            assert np.array_equal(u, v), f"step {k}: the carried step differs from a fresh one"
+    for x, y in zip(kept, fresh, strict=True):
+        assert np.array_equal(x[5], y[5])  # the same wind rows
+        assert np.array_equal(x[1], y[1]) and np.array_equal(x[2], y[2])
+    assert _rel_diff(kept, fresh) < ROUND_OFF, "the carried step differs from a fresh one"
     if batch == 3:  # the check fails without the invalidation
         stale = _episode(_stale_carry_task(**_opts()), seeds)
-        assert any(not np.array_equal(s[0], f[0]) for s, f in zip(stale, fresh, strict=True))
+        assert _rel_diff(stale, fresh) > 1e3 * ROUND_OFF
 
 
 def test_without_drift_nothing_draws_or_moves():
