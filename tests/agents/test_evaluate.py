@@ -305,7 +305,12 @@ def test_summaries_and_tables_hold_for_any_mix_of_outcomes(outcomes, n_strata):
     if unbroken:
         assert s["worst_peak_tension_ratio"] == max(unbroken)
         iv = s["intervals"]["peak_tension_ratio"]
-        assert min(unbroken) <= iv["mean_low"] <= iv["mean"] <= iv["mean_high"] <= max(unbroken)
+        # Inside the data's range up to the round-off of a mean (a mean of three equal values
+        # can exceed them by one ulp).
+        lo, hi = min(unbroken), max(unbroken)
+        eps_ = 4 * np.finfo(float).eps * max(abs(lo), abs(hi), 1.0)
+        assert lo - eps_ <= iv["mean_low"] <= iv["mean"] + eps_
+        assert iv["mean"] <= iv["mean_high"] + eps_ and iv["mean_high"] <= hi + eps_
     else:
         assert s["intervals"]["peak_tension_ratio"] is None
     for rate in (s["success"], s["breaks"]):
