@@ -263,9 +263,15 @@ def test_sigint_stops_the_command_line_with_a_saved_model(tmp_path, small_config
         cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     try:
-        for _ in range(600):  # until training has written its first checkpoint
-            if list((out / "checkpoints").glob("model_*_steps.zip")) or proc.poll() is not None:
-                break
+        # Until training has written its first checkpoint (a fresh clone compiles the kernels
+        # first: allow for it), so the signal lands inside learn(), where it is handled.
+        deadline = time.monotonic() + 900.0
+        while not list((out / "checkpoints").glob("model_*_steps.zip")):
+            if proc.poll() is not None or time.monotonic() > deadline:
+                proc.kill()
+                _, err = proc.communicate()
+                rc = proc.returncode
+                pytest.fail(f"no checkpoint before the signal (rc {rc}): {err[-2000:]}")
             time.sleep(0.5)
         proc.send_signal(signal.SIGINT)
         stdout, stderr = proc.communicate(timeout=300)

@@ -229,6 +229,7 @@ def digest(name: str) -> str:
     return sb3_digest(target, **options)
 
 
+@pytest.mark.slow  # 19 whole seeded episodes, ~1.5 min cold: run by CI's slow group
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_seeded_episodes_hash_as_before_the_refactor(name):
     if platform_key() != PLATFORM:
