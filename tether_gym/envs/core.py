@@ -281,9 +281,11 @@ def make_config(task: str = "deploy", **options: Any) -> TaskConfig:
     names = [f.name for f in dataclasses.fields(spec.config) if f.name != "task"]
     unknown = [key for key in options if key not in names]
     if unknown:
+        # Python's own wording first: wrappers such as TorchRL's GymEnv retry without an
+        # argument the constructor reports as "unexpected keyword argument '...'".
         raise TypeError(
-            f"{unknown[0]!r} is not an option of task {spec.name!r} ({spec.env_id}); its "
-            f"options are {names}"
+            f"got an unexpected keyword argument {unknown[0]!r}: it is not an option of task "
+            f"{spec.name!r} ({spec.env_id}); its options are {names}"
         )
     return spec.config(task=spec.name, **options)
 
