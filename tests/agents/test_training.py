@@ -252,13 +252,19 @@ def test_an_interrupted_run_saves_its_model(tmp_path, small_config):
     assert agents.load_policy(out).name == "ppo-deploy"
 
 
-@pytest.mark.xfail(
-    strict=False,
-    raises=subprocess.TimeoutExpired,
-    reason="open defect: in two clean-clone CI runs the child did not exit within 300 s of "
-    "SIGINT sent after its first checkpoint (passes in 5 s in a warm tree); under diagnosis",
-)
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_sigint_stops_the_command_line_with_a_saved_model(tmp_path, small_config):
+    """Ctrl-C on ``train.py``: exit 130 with the model saved as it stood.
+
+    The child gets SIGINT's default disposition back before it starts: a shell without job
+    control starts background jobs (a CI runner's, ``cmd &``) with SIGINT *ignored*, an ignored
+    signal survives exec, and Python then installs no KeyboardInterrupt handler, so the signal
+    would do nothing (this is what made the test hang in clean-clone CI runs, not a defect of
+    the command line: there a user's Ctrl-C reaches a foreground process with the default).
+    """
     out = tmp_path / "sigint"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(
@@ -267,6 +273,7 @@ def test_sigint_stops_the_command_line_with_a_saved_model(tmp_path, small_config
          str(out), "--eval-freq", "0", "--checkpoint-freq", "64", "--env-kwarg",
          "max_episode_s=300", "--verbose", "0"],
         cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=_default_sigint,
     )  # fmt: skip
     try:
         # Until training has written its first checkpoint (a fresh clone compiles the kernels
