@@ -280,16 +280,31 @@ def enable_cache(dispatcher) -> None:
         )
 
 
+def numba_options(kwargs: dict) -> dict:
+    """The package's njit options as numba's: ``borrows=True`` (numba's private ``_nrt=False``)
+    marks a function that allocates no array and returns none, so numba counts no references
+    on its array arguments. It otherwise increfs every array argument on entry and decrefs it
+    on exit, each an atomic add (a lock-prefixed instruction): measured, these took ~14 % of
+    an environment step, the physics being many small calls on the same few arrays. Such a
+    function may slice its arguments (the caller keeps them alive for the call); numba raises
+    at compilation if it allocates."""
+    options = {key: value for key, value in kwargs.items() if key not in ("cache", "borrows")}
+    if kwargs.get("borrows", False):
+        options["_nrt"] = False
+    return options
+
+
 def njit(*args, **kwargs):
-    """``numba.njit`` with ``cache=True`` meaning the package's :class:`KernelCache`.
+    """``numba.njit`` with ``cache=True`` meaning the package's :class:`KernelCache`, and the
+    package's ``borrows`` option (see :func:`numba_options`).
 
     Explicit signatures (compiled at decoration) go to numba unchanged, with numba's cache.
     """
     import numba
 
     if (args and not callable(args[0])) or not kwargs.get("cache", False):
-        return numba.njit(*args, **kwargs)
-    options = {key: value for key, value in kwargs.items() if key != "cache"}
+        return numba.njit(*args, **numba_options(kwargs))
+    options = numba_options(kwargs)
 
     def wrap(func):
         dispatcher = numba.njit(**options)(func)

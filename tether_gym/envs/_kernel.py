@@ -218,7 +218,7 @@ def scaled_potential(tp, phi):
     return tp[T_POT_SCALE] * min(phi, 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _diag_info(tp, drow, y, k, n, pct, station, goal, info):
     info[0] = drow[pc.D_Z]
     info[1] = drow[pc.D_X]
@@ -235,12 +235,12 @@ def _diag_info(tp, drow, y, k, n, pct, station, goal, info):
     info[12] = goal
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _observe(tp, drow, y, aux, ep, obs):
     n = int(tp[T_N])
     k = int(tp[T_K])
     zt = tp[T_ZT]
-    o = np.empty(obs.size)
+    o = obs  # written in place, then cleaned
     o[0] = drow[pc.D_Z] / zt
     o[1] = drow[pc.D_X] / zt
     o[2] = drow[pc.D_VX] / 20.0
@@ -271,7 +271,7 @@ def _observe(tp, drow, y, aux, ep, obs):
             v = 1e6
         elif v < -1e6:
             v = -1e6
-        obs[j] = v
+        o[j] = v
 
 
 # ---------------------------------------------------------------------- the per-task step
@@ -312,7 +312,7 @@ def _task_njit(**options):
     from tether_gym import _numba_cache
 
     def wrap(func):
-        dispatcher = numba.njit(**options)(func)
+        dispatcher = numba.njit(**_numba_cache.numba_options(options))(func)
         base = _numba_cache.KernelCache
         if base is None or not hasattr(dispatcher, "enable_caching"):  # pragma: no cover
             return dispatcher
@@ -378,7 +378,7 @@ def make_kernels(potential, judge) -> Kernels:
             _observe(tp, diag[b], ys[b], aux[b], ep[b], obs[b])
         return len(fingerprint)
 
-    @_task_njit()
+    @_task_njit(borrows=True)
     def update_row(tp, d, y, auxb, e, row, obsb, reward, terminated, truncated, b):
         """One system's reward, flags, info row and observation after its physics step.
 
@@ -453,22 +453,35 @@ def make_kernels(potential, judge) -> Kernels:
             )
         return len(fingerprint)
 
+    @_task_njit(borrows=True)
+    def step_row(
+        tp, prm, nodes, area, cum, wtables, widx, gustf, actions, ys, aux, ep, diag, info, obs,
+        cmd, vent, reward, terminated, truncated, carry, b, scratch,
+    ):  # fmt: skip
+        """System b's whole step: commands, physics, task logic (its rows sliced here, where
+        slicing counts no references)."""
+        _command_row(tp, actions, aux[b], ep[b], cmd, vent, b)
+        pc.advance_into(
+            prm, nodes, area, cum, wtables[widx[b]], gustf[b], ys[b], aux[b], cmd[b], vent[b],
+            tp[T_DT], diag[b], carry[b], 0.0, scratch,
+        )  # fmt: skip
+        update_row(
+            tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
+        )
+        return len(fingerprint)
+
     # The whole step in one call (numba backend): commands, physics, task logic, row by row.
     @_task_njit()
     def step_serial(
         tp, prm, nodes, area, cum, wtables, widx, gustf, actions, ys, aux, ep, diag, info, obs,
         cmd, vent, reward, terminated, truncated, carry,
     ):  # fmt: skip
-        dt = tp[T_DT]
+        scratch = np.empty(pc.advance_scratch_size(int(tp[T_N]), int(tp[T_K])))
         for b in range(ys.shape[0]):
-            _command_row(tp, actions, aux[b], ep[b], cmd, vent, b)
-            pc.advance_one(
-                prm, nodes, area, cum, wtables[widx[b]], gustf[b], ys[b], aux[b], cmd[b],
-                vent[b], dt, diag[b], carry[b],
+            step_row(
+                tp, prm, nodes, area, cum, wtables, widx, gustf, actions, ys, aux, ep, diag,
+                info, obs, cmd, vent, reward, terminated, truncated, carry, b, scratch,
             )  # fmt: skip
-            update_row(
-                tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
-            )
         return len(fingerprint)
 
     @_task_njit(parallel=True)
@@ -476,16 +489,16 @@ def make_kernels(potential, judge) -> Kernels:
         tp, prm, nodes, area, cum, wtables, widx, gustf, actions, ys, aux, ep, diag, info, obs,
         cmd, vent, reward, terminated, truncated, carry,
     ):  # fmt: skip
-        dt = tp[T_DT]
-        for b in prange(ys.shape[0]):
-            _command_row(tp, actions, aux[b], ep[b], cmd, vent, b)
-            pc.advance_one(
-                prm, nodes, area, cum, wtables[widx[b]], gustf[b], ys[b], aux[b], cmd[b],
-                vent[b], dt, diag[b], carry[b],
-            )  # fmt: skip
-            update_row(
-                tp, diag[b], ys[b], aux[b], ep[b], info[b], obs[b], reward, terminated, truncated, b
-            )
+        # Blocks of pc.BLOCK systems, each with one work row.
+        nb = ys.shape[0]
+        size = pc.advance_scratch_size(int(tp[T_N]), int(tp[T_K]))
+        for c in prange((nb + pc.BLOCK - 1) // pc.BLOCK):
+            scratch = np.empty(size)
+            for b in range(c * pc.BLOCK, min((c + 1) * pc.BLOCK, nb)):
+                step_row(
+                    tp, prm, nodes, area, cum, wtables, widx, gustf, actions, ys, aux, ep, diag,
+                    info, obs, cmd, vent, reward, terminated, truncated, carry, b, scratch,
+                )  # fmt: skip
         return len(fingerprint)
 
     return Kernels(reset_rows, update, step_serial, step_parallel, fingerprint)

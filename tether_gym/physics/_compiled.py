@@ -154,7 +154,7 @@ def gauss_offset(q):
     return N_PARAMS + q * (q - 1)
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def load_rules(prm, link):
     """chain.load_rules: up to two Gauss rules (q_a, factor_a, q_b, factor_b; q_b = 0 when
     there is one) for a link of length ``link``."""
@@ -225,7 +225,7 @@ def _atmos(z):
     return t, p, p / (_R_AIR * t)
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _cable(nodes, area, cum, rho_c, s):
     """Area and cumulative mass at arc length s (piecewise-linear area)."""
     if s < 0.0:
@@ -247,7 +247,7 @@ def _cable(nodes, area, cum, rho_c, s):
     return area[i] + slope * d, cum[i] + rho_c * (area[i] * d + 0.5 * slope * d * d)
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _interp_clamped(x, xp, fp):
     """np.interp(x, xp, fp) for a short increasing table (the same formula, without the
     ~180 ns numba's np.interp costs per scalar call)."""
@@ -263,7 +263,7 @@ def _interp_clamped(x, xp, fp):
     return slope * (x - xp[j]) + fp[j]
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _density(prm, dz, z):
     """chain.density_at: the tabulated US76 density at z, kg/m^3."""
     off = int(prm[P_RHOOFF])
@@ -279,7 +279,7 @@ def _density(prm, dz, z):
     return prm[off + i] + f * (prm[off + i + 1] - prm[off + i])
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _wind(row, dz, z):
     g = row.size
     fz = z / dz
@@ -293,7 +293,7 @@ def _wind(row, dz, z):
     return row[i] + f * (row[i + 1] - row[i])
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def evaluate_one(
     prm, nodes, area, cum, wrow, gustf, psi, psid, length, rate, accel, helium, full, out, wk
 ):
@@ -324,7 +324,7 @@ def evaluate_one(
     )
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _evaluate(
     prm, nodes, area, cum, wrow, gustf, pa, ia, pb, ib, length, rate, accel, helium, full, out, wk
 ):
@@ -633,7 +633,7 @@ def _evaluate(
     return he, drag_rate, qx, qz
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _shift_accel(prm, y, k, out, da, wk):
     """Move a full evaluation ``out`` of the packed state y from its winch acceleration a to
     a + da, in place (psi_ddot and the hinge forces; nothing else depends on it).
@@ -794,7 +794,7 @@ def evaluate_full(prm, nodes, area, cum, wtables, widx, gustf, y, accel):
     return outs, rates
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _deriv(prm, nodes, area, cum, wrow, gustf, y, k, acc, va, out, dy, wk):
     _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, acc, False, out, wk)
     for j in range(k):
@@ -806,10 +806,18 @@ def _deriv(prm, nodes, area, cum, wrow, gustf, y, k, acc, va, out, dy, wk):
 
 
 @njit(cache=True)
+def rk4_work_size(k: int, nv: int) -> int:
+    """Length of :func:`step_one`'s work row (k angles, packed state nv long)."""
+    return (WK_ROWS + k) * (k + 1) + 5 * nv
+
+
+@njit(cache=True, borrows=True)
 def step_one(
-    prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, out, start_drag=-1.0
+    prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, out, start_drag, work
 ):
-    """Advance one system by dt in place (y = psi, psi_dot, L, L_dot, helium).
+    """Advance one system by dt in place (y = psi, psi_dot, L, L_dot, helium) with RK4.
+
+    ``work`` (:func:`rk4_work_size` long, contents irrelevant) holds its work arrays.
 
     ``res`` receives: [n_sub, peak ratio, last winch acceleration, helium vented, failed,
     duct excess, drag rate of the final state]. ``forced_h`` > 0 forces the sub-step. ``out``
@@ -821,8 +829,9 @@ def step_one(
     """
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
-    wk = workspace(k)
     nv = y.size
+    o = (WK_ROWS + k) * (k + 1)
+    wk = work[:o].reshape((WK_ROWS + k, k + 1))
     # Sub-step from the start state.
     if start_drag >= 0.0:
         drag_rate = start_drag
@@ -857,11 +866,11 @@ def step_one(
     acc = 0.0
     vented = 0.0
     failed = 0.0
-    k1 = np.empty(nv)
-    k2 = np.empty(nv)
-    k3 = np.empty(nv)
-    k4 = np.empty(nv)
-    yt = np.empty(nv)
+    k1 = work[o : o + nv]
+    k2 = work[o + nv : o + 2 * nv]
+    k3 = work[o + 2 * nv : o + 3 * nv]
+    k4 = work[o + 3 * nv : o + 4 * nv]
+    yt = work[o + 4 * nv : o + 5 * nv]
     sigma = prm[P_SIGMA]
     while dt - t > 1e-9 * dt:
         h = h_base
@@ -1027,7 +1036,7 @@ WS_K1, WS_K2, WS_K3, WS_K4, WS_YST, WS_U, WS_YNEW, WS_FS, WS_RHS2 = range(9)
 WS_ROWS = 9
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def carry_matches(carry, y, gustf, off_y):
     """Whether the carry row's full evaluation is that of the packed state y under gust factor
     ``gustf`` (valid, the same gust factor, y equal bit for bit): the one test both
@@ -1055,7 +1064,7 @@ def scratch_layout(n: int, k: int):
     return o_wk, o_ws, o_seg, o_f0, o_mat, o_piv, o_tmp, o_tmp + full_size(n, k)
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _lu_factor(m, piv, k):
     """In-place LU factorisation with partial pivoting of m[:k, :k]; False if singular."""
     for c in range(k):
@@ -1083,7 +1092,7 @@ def _lu_factor(m, piv, k):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _lu_solve(m, piv, k, x, o):
     """Solve in place for x[o:o + k] with the factors of :func:`_lu_factor`."""
     for c in range(k):
@@ -1104,7 +1113,7 @@ def _lu_solve(m, piv, k, x, o):
         x[o + r] = v / m[r, r]
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _jacobian(prm, nodes, area, cum, wrow, gustf, y, k, ln, ld, acc, he, f0, ja, jb, wk, tmp):
     """Forward-difference Jacobian of psi_ddot in the angles (A) and their rates (B), K x K
     each, row-major into ``ja``/``jb``; 2K evaluations at the angles y[:K] and rates
@@ -1126,7 +1135,7 @@ def _jacobian(prm, nodes, area, cum, wrow, gustf, y, k, ln, ld, acc, he, f0, ja,
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _ros_stage_eval(prm, nodes, area, cum, wrow, gustf, ws, m, k, seg, i, tau, acc, he, wk):
     """psi_ddot of the stage state (ws's WS_YST vector) tau s into segment i, into the WS_FS
     vector; returns the lowest altitude of the balloon and the cable's hinges there."""
@@ -1144,7 +1153,7 @@ def _ros_stage_eval(prm, nodes, area, cum, wrow, gustf, ws, m, k, seg, i, tau, a
     return qz
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def _ros_attempt(
     prm,
     nodes,
@@ -1250,7 +1259,7 @@ def _ros_attempt(
     return ROS_OK if ok else ROS_FAILED
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def ros_step_one(
     prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, carry, scratch
 ):
@@ -1526,6 +1535,9 @@ def ros_step_one(
 PARALLEL_MIN_BATCH = 32
 """Smallest batch stepped with threads: below it, thread start-up costs more than it saves."""
 
+BLOCK = 16
+"""Systems per block of a threaded batch step: each block allocates one work row."""
+
 
 # ---------------------------------------------------------------- packed hot loop
 # The environments keep each system's state packed: y = (psi, psi_dot, L, L_dot, helium) and
@@ -1578,7 +1590,7 @@ def diag_size(n: int) -> int:
     return DIAG.size(n)
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def diagnose_one(prm, out, psi, peak_in, drow):
     """Fill a diagnostic row from a full evaluation ``out`` of the state with angles
     ``psi[:K]`` (a packed y will do).
@@ -1641,10 +1653,37 @@ def carry_size(n: int, k: int) -> int:
 
 
 @njit(cache=True)
+def advance_scratch_size(n: int, k: int) -> int:
+    """Length of the work row :func:`advance_into` needs (n links, k angles, the packed state
+    2k + 3 long)."""
+    return _work_end(n, k) + 9 + 2 * k + 3
+
+
+@njit(cache=True)
+def _work_end(n: int, k: int) -> int:
+    """Where advance_into's own entries start in its work row (after the integrator's)."""
+    return max(scratch_layout(n, k)[7], rk4_work_size(k, 2 * k + 3))
+
+
+@njit(cache=True)
 def advance_one(
     prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow, carry, forced_h=0.0
 ):
-    """Simulator.step for one packed system, in place, then its diagnostic row.
+    """:func:`advance_into` with a work row of its own (one allocation)."""
+    n = int(prm[P_N])
+    k = n + (1 if prm[P_PITCH] > 0.5 else 0)
+    scratch = np.empty(advance_scratch_size(n, k))
+    advance_into(
+        prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow, carry, forced_h, scratch
+    )
+
+
+@njit(cache=True, borrows=True)
+def advance_into(
+    prm, nodes, area, cum, wrow, gustf, y, aux, cmd, vent, dt, drow, carry, forced_h, scratch
+):
+    """Simulator.step for one packed system, in place, then its diagnostic row; ``scratch``
+    (at least :func:`advance_scratch_size` long, contents irrelevant) holds every work array.
 
     A diverged system stays frozen; a system whose integration fails keeps the state it had
     at the start of the step, is flagged diverged (never broken) and reports the diagnostics
@@ -1659,12 +1698,13 @@ def advance_one(
     off_y, off_out, off_a, _off_b, _size = carry_offsets(n, k)
     cmd = min(max(cmd, -prm[P_RIN]), prm[P_ROUT])
     vent = min(max(vent, 0.0), prm[P_VMAX])
-    end = scratch_layout(n, k)[7]
-    scratch = np.empty(end + 9 + nv)  # the step's one allocation: every work array
+    end = _work_end(n, k)
     res = scratch[end : end + 9]
-    res[:] = 0.0
+    for i in range(9):
+        res[i] = 0.0
     ybk = scratch[end + 9 : end + 9 + nv]
-    ybk[:] = y
+    for i in range(nv):
+        ybk[i] = y[i]
     alive = aux[A_DIVERGED] < 0.5
     out = carry[off_out:off_a]
     rk4 = prm[P_INTEG] < 0.5
@@ -1674,8 +1714,9 @@ def advance_one(
             start_drag = carry[C_DRAG]
         carry[C_VALID] = 0.0
         step_one(
-            prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, out, start_drag
-        )
+            prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, out, start_drag,
+            scratch[:end],
+        )  # fmt: skip
         res[7] = -1.0  # not counted by the RK4 path
     elif alive:
         ros_step_one(
@@ -1719,27 +1760,30 @@ def advance_one(
     drow[D_VENT_RATE] = vent_rate
 
 
+@njit(cache=True, borrows=True)
+def _advance_row(
+    prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry, forced_h,
+    b, scratch,
+):  # fmt: skip
+    """advance_into for system b of the batch: its rows are sliced here, where slicing counts
+    no references (see tether_gym._numba_cache.numba_options)."""
+    advance_into(
+        prm, nodes, area, cum, wtables[widx[b]], gustf[b], ys[b], aux[b], cmd[b], vent[b], dt,
+        diag[b], carry[b], forced_h, scratch,
+    )  # fmt: skip
+
+
 @njit(cache=True)
 def _advance_serial(
     prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry, forced_h
 ):
+    n = int(prm[P_N])
+    scratch = np.empty(advance_scratch_size(n, n + (1 if prm[P_PITCH] > 0.5 else 0)))
     for b in range(ys.shape[0]):
-        advance_one(
-            prm,
-            nodes,
-            area,
-            cum,
-            wtables[widx[b]],
-            gustf[b],
-            ys[b],
-            aux[b],
-            cmd[b],
-            vent[b],
-            dt,
-            diag[b],
-            carry[b],
-            forced_h,
-        )
+        _advance_row(
+            prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry,
+            forced_h, b, scratch,
+        )  # fmt: skip
 
 
 # A separate function (not a second njit of the same one): numba's on-disk cache is keyed by
@@ -1748,23 +1792,17 @@ def _advance_serial(
 def _advance_parallel(
     prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry, forced_h
 ):
-    for b in prange(ys.shape[0]):
-        advance_one(
-            prm,
-            nodes,
-            area,
-            cum,
-            wtables[widx[b]],
-            gustf[b],
-            ys[b],
-            aux[b],
-            cmd[b],
-            vent[b],
-            dt,
-            diag[b],
-            carry[b],
-            forced_h,
-        )
+    # Blocks of BLOCK systems, each with one work row (an allocation per block, not per system).
+    nb = ys.shape[0]
+    n = int(prm[P_N])
+    size = advance_scratch_size(n, n + (1 if prm[P_PITCH] > 0.5 else 0))
+    for c in prange((nb + BLOCK - 1) // BLOCK):
+        scratch = np.empty(size)
+        for b in range(c * BLOCK, min((c + 1) * BLOCK, nb)):
+            _advance_row(
+                prm, nodes, area, cum, wtables, widx, gustf, ys, aux, cmd, vent, dt, diag, carry,
+                forced_h, b, scratch,
+            )  # fmt: skip
 
 
 def advance_batch(

@@ -2,6 +2,8 @@
 physics internals.
 
 * ``advance_one``: one control step of one packed system (see ``Simulator.step_packed``);
+  ``advance_into`` the same with the caller's work row of ``advance_scratch_size(n, k)``
+  (``BLOCK`` systems per work row in the threaded kernels);
 * the packed rows' column constants (``A_*`` of the aux row, ``D_*`` of the diagnostic row,
   declared in :mod:`tether_gym.physics.layout`);
 * ``C_VALID``, the carry row's flag of its kept evaluation (0: the next step evaluates
@@ -18,6 +20,7 @@ from tether_gym.physics._compiled import (
     A_DUCTS,
     A_TIME,
     A_VALVE,
+    BLOCK,
     C_VALID,
     D_ACCEL,
     D_BROKEN,
@@ -38,7 +41,9 @@ from tether_gym.physics._compiled import (
     D_Z,
     N_AUX,
     PARALLEL_MIN_BATCH,
+    advance_into,
     advance_one,
+    advance_scratch_size,
     diag_size,
 )
 from tether_gym.physics._threads import PARALLEL_LOCK
@@ -48,6 +53,7 @@ __all__ = [
     "A_DUCTS",
     "A_TIME",
     "A_VALVE",
+    "BLOCK",
     "C_VALID",
     "D_ACCEL",
     "D_BROKEN",
@@ -69,7 +75,9 @@ __all__ = [
     "N_AUX",
     "PARALLEL_LOCK",
     "PARALLEL_MIN_BATCH",
+    "advance_into",
     "advance_one",
+    "advance_scratch_size",
     "diag_size",
     "njit",
     "prange",

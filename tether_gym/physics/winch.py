@@ -41,7 +41,7 @@ def clip_command(cmd: float, max_in: float, max_out: float) -> float:
     return min(max(cmd, -max_in), max_out)
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def segments(length, rate, cmd, dt, a_max, lmin, lmax, seg):
     """Fill ``seg`` (MAX_SEGMENTS x N_SEG_COLS) with the winch's segments over ``dt`` seconds
     from length ``length`` (m) and rate ``rate`` (m/s) under command ``cmd`` (m/s); returns

@@ -55,14 +55,14 @@ def _param_values(task) -> tuple[float, ...]:
     return (tc.target_band_m, tc.settle_speed_mps, tc.station_window_s)
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def potential(tp, d, y, k, e):
     """phi = 1 - |altitude - goal| / goal."""
     goal = e[K.E_GOAL]
     return 1.0 - abs(d[pc.D_Z] - goal) / goal
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def judge(tp, d, y, k, e, row):
     """On station: within the band of the goal altitude (the target, or where the target is
     out of reach the station altitude, then with the whole cable out), for ``window`` seconds

@@ -40,13 +40,13 @@ PARAMS = K.PARAMS.after(
 (P_SUCCESS_L,) = PARAMS.indices("success_l")
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def potential(tp, d, y, k, e):
     """phi = 1 - L / drum capacity (paying out lowers it)."""
     return 1.0 - y[2 * k] / tp[K.T_FULL_L]
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def judge(tp, d, y, k, e, row):
     """Success at the drum: the deployed cable shorter than ``success_cable_length_m``."""
     return y[2 * k] <= tp[P_SUCCESS_L], 0.0

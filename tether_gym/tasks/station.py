@@ -80,13 +80,13 @@ INFO = K.INFO.after(
 J_REWARD, J_ON = INFO.indices("reward_station", "on_station")
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def potential(tp, d, y, k, e):
     """No shaping: phi = 0 (the reward is for time on station)."""
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, borrows=True)
 def judge(tp, d, y, k, e, row):
     """On station: within ``band`` of the goal (the equilibrium altitude on the station cable
     in the current mean wind). +w_station / N per step on station; a break, or the balloon
