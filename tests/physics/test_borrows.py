@@ -46,7 +46,7 @@ def test_a_borrowing_function_may_not_allocate():
     def allocates(n):
         return np.empty(n).size
 
-    with pytest.raises(Exception, match="NRT|array"):
+    with pytest.raises(Exception, match=r"NRT|array"):
         allocates(3)
 
 
