@@ -14,12 +14,14 @@ Measures (see issue "Speed"):
   5. ``import tether_gym`` time and the first step's latency (compilation included);
   6. the median time of an ``rgb_array`` frame (``env.render()``) of Deploy-v1.
 
-    python scripts/benchmark.py [--quick] [--json PATH] [--cpu-time]
+    python scripts/benchmark.py [--quick] [--json PATH] [--cpu-time] [--n-links N]
 
 ``--cpu-time`` times every in-process measure in process CPU time with one numba thread: on a
 shared, loaded machine wall time moves by a factor of two from run to run while CPU time
 moves by a few per cent; the ratios then compare one core with one core (the vector env's
-wall-clock ratio on an idle machine is this times its thread scaling).
+wall-clock ratio on an idle machine is this times its thread scaling). ``--n-links N`` runs
+the environments' rows (single, vector, PPO) with N links instead of the default (the
+reference-accuracy rows keep theirs).
 """
 
 from __future__ import annotations
@@ -35,6 +37,8 @@ from datetime import date
 import numpy as np
 
 _CLOCK = [time.perf_counter]
+_ENV_KW: dict = {}
+"""Options given to every tether_gym environment made here (``--n-links``)."""
 
 
 def _now() -> float:
@@ -91,7 +95,7 @@ def _tether_single_steps_per_s(episodes: int, max_retrieve_s: float | None, seed
             {} if max_retrieve_s is None else {"max_episode_s": max_retrieve_s},
         ),
     ):
-        env = gym.make(task, **kwargs)
+        env = gym.make(task, **kwargs, **_ENV_KW)
         steps, wall = 0, 0.0
         for ep in range(episodes):
             obs, _ = env.reset(seed=seed + ep)
@@ -129,7 +133,10 @@ def _vector_steps_per_s(num_envs: int, steps: int) -> float:
     import tether_gym  # noqa: F401
 
     env = gym.make_vec(
-        "tether_gym/Deploy-v1", num_envs=num_envs, vectorization_mode="vector_entry_point"
+        "tether_gym/Deploy-v1",
+        num_envs=num_envs,
+        vectorization_mode="vector_entry_point",
+        **_ENV_KW,
     )
     env.reset(seed=0)
     rng = np.random.default_rng(0)
@@ -159,7 +166,7 @@ def _vector_episodes_steps_per_s(num_envs: int, max_retrieve_s: float | None) ->
         ),
     ):
         env = gym.make_vec(
-            task, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs
+            task, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs, **_ENV_KW
         )
         obs, _ = env.reset(seed=0)
         act = np.empty((num_envs, 2), np.float32)
@@ -186,7 +193,8 @@ def _ppo_fps(env_id: str, timesteps: int) -> float:
     import tether_gym  # noqa: F401
 
     torch.set_num_threads(1)
-    venv = make_vec_env(env_id, n_envs=1, seed=0)
+    kw = _ENV_KW if env_id.startswith("tether_gym") else {}
+    venv = make_vec_env(env_id, n_envs=1, seed=0, env_kwargs=kw)
     model = PPO("MlpPolicy", venv, n_steps=512, batch_size=64, n_epochs=4, seed=0, device="cpu")
     t0 = _now()
     model.learn(total_timesteps=timesteps)
@@ -280,7 +288,10 @@ def _vector_noisy_steps_per_s(num_envs: int, steps: int) -> float:
     import tether_gym  # noqa: F401
 
     env = gym.make_vec(
-        "tether_gym/Deploy-v1", num_envs=num_envs, vectorization_mode="vector_entry_point"
+        "tether_gym/Deploy-v1",
+        num_envs=num_envs,
+        vectorization_mode="vector_entry_point",
+        **_ENV_KW,
     )
     env.reset(seed=0)
     rng = np.random.default_rng(0)
@@ -341,7 +352,17 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="time in process CPU time with one numba thread (robust on a loaded machine)",
     )
+    ap.add_argument(
+        "--n-links",
+        type=int,
+        default=None,
+        help="links of the environments' cable (default: the environments' default)",
+    )
     args = ap.parse_args(argv)
+    if args.n_links is not None:
+        if not 1 <= args.n_links <= 20:
+            ap.error(f"--n-links must be in [1, 20], got {args.n_links}")
+        _ENV_KW["n_links"] = args.n_links
     q = args.quick
     _CLOCK[0] = time.process_time if args.cpu_time else time.perf_counter
     if args.cpu_time:
@@ -350,6 +371,7 @@ def main(argv: list[str] | None = None) -> int:
         numba.set_num_threads(1)
 
     res: dict = {"date": date.today().isoformat(), "machine": _machine(), "quick": q}
+    res["n_links"] = args.n_links
     res["clock"] = "process CPU time, 1 numba thread" if args.cpu_time else "wall time"
     res["import_s"] = _import_time()
     res["first_step_s"] = _first_step_latency()

@@ -45,3 +45,34 @@ def test_every_in_process_timer_reads_the_selectable_clock():
     source = SCRIPT.read_text()
     in_process = source.split("def _import_time")[0] + source.split("def _render_frame_ms")[1]
     assert "perf_counter()" not in in_process.replace("[time.perf_counter]", "")
+
+
+def test_n_links_reaches_every_environment_row_and_is_checked(tmp_path, monkeypatch, capsys):
+    """--n-links N: every tether_gym environment the throughput rows make gets n_links=N."""
+    import gymnasium as gym
+
+    spec = importlib.util.spec_from_file_location("benchmark_links", SCRIPT)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    with pytest.raises(SystemExit):
+        bench.main(["--quick", "--n-links", "0"])
+    assert "--n-links must be in [1, 20], got 0" in capsys.readouterr().err
+    seen = []
+    make, make_vec = gym.make, gym.make_vec
+
+    def spy(real):
+        def call(env_id, *args, **kwargs):
+            if str(env_id).startswith("tether_gym"):
+                seen.append(kwargs.get("n_links"))
+            return real(env_id, *args, **kwargs)
+
+        return call
+
+    monkeypatch.setattr(gym, "make", spy(make))
+    monkeypatch.setattr(gym, "make_vec", spy(make_vec))
+    monkeypatch.setattr(bench, "_ENV_KW", {"n_links": 2})
+    bench._vector_steps_per_s(4, 2)
+    bench._vector_noisy_steps_per_s(4, 2)
+    bench._vector_episodes_steps_per_s(4, 30.0)
+    bench._tether_single_steps_per_s(1, 30.0)
+    assert seen and all(n == 2 for n in seen), seen
