@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from reference.numpy_oracle import numpy_twin
 
 from tether_gym.envs import _kernel
 from tether_gym.envs.core import TetherTask
@@ -63,7 +64,9 @@ def test_numba_task_matches_the_numpy_reference(name):
     seeds = [0, 1]
     opts = dict(task=name, integrator="rk4")  # the numpy reference implements RK4 only
     fast = _run(TetherTask(2, backend="numba", **opts), actions, seeds, fused=True)
-    ref = _run(TetherTask(2, backend="numpy", **opts), actions, seeds, fused=False)
+    oracle = TetherTask(2, **opts)
+    oracle.sim = numpy_twin(oracle.sim)  # the same task, its physics on the numpy oracle
+    ref = _run(oracle, actions, seeds, fused=False)
     for k, (ra, rb) in enumerate(zip(fast, ref, strict=True)):
         np.testing.assert_allclose(ra[0], rb[0], rtol=1e-8, atol=1e-8, err_msg=f"reward {k}")
         assert np.array_equal(ra[1], rb[1]) and np.array_equal(ra[2], rb[2])

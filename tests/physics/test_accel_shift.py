@@ -32,7 +32,7 @@ def _sim(n_links: int, pitch: bool) -> Simulator:
 
 def _full(sim: Simulator, y: np.ndarray, accel: float) -> np.ndarray:
     prm, nodes, area, cum, wt = sim.kernel_tables()
-    outs, _rates = C.evaluate_full(
+    outs, _rates, _statics = C.evaluate_full(
         prm,
         nodes,
         area,

@@ -1,9 +1,10 @@
-"""The compiled RK4 kernel and the plain numpy path (RK4 only) give the same results."""
+"""The compiled RK4 kernel and the test suite's numpy oracle (RK4 only) give the same results."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from reference.numpy_oracle import make_simulator
 
 from tether_gym.physics import Simulator, SystemConfig, _compiled
 
@@ -14,7 +15,7 @@ def _run(backend: str, n_steps: int, n_links: int = 3):
     cfg = SystemConfig.paper(
         wind_percentile=90, n_links=n_links, helium_ratio=1.2, integrator="rk4"
     )
-    sim = Simulator(cfg, batch_size=2, backend=backend)
+    sim = make_simulator(cfg, batch_size=2, backend=backend)
     state = sim.equilibrium(np.array([200.0, 3000.0]))
     rows = []
     for i in range(n_steps):
@@ -49,7 +50,9 @@ def test_compiled_matches_numpy_over_a_launch(n_links):
 
 
 def test_backend_validation():
-    with pytest.raises(ValueError, match="backend must be 'auto', 'numba' or 'numpy'"):
+    with pytest.raises(ValueError, match="backend must be 'auto' or 'numba'"):
         Simulator(SystemConfig.paper(), backend="cuda")
-    with pytest.raises(ValueError, match="implements integrator='rk4' only"):
+    with pytest.raises(ValueError, match=r"tests/reference/numpy_oracle\.py"):
         Simulator(SystemConfig.paper(), backend="numpy")
+    with pytest.raises(ValueError, match="implements integrator='rk4' only"):
+        make_simulator(SystemConfig.paper(), backend="numpy")

@@ -15,8 +15,9 @@ import math
 
 import numpy as np
 import pytest
+from reference import numpy_oracle
 
-from tether_gym.physics import Simulator, SystemConfig, atmosphere, chain
+from tether_gym.physics import Simulator, SystemConfig, atmosphere
 
 _PSI = np.radians([25.0, 40.0, 60.0])  # a chain through the jet, not in equilibrium
 _PSI_DOT = np.array([0.01, -0.02, 0.015])  # rad/s
@@ -24,7 +25,7 @@ _PSI_DOT = np.array([0.01, -0.02, 0.015])  # rad/s
 
 def _generalized_force(sim: Simulator, params, length: float, psi_dot) -> np.ndarray:
     one = np.ones(1)
-    ev = chain.evaluate(
+    ev = numpy_oracle.evaluate(
         params,
         _PSI[None, :],
         np.asarray(psi_dot, dtype=float)[None, :],
@@ -41,7 +42,7 @@ def _generalized_force(sim: Simulator, params, length: float, psi_dot) -> np.nda
 def _drag_generalized_force(cfg: SystemConfig, length: float) -> np.ndarray:
     """The cable drag's share of the generalized forces: the evaluation with the cable's drag
     coefficients minus the one without (weight, balloon and inertia cancel)."""
-    sim = Simulator(dataclasses.replace(cfg, integrator="rk4"), backend="numpy")
+    sim = numpy_oracle.NumpySimulator(dataclasses.replace(cfg, integrator="rk4"))
     no_drag = dataclasses.replace(sim.params, cd_normal=0.0, cf_tangential=0.0)
     return _generalized_force(sim, sim.params, length, _PSI_DOT) - _generalized_force(
         sim, no_drag, length, _PSI_DOT
@@ -96,7 +97,7 @@ def test_adaptive_rule_is_continuous_in_the_link_length(steps: float) -> None:
     """At a link length of ``steps`` point spacings the rule changes its blend or its count."""
     cfg = SystemConfig.paper(wind_percentile=90, n_links=3)
     length = 3 * steps * cfg.load_point_spacing_m
-    sim = Simulator(dataclasses.replace(cfg, integrator="rk4"), backend="numpy")
+    sim = numpy_oracle.NumpySimulator(dataclasses.replace(cfg, integrator="rk4"))
     counts = [cfg.load_quadrature(length * f / 3)[0].size for f in (1 - 1e-6, 1 + 1e-6)]
     g = [
         _generalized_force(sim, sim.params, length * (1.0 + eps), _PSI_DOT) for eps in (-1e-9, 1e-9)
@@ -106,16 +107,16 @@ def test_adaptive_rule_is_continuous_in_the_link_length(steps: float) -> None:
 
 
 def test_tabulated_density_for_the_cable_loads_is_within_its_stated_error() -> None:
-    """The cable's loads read US76 density from a 25 m table (chain.density_at, and the kernel's
-    copy of it in the parameter vector): within 1.5e-4 of the full formulas from 0 to 59 km, and
-    the kernel's interpolation equals the numpy one."""
-    from tether_gym.physics import _compiled, chain
+    """The cable's loads read US76 density from a 25 m table (the oracle's density_at, and the
+    kernel's copy of it in the parameter vector): within 1.5e-4 of the full formulas from 0 to
+    59 km, and the kernel's interpolation equals the numpy one."""
+    from tether_gym.physics import _compiled
     from tether_gym.physics.atmosphere import temperature_pressure_density
 
     sim = Simulator(SystemConfig.paper(wind_percentile=75))
     z = np.linspace(0.0, 59_000.0, 20_001)
     exact = temperature_pressure_density(z)[2]
-    table = chain.density_at(sim.params, z)
+    table = numpy_oracle.density_at(sim.params, z)
     assert np.max(np.abs(table / exact - 1.0)) < 1.5e-4  # the worst next to the layer kinks
     prm = sim.kernel_tables()[0]
     kernel = np.array([_compiled._density(prm, sim.params.wind_dz, float(v)) for v in z[::97]])

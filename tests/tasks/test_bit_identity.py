@@ -5,11 +5,12 @@ of Deploy-v1 and Retrieve-v1, random and constant actions, gusts on and off, sin
 (``gymnasium.make``), the native vector env (``gymnasium.make_vec``, 8 and 40 envs) and the
 SB3 adapter, with episodes that succeed, break and ground. The digests were first made on main
 at 48bb23f, before ``tether_gym.tasks`` existed, and matched the refactored tree; they were
-regenerated once, deliberately, when the engine's integration rules changed (the acceleration
-shift at ramp ends, 7 s ramp steps, the 0.04 rad Jacobian rule), by
-``python tests/tasks/test_bit_identity.py``. A change of one bit of one episode, one info key
-or its order fails here; a deliberate numerical change regenerates the table and says so in
-its commit.
+regenerated deliberately when the engine's integration rules changed (the acceleration shift
+at ramp ends, 7 s ramp steps, the 0.04 rad Jacobian rule), and when the equilibrium solve moved
+from the numpy evaluation to the compiled one (reset states 1 ulp apart in the link angles;
+nine digests changed, eight of them retrievals), by ``python tests/tasks/test_bit_identity.py``.
+A change of one bit of one episode, one info key or its order fails here; a deliberate
+numerical change regenerates the table and says so in its commit.
 
 Bit-identity is promised on one machine: numba compiles for the host CPU, so another CPU model
 (or numpy/numba version) may round differently. The digests are checked where the platform
@@ -205,17 +206,17 @@ GOLDEN: dict[str, str] = {
     "deploy-sb3-gusts": "7bd55ed4284976abb125e568f916bcca3bcc28bf365e1a5169cd8a28ca16c186",
     "deploy-success": "9c361fcdb10ec655c7367ec4ed304c36a1212bd235187617ce67cbbf7aa69a5a",
     "deploy-vec-constant": "59a13942425ddd5affc8fa94394c2e7cbba996e09384fa6109b0ed37047255f4",
-    "deploy-vec-random-gusts": "26f51591d247486a4d2086449bd1f5d1859b1fdfc07f408e00701e49990f9f0b",
+    "deploy-vec-random-gusts": "eb73399e5bed7f62469384e5d983e08322c1278236338e4102323bd31645ca02",
     "deploy-vec40-random-gusts": "a72666a5e7872e13c476a3bb18511c49a2377f7b1c3a9ef82634c93a06b4c0aa",
     "retrieve-break-gusts": "c647539dc0c669694ff5d4acd959e5aef6a3e80fb5dda2b901a32f08de54d758",
-    "retrieve-const-gust-short": "17a342892205d4bb282fb4ecd381a8d55303741e3f69dee8845716ccf4e28dac",
-    "retrieve-constant": "b9acfa733816b13a424ad4add6325d1ed8d370bcdb7a9f00f93e884a91499d60",
-    "retrieve-random": "254c4e238c9a9f3c4b81b420958e99acee0fae9a432292f455606ca957894ce3",
-    "retrieve-random-gusts": "9ca90844f603400ba7d79fab9edb9a257a3a0f1a87d394a062fe1df2df51ccb9",
-    "retrieve-sb3": "47882d8b2e670411855c5e2848af0bda2db8024f51273d684a12664507d90f5e",
-    "retrieve-success": "fbe0a5153dca8f4d397e36f9a6ad3e68a3e932b132ba6c98079dfd38061ba96e",
-    "retrieve-vec-const-gusts": "7e62c9a6bf91cc9cce60e943700d0247c2c82fdece89faafab9e0ae959e1a679",
-    "retrieve-vec-random": "8d08771e514af9df25f1dc765fd27bb55ea0cf291e3d2878a67cbe69b472a590",
+    "retrieve-const-gust-short": "0fef0365ee84a7e4fcc098a86adba039c930bd4847c39739c97b236c8397e972",
+    "retrieve-constant": "a36030a62351801c1fb7203dd7fad861ed93d8e09cc535445f544b64b9785f30",
+    "retrieve-random": "615454d59b7a0fc3fe62f2d6a9f5b74005fa32fca3758b81063420798860fb6c",
+    "retrieve-random-gusts": "f3b7d20a25dd883fd953a168f968486bcf1ef1199ee4afe6d436ec5caadeefaa",
+    "retrieve-sb3": "0d31db3204793a8580d3a3fd7863524f2c482eef3446bcfa511724521476639b",
+    "retrieve-success": "9d8268dfc9d2537ad63918a3e2ae695c5e75ede6da024d12d94b1b690f9a3d7a",
+    "retrieve-vec-const-gusts": "47a6af5d7137b1eb36133428f0f24f47014f0095f240ecde0ffaa28483c1808f",
+    "retrieve-vec-random": "146ca7a8a32160a6c22c98e2166125de2f2e8819a8a0fa3e0874619b124c9e1c",
 }
 
 

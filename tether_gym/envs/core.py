@@ -333,14 +333,14 @@ class TetherTask:
 
     The systems' state lives in packed arrays (see :meth:`Simulator.step_packed`) and the
     rewards, flags, observations and info rows come from :mod:`tether_gym.envs._kernel`: a
-    step is one compiled call whatever B is (three on the numpy physics backend). ``state``
+    step is one compiled call whatever B is. ``state``
     and ``last_diag`` rebuild the full :class:`SimState` and :class:`Diagnostics` on demand
     (rendering, analysis).
 
     Args:
         batch_size: number of systems B.
-        backend: the simulator's backend ("auto", "numba" or "numpy"); with numba a step is
-            one compiled call, with numpy the physics runs on the numpy reference path.
+        backend: the simulator's backend ("auto" or "numba": the compiled physics; see
+            :class:`~tether_gym.physics.system.Simulator`).
         **options: ``task`` (a name of ``tether_gym.tasks.task_names()``, default
             ``"deploy"``) and the fields of its config (:func:`make_config`).
     """
@@ -774,56 +774,30 @@ class TetherTask:
         if self.config.wind_drift is not None:
             self._drift(dt, rngs)
         sim = self.sim
-        if sim.backend == "numba":
-            args = (
-                self._tp,
-                *sim.kernel_tables(),
-                self._widx,
-                sim._gust_factor(self._gust),
-                actions,
-                self._y,
-                self._aux,
-                self._ep,
-                self._diag,
-                self._info,
-                self._obs,
-                self._cmd,
-                self._vent,
-                self._reward,
-                self._terminated,
-                self._truncated,
-                self._carry,
-            )
-            if self._parallel:
-                with kernels.PARALLEL_LOCK:  # one parallel region at a time in a process
-                    self._k.step_parallel(*args)
-            else:
-                self._k.step_serial(*args)
-            return self._outputs(copy)
-        _kernel.commands(self._tp, actions, self._aux, self._ep, self._cmd, self._vent)
-        self.sim.step_packed(
-            self._y,
-            self._aux,
-            self._widx,
-            self._gust,
-            self._cmd,
-            self._vent,
-            dt,
-            self._diag,
-            self._carry,
-        )
-        self._k.update(
+        args = (
             self._tp,
-            self._diag,
+            *sim.kernel_tables(),
+            self._widx,
+            sim._gust_factor(self._gust),
+            actions,
             self._y,
             self._aux,
             self._ep,
+            self._diag,
             self._info,
             self._obs,
+            self._cmd,
+            self._vent,
             self._reward,
             self._terminated,
             self._truncated,
+            self._carry,
         )
+        if self._parallel:
+            with kernels.PARALLEL_LOCK:  # one parallel region at a time in a process
+                self._k.step_parallel(*args)
+        else:
+            self._k.step_serial(*args)
         return self._outputs(copy)
 
     def _drift(self, dt: float, rngs: Sequence[np.random.Generator]) -> None:

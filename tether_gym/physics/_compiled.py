@@ -54,7 +54,7 @@ _R_AIR = R_AIR
 _SRE = np.ascontiguousarray(_LOG_SPHERE_RE)
 _SCD = np.ascontiguousarray(_SPHERE_CD)
 
-WK_ROWS = 33
+WK_ROWS = 35
 # Rows of evaluate_one's workspace (one vector of K, or N + 1, per quantity; indexed in place:
 # a view per quantity cost an atomic reference count each, about half the evaluation's time).
 (
@@ -90,6 +90,8 @@ WK_ROWS = 33
     W_GX,
     W_GZ,
     W_ARM,
+    W_RX,
+    W_RZ,
 ) = (
     0,
     1,
@@ -123,6 +125,8 @@ WK_ROWS = 33
     30,
     31,
     32,
+    33,
+    34,
 )
 
 
@@ -325,6 +329,45 @@ def evaluate_one(
 
 
 @njit(cache=True, borrows=True)
+def _solve_mass(wk, k, mq, dst):
+    """dst[:k] = M^-1 G by Cholesky, G in the W_RHS row: the chain's mass matrix (the module
+    docstring of :mod:`tether_gym.physics.chain`) from the rows W_LAM, W_CS, W_SN, W_M and
+    W_INERTIA and the balloon's effective mass mq (kg); the factor is left in the rows from
+    WK_ROWS (the one implementation of M, for :func:`_evaluate` and :func:`_shift_accel`)."""
+    acc_m = mq
+    for j in range(k - 1, -1, -1):
+        wk[W_ABOVE, j] = acc_m
+        acc_m += wk[W_M, j]
+    for a in range(k):
+        for b in range(k):
+            kk = a if a > b else b
+            w = wk[W_ABOVE, kk] + (0.25 if a == b else 0.5) * wk[W_M, kk]
+            cc = wk[W_CS, a] * wk[W_CS, b] + wk[W_SN, a] * wk[W_SN, b]
+            wk[WK_ROWS + a, b] = wk[W_LAM, a] * wk[W_LAM, b] * cc * w
+        wk[WK_ROWS + a, a] += wk[W_INERTIA, a]
+    for a in range(k):
+        sdiag = wk[WK_ROWS + a, a]
+        for c in range(a):
+            sdiag -= wk[WK_ROWS + a, c] * wk[WK_ROWS + a, c]
+        wk[WK_ROWS + a, a] = math.sqrt(sdiag)
+        for b in range(a + 1, k):
+            v = wk[WK_ROWS + b, a]
+            for c in range(a):
+                v -= wk[WK_ROWS + b, c] * wk[WK_ROWS + a, c]
+            wk[WK_ROWS + b, a] = v / wk[WK_ROWS + a, a]
+    for a in range(k):
+        v = wk[W_RHS, a]
+        for c in range(a):
+            v -= wk[WK_ROWS + a, c] * wk[W_Y, c]
+        wk[W_Y, a] = v / wk[WK_ROWS + a, a]
+    for a in range(k - 1, -1, -1):
+        v = wk[W_Y, a]
+        for c in range(a + 1, k):
+            v -= wk[WK_ROWS + c, a] * dst[c]
+        dst[a] = v / wk[WK_ROWS + a, a]
+
+
+@njit(cache=True, borrows=True)
 def _evaluate(
     prm, nodes, area, cum, wrow, gustf, pa, ia, pb, ib, length, rate, accel, helium, full, out, wk
 ):
@@ -520,6 +563,8 @@ def _evaluate(
         rx = wk[W_GX, j] - 0.5 * ix + sfx
         rz = wk[W_GZ, j] - 0.5 * iz + sfz
         wk[W_RHS, j] = wk[W_LAM, j] * (-wk[W_SN, j] * rx + wk[W_CS, j] * rz)
+        wk[W_RX, j] = rx  # the force through the segment's centre (the statics' fixed point)
+        wk[W_RZ, j] = rz
         sfx += efx
         sfz += efz
         wk[W_INERTIA, j] = wk[W_M, j] * wk[W_LAM, j] * wk[W_LAM, j] / 12.0
@@ -531,42 +576,8 @@ def _evaluate(
     if pitch:
         wk[W_INERTIA, n] += (2.0 / 3.0) * ms * radius * radius
 
-    # Mass matrix and its Cholesky solve (M is symmetric positive definite).
-    acc_m = mq
-    for j in range(k - 1, -1, -1):
-        wk[W_ABOVE, j] = acc_m
-        acc_m += wk[W_M, j]
-    for a in range(k):
-        for b in range(k):
-            kk = a if a > b else b
-            w = wk[W_ABOVE, kk] + (0.25 if a == b else 0.5) * wk[W_M, kk]
-            wk[WK_ROWS + a, b] = (
-                wk[W_LAM, a]
-                * wk[W_LAM, b]
-                * (wk[W_CS, a] * wk[W_CS, b] + wk[W_SN, a] * wk[W_SN, b])
-                * w
-            )
-        wk[WK_ROWS + a, a] += wk[W_INERTIA, a]
-    for a in range(k):
-        sdiag = wk[WK_ROWS + a, a]
-        for c in range(a):
-            sdiag -= wk[WK_ROWS + a, c] * wk[WK_ROWS + a, c]
-        wk[WK_ROWS + a, a] = math.sqrt(sdiag)
-        for b in range(a + 1, k):
-            v = wk[WK_ROWS + b, a]
-            for c in range(a):
-                v -= wk[WK_ROWS + b, c] * wk[WK_ROWS + a, c]
-            wk[WK_ROWS + b, a] = v / wk[WK_ROWS + a, a]
-    for a in range(k):
-        v = wk[W_RHS, a]
-        for c in range(a):
-            v -= wk[WK_ROWS + a, c] * wk[W_Y, c]
-        wk[W_Y, a] = v / wk[WK_ROWS + a, a]
-    for a in range(k - 1, -1, -1):
-        v = wk[W_Y, a]
-        for c in range(a + 1, k):
-            v -= wk[WK_ROWS + c, a] * out[c]
-        out[a] = v / wk[WK_ROWS + a, a]
+    # psi_ddot = M^-1 G (M symmetric positive definite).
+    _solve_mass(wk, k, mq, out)
 
     if full:
         # Point accelerations with psi_ddot, then the hinge forces (sums over what is above).
@@ -682,38 +693,8 @@ def _shift_accel(prm, y, k, out, da, wk):
     if pitch:
         radius = sphere_radius(out[off + 5])
         wk[W_INERTIA, n] += (2.0 / 3.0) * prm[P_MS] * radius * radius
-    # The mass matrix and its Cholesky solve, as in _evaluate.
-    acc_m = mq
-    for j in range(k - 1, -1, -1):
-        wk[W_ABOVE, j] = acc_m
-        acc_m += wk[W_M, j]
-    for a in range(k):
-        for b in range(k):
-            kk = a if a > b else b
-            w = wk[W_ABOVE, kk] + (0.25 if a == b else 0.5) * wk[W_M, kk]
-            cc = wk[W_CS, a] * wk[W_CS, b] + wk[W_SN, a] * wk[W_SN, b]
-            wk[WK_ROWS + a, b] = wk[W_LAM, a] * wk[W_LAM, b] * cc * w
-        wk[WK_ROWS + a, a] += wk[W_INERTIA, a]
-    for a in range(k):
-        sdiag = wk[WK_ROWS + a, a]
-        for c in range(a):
-            sdiag -= wk[WK_ROWS + a, c] * wk[WK_ROWS + a, c]
-        wk[WK_ROWS + a, a] = math.sqrt(sdiag)
-        for b in range(a + 1, k):
-            v = wk[WK_ROWS + b, a]
-            for c in range(a):
-                v -= wk[WK_ROWS + b, c] * wk[WK_ROWS + a, c]
-            wk[WK_ROWS + b, a] = v / wk[WK_ROWS + a, a]
-    for a in range(k):
-        v = wk[W_RHS, a]
-        for c in range(a):
-            v -= wk[WK_ROWS + a, c] * wk[W_Y, c]
-        wk[W_Y, a] = v / wk[WK_ROWS + a, a]
-    for a in range(k - 1, -1, -1):  # the derivative of psi_ddot, into the W_LAMDD row
-        v = wk[W_Y, a]
-        for c in range(a + 1, k):
-            v -= wk[WK_ROWS + c, a] * wk[W_LAMDD, c]
-        wk[W_LAMDD, a] = v / wk[WK_ROWS + a, a]
+    # The derivative of psi_ddot = M^-1 dG/da, into the W_LAMDD row.
+    _solve_mass(wk, k, mq, wk[W_LAMDD])
     # The hinge forces' derivative: the sums over what is above each hinge.
     ex2 = ez2 = 0.0
     for j in range(k):
@@ -773,7 +754,9 @@ def full_size(n: int, k: int) -> int:
 
 
 @njit(cache=True)
-def _evaluate_full_all(prm, nodes, area, cum, wtables, widx, gustf, y, accel, outs, rates):
+def _evaluate_full_all(
+    prm, nodes, area, cum, wtables, widx, gustf, y, accel, outs, rates, statics
+):  # fmt: skip
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
     wk = workspace(k)
@@ -781,17 +764,24 @@ def _evaluate_full_all(prm, nodes, area, cum, wtables, widx, gustf, y, accel, ou
         _he, rates[b], _qx, _qz = _evaluate_y(
             prm, nodes, area, cum, wtables[widx[b]], gustf[b], y[b], k, accel[b], True, outs[b], wk
         )
+        for j in range(k):
+            statics[b, j] = wk[W_RHS, j]
+            statics[b, k + j] = wk[W_RX, j]
+            statics[b, 2 * k + j] = wk[W_RZ, j]
 
 
 def evaluate_full(prm, nodes, area, cum, wtables, widx, gustf, y, accel):
-    """Full evaluation (psi_ddot, hinge forces, energies, geometry) of every system: (B, size),
-    and the drag damping rates (B,)."""
+    """Full evaluation (psi_ddot, hinge forces, energies, geometry) of every system: (B, size);
+    the drag damping rates (B,); and (B, 3K) the generalized forces G (N m, the right-hand
+    side of M psi_ddot = G), then the x and z components of the force through each segment's
+    centre (N; at rest an equilibrium has every segment along it)."""
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
     outs = np.empty((y.shape[0], full_size(n, k)))
     rates = np.empty(y.shape[0])
-    _evaluate_full_all(prm, nodes, area, cum, wtables, widx, gustf, y, accel, outs, rates)
-    return outs, rates
+    statics = np.empty((y.shape[0], 3 * k))
+    _evaluate_full_all(prm, nodes, area, cum, wtables, widx, gustf, y, accel, outs, rates, statics)
+    return outs, rates, statics
 
 
 @njit(cache=True, borrows=True)

@@ -36,8 +36,9 @@ not stay there while reeling in shortens the links within the step: RK4 is the e
 reference, not the default), and r_drag is the largest linearised drag damping rate of a link
 or of the balloon (RK4 is stable for h r < 2.78). h_max is ``max_substep_s`` (2.5 s), or
 ``max_substep_winch_s`` (1 s) in a step where a braking curve at an end of the drum may act.
-A winch ramp that ends inside a sub-step ends that sub-step. The plain numpy backend
-implements RK4 only (the reference the compiled RK4 is tested against).
+A winch ramp that ends inside a sub-step ends that sub-step. The test suite's plain numpy
+oracle (``tests/reference/numpy_oracle.py``) implements RK4 only and is what the compiled RK4
+is tested against.
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tether_gym.physics import _compiled, chain, integrate
+from tether_gym.physics import _compiled, chain
 from tether_gym.physics._validate import (
     check_finite,
     check_int_range,
@@ -506,16 +507,15 @@ class Simulator:
 
     def __init__(self, cfg: SystemConfig, batch_size: int = 1, backend: str = "auto") -> None:
         check_int_range("batch_size", batch_size, 1)
-        if backend not in ("auto", "numba", "numpy"):
-            raise ValueError(f"backend must be 'auto', 'numba' or 'numpy', got {backend!r}")
-        if backend == "numba" and not _compiled.AVAILABLE:
-            raise ValueError("backend 'numba' requested but numba is not installed")
-        self.backend = "numba" if backend == "auto" else backend
-        if self.backend == "numpy" and cfg.integrator != "rk4":
+        if backend == "numpy":
             raise ValueError(
-                "backend 'numpy' (the plain reference) implements integrator='rk4' only, "
-                f"got integrator={cfg.integrator!r}"
+                "backend 'numpy' is gone from the package: the plain numpy implementation is the "
+                "test suite's oracle (tests/reference/numpy_oracle.py, NumpySimulator); the "
+                "compiled equations are the only implementation"
             )
+        if backend not in ("auto", "numba"):
+            raise ValueError(f"backend must be 'auto' or 'numba', got {backend!r}")
+        self.backend = "numba"
         self.cfg = cfg
         self.batch_size = batch_size
         self._wind_profiles: list[WindProfile] = []
@@ -594,22 +594,10 @@ class Simulator:
         return arr
 
     def _evaluate(self, psi, psi_dot, length, rate, accel, helium, wind_index, gust, full=False):
-        gust_factor = self._gust_factor(gust)
-        if full and self.backend == "numba":
-            return self._evaluate_full_compiled(
-                psi, psi_dot, length, rate, accel, helium, wind_index, gust_factor
-            )
-        return chain.evaluate(
-            self.params,
-            psi,
-            psi_dot,
-            length,
-            rate,
-            accel,
-            helium,
-            wind_index,
-            gust_factor,
-            full=full,
+        """One evaluation of the equations of motion (the compiled one; ``full`` is accepted
+        for the test suite's numpy oracle, which computes less without it)."""
+        return self._evaluate_full_compiled(
+            psi, psi_dot, length, rate, accel, helium, wind_index, self._gust_factor(gust)
         )
 
     def _evaluate_full_compiled(self, psi, psi_dot, length, rate, accel, helium, widx, gustf):
@@ -617,7 +605,7 @@ class Simulator:
         p = self.params
         n, k = p.n_links, p.n_segments
         y = np.concatenate((psi, psi_dot, np.stack((length, rate, helium), axis=1)), axis=1)
-        o, drag_rate = _compiled.evaluate_full(
+        o, drag_rate, statics = _compiled.evaluate_full(
             self._packed,
             p.cable_nodes,
             p.cable_area,
@@ -658,6 +646,8 @@ class Simulator:
             kinetic_energy=ke,
             potential_energy_grav=pe,
             drag_rate=drag_rate,
+            generalized_force=statics[:, :k],
+            force_above=np.stack((statics[:, k : 2 * k], statics[:, 2 * k :]), axis=-1),
         )
 
     def _gust_factor(self, gust: np.ndarray) -> np.ndarray:
@@ -951,177 +941,29 @@ class Simulator:
 
     def _advance_state(self, state, cmd, vent, dt, substep, gust) -> tuple[SimState, Diagnostics]:
         """step() after validation, with the commands clipped and the gusts advanced."""
-        if self.backend == "numba":  # the environments' packed kernel (one implementation)
-            y, aux = self.pack(state)
-            widx = np.ascontiguousarray(state.wind_index, dtype=np.int64)
-            diag = np.empty((state.batch_size, self.diag_size()))
-            carry = np.zeros((state.batch_size, self.carry_size()))
-            memory = state.solver
-            if memory is not None and memory.shape == carry.shape and np.isfinite(memory).all():
-                carry[:] = memory  # (another shape or a non-finite memory is ignored)
-            _compiled.advance_batch(
-                *self.kernel_tables(),
-                widx,
-                self._gust_factor(gust),
-                y,
-                aux,
-                np.ascontiguousarray(cmd, dtype=np.float64),
-                np.ascontiguousarray(vent, dtype=np.float64),
-                float(dt),
-                diag,
-                carry,
-                0.0 if substep is None else float(substep),
-            )
-            new_state = dataclasses.replace(
-                self.unpack(y, aux, state.wind_index, gust), solver=carry
-            )
-            return new_state, self.diagnostics_packed(y, aux, state.wind_index, gust, diag)
-        alive = ~state.diverged
-        y = np.concatenate(
-            (
-                state.psi,
-                state.psi_dot,
-                np.stack((state.cable_length, state.winch_rate, state.helium_mass), axis=1),
-            ),
-            axis=1,
+        # The environments' packed kernel (one implementation).
+        y, aux = self.pack(state)
+        widx = np.ascontiguousarray(state.wind_index, dtype=np.int64)
+        diag = np.empty((state.batch_size, self.diag_size()))
+        carry = np.zeros((state.batch_size, self.carry_size()))
+        memory = state.solver
+        if memory is not None and memory.shape == carry.shape and np.isfinite(memory).all():
+            carry[:] = memory  # (another shape or a non-finite memory is ignored)
+        _compiled.advance_batch(
+            *self.kernel_tables(),
+            widx,
+            self._gust_factor(gust),
+            y,
+            aux,
+            np.ascontiguousarray(cmd, dtype=np.float64),
+            np.ascontiguousarray(vent, dtype=np.float64),
+            float(dt),
+            diag,
+            carry,
+            0.0 if substep is None else float(substep),
         )
-        y, n_sub, peak, accel, vent_applied, failed, excess = self._advance_numpy(
-            y, cmd, vent, dt, substep, state.wind_index, gust, alive
-        )
-        k = self.params.n_segments
-        psi = y[:, :k]
-        psi_dot = y[:, k : 2 * k]
-        length, rate, helium = y[:, 2 * k], y[:, 2 * k + 1], y[:, 2 * k + 2]
-        vented_valve = state.helium_vented_valve + vent_applied
-        vented_ducts = state.helium_vented_ducts + excess
-        time = state.time + np.where(alive & ~failed, dt, 0.0)
-
-        new_state = SimState(
-            psi=psi,
-            psi_dot=psi_dot,
-            cable_length=length,
-            winch_rate=rate,
-            helium_mass=helium,
-            time=time,
-            gust=gust,
-            wind_index=state.wind_index.copy(),
-            helium_vented_valve=vented_valve,
-            helium_vented_ducts=vented_ducts,
-            diverged=state.diverged | failed,
-        )
-        if np.any(failed):
-            # Restore the last good state of the failed systems (their fields were not written
-            # after the failing sub-step, but earlier sub-steps were): revert them whole.
-            new_state = new_state.merge(failed, state.select(failed))
-            new_state = dataclasses.replace(new_state, diverged=state.diverged | failed)
-        diag = self.diagnostics(
-            new_state,
-            accel=np.where(failed, 0.0, accel),
-            vent_rate=np.where(failed, 0.0, vent_applied / dt),
-            substeps=n_sub,
-            evaluations=np.full(state.batch_size, -1, dtype=np.int64),  # not counted here
-            peak_ratio=peak,
-        )
-        return new_state, diag
-
-    def _advance_numpy(self, y, cmd, vent, dt, substep, wind_index, gust, alive):
-        """The readable reference: RK4 sub-steps over the batch with numpy (see ``step``); the
-        compiled path is ``_compiled.advance_one``, the same algorithm per system."""
-        cfg = self.cfg
-        w = cfg.winch
-        k = self.params.n_segments
-        psi = y[:, :k].copy()
-        psi_dot = y[:, k : 2 * k].copy()
-        length = y[:, 2 * k].copy()
-        rate = y[:, 2 * k + 1].copy()
-        helium = y[:, 2 * k + 2].copy()
-        zero = np.zeros(y.shape[0])
-
-        ev0 = self._evaluate(psi, psi_dot, length, rate, zero, helium, wind_index, gust, full=True)
-        braking = self._braking_within_reach(length, rate, cmd, dt)
-        if substep is None:
-            h_auto = self._substep_from(length, ev0, rate, cmd, dt)
-            h_fallback = np.where(
-                braking, min(cfg.max_substep_s, cfg.max_substep_winch_s), cfg.max_substep_s
-            )
-            h_auto = np.where(np.isfinite(h_auto) & (h_auto > 0), h_auto, h_fallback)
-            n_plan = np.maximum(np.ceil(dt / h_auto - 1e-9), 1).astype(np.int64)
-        else:
-            n_plan = np.full(y.shape[0], max(1, round(dt / substep)), dtype=np.int64)
-        h_base = dt / n_plan
-        t = np.where(alive, 0.0, dt)  # time reached in the step; frozen systems are done
-        n_sub = np.zeros(y.shape[0], dtype=np.int64)
-        peak = np.zeros(y.shape[0])
-        vent_applied = np.zeros(y.shape[0])
-        accel = np.zeros(y.shape[0])
-        failed = np.zeros(y.shape[0], dtype=bool)
-        strength_per_area = self.params.cable_strength_per_area
-        a_max = w.max_acceleration_mps2
-
-        while True:
-            act = np.flatnonzero((dt - t > 1e-9 * dt) & ~failed)
-            if act.size == 0:
-                break
-            rem = dt - t[act]
-            ha = np.where(rem < h_base[act] * (1.0 + 1e-9), rem, h_base[act])
-            la, ra = length[act], rate[act]
-            # Winch: braking curves keep L inside [min, capacity]; then the acceleration limit.
-            lo = -np.sqrt(2.0 * a_max * np.maximum(la - w.min_length_m, 0.0))
-            hi = np.sqrt(2.0 * a_max * np.maximum(cfg.drum_capacity_m - la, 0.0))
-            target = np.clip(cmd[act], lo, hi)
-            diff = target - ra
-            # A ramp that ends inside the sub-step ends the sub-step (exact acceleration limit
-            # whatever the sub-step); the rest of the step is re-gridded below.
-            t_ramp = np.abs(diff) / a_max
-            split = ~braking[act] & (diff != 0.0) & (t_ramp > 1e-3 * ha) & (t_ramp < ha)
-            ha = np.where(split, t_ramp, ha)
-            ha_all = ha
-            acc = np.clip(diff / ha, -a_max, a_max)
-            # Valve: no more than the helium left.
-            va = np.minimum(vent[act], helium[act] / ha)
-            widx, ga = wind_index[act], gust[act]
-            y0 = np.concatenate((psi[act], psi_dot[act], np.stack((la, ra, helium[act]), 1)), 1)
-
-            def deriv(y, acc=acc, va=va, widx=widx, ga=ga):
-                ev = self._evaluate(
-                    y[:, :k], y[:, k : 2 * k], y[:, -3], y[:, -2], acc, y[:, -1], widx, ga
-                )
-                return np.concatenate(
-                    (y[:, k : 2 * k], ev.psi_ddot, np.stack((y[:, -2], acc, -va), 1)), 1
-                )
-
-            # The first stage doubles as the tension check at the start of the sub-step.
-            ev1 = self._evaluate(
-                psi[act], psi_dot[act], la, ra, acc, helium[act], widx, ga, full=True
-            )
-            ratio = np.linalg.norm(ev1.tension_vec, axis=-1) / (strength_per_area * ev1.hinge_area)
-            peak[act] = np.maximum(peak[act], ratio.max(axis=1))
-            k1 = np.concatenate((psi_dot[act], ev1.psi_ddot, np.stack((ra, acc, -va), 1)), 1)
-            y1 = integrate.rk4_step(deriv, y0, ha, k1)
-            ok = np.all(np.isfinite(y1), axis=1) & np.all(np.abs(y1[:, k : 2 * k]) < 100.0, axis=1)
-            failed[act[~ok]] = True
-            act_ok, y1, ha, va, split = act[ok], y1[ok], ha[ok], va[ok], split[ok]
-            psi[act_ok] = y1[:, :k]
-            psi_dot[act_ok] = y1[:, k : 2 * k]
-            length[act_ok] = np.clip(y1[:, -3], w.min_length_m, cfg.drum_capacity_m)
-            # A winch that reached its target holds it exactly (not to an ulp).
-            reached = (np.abs(diff) <= a_max * ha_all)[ok]
-            rate[act_ok] = np.where(reached, target[ok], y1[:, -2])
-            helium[act_ok] = np.maximum(y1[:, -1], 0.0)
-            vent_applied[act_ok] += va * ha
-            accel[act_ok] = acc[ok]
-            t[act_ok] += ha
-            n_sub[act_ok] += 1
-            regrid = act_ok[split & (dt - t[act_ok] > 1e-9 * dt)]
-            left = dt - t[regrid]
-            h_base[regrid] = left / np.maximum(np.ceil(left / h_base[regrid] - 1e-9), 1)
-
-        # Duct venting at full volume (irreversible).
-        ev_end = self._evaluate(psi, psi_dot, length, rate, accel, helium, wind_index, gust)
-        excess = np.maximum(helium - ev_end.helium_held, 0.0)
-        helium = helium - excess
-        y = np.concatenate((psi, psi_dot, np.stack((length, rate, helium), axis=1)), axis=1)
-        return y, n_sub, peak, accel, vent_applied, failed, excess
+        new_state = dataclasses.replace(self.unpack(y, aux, state.wind_index, gust), solver=carry)
+        return new_state, self.diagnostics_packed(y, aux, state.wind_index, gust, diag)
 
     # ------------------------------------------------------------------ packed hot loop
     def pack(self, state: SimState) -> tuple[np.ndarray, np.ndarray]:
@@ -1193,10 +1035,9 @@ class Simulator:
         ``y`` and ``aux`` (from :meth:`pack`) advance by ``dt`` under the commands (m/s, kg/s;
         clipped to the winch's and the valve's limits); ``gust`` holds the gust states for
         this step (already advanced, see :meth:`advance_gusts`); ``diag`` (B, diag_size())
-        receives the diagnostic rows. The results equal :meth:`step`'s, bit for bit with the
-        numba backend. ``carry`` (B, carry_size(), zeros at first and in any row whose y is
-        changed from outside) lets a step reuse the last one's final evaluation (numba
-        backend; ignored by numpy).
+        receives the diagnostic rows. The results equal :meth:`step`'s, bit for bit.
+        ``carry`` (B, carry_size(), zeros at first and in any row whose y is changed from
+        outside) lets a step reuse the last one's final evaluation.
 
         Raises:
             ValueError: as :meth:`check_packed`, or commands or buffers of the wrong shape, or
@@ -1212,44 +1053,34 @@ class Simulator:
         )
         check_finite("winch_rate", winch_rate, "m/s")
         check_finite("vent_rate", vent_rate, "kg/s")
-        if self.backend == "numba":
-            _compiled.advance_batch(
-                *self.kernel_tables(),
-                wind_index,
-                self._gust_factor(gust),
-                y,
-                aux,
-                winch_rate,
-                vent_rate,
-                float(dt),
-                diag,
-                np.zeros((y.shape[0], self.carry_size())) if carry is None else carry,
-            )
-            return
-        w = self.cfg.winch
-        cmd = np.minimum(np.maximum(winch_rate, -w.max_reel_in_rate_mps), w.max_payout_rate_mps)
-        vent = np.minimum(np.maximum(vent_rate, 0.0), self.cfg.balloon.max_vent_rate_kg_s)
-        state = self.unpack(y, aux, wind_index, gust)
-        new, d = self._advance_state(state, cmd, vent, dt, None, state.gust)
-        y[:], aux[:] = self.pack(new)
-        diag[:] = self.diag_rows(d)
+        self._advance_packed(y, aux, wind_index, gust, winch_rate, vent_rate, dt, diag, carry)
+
+    def _advance_packed(self, y, aux, wind_index, gust, winch_rate, vent_rate, dt, diag, carry):
+        """step_packed after its checks (the test suite's numpy oracle overrides it)."""
+        _compiled.advance_batch(
+            *self.kernel_tables(),
+            wind_index,
+            self._gust_factor(gust),
+            y,
+            aux,
+            winch_rate,
+            vent_rate,
+            float(dt),
+            diag,
+            np.zeros((y.shape[0], self.carry_size())) if carry is None else carry,
+        )
 
     def diagnose_packed(self, y, wind_index, gust, accel, diag) -> None:
         """Diagnostic rows of packed states with winch acceleration ``accel`` (after a reset)."""
-        if self.backend == "numba":
-            _compiled.diagnose_batch(
-                *self.kernel_tables(),
-                wind_index,
-                self._gust_factor(gust),
-                y,
-                accel,
-                np.zeros(y.shape[0]),
-                diag,
-            )
-            return
-        aux = np.zeros((y.shape[0], _compiled.N_AUX))
-        d = self.diagnostics(self.unpack(y, aux, wind_index, gust), accel=accel)
-        diag[:] = self.diag_rows(d)
+        _compiled.diagnose_batch(
+            *self.kernel_tables(),
+            wind_index,
+            self._gust_factor(gust),
+            y,
+            accel,
+            np.zeros(y.shape[0]),
+            diag,
+        )
 
     def diag_rows(self, d: Diagnostics) -> np.ndarray:
         """Packed diagnostic rows (B, diag_size()) of a :class:`Diagnostics` (the columns of
