@@ -101,3 +101,28 @@ def test_block_wrappers_reads_both_spellings_and_checks_the_order():
         block_wrappers({"env_wrapper": list(reversed(hp["env_wrapper"]))})
     with pytest.raises(ValueError, match="rl_zoo3"):
         block_wrappers({"env_wrapper": ["gymnasium.wrappers.ClipAction"]})
+
+
+@pytest.mark.parametrize("name", ["ppo-plain", "ppo-residual-tuned", "ppo-lagrangian"])
+def test_the_baseline_variants_files_are_well_formed(name):
+    """Each variant YAML: its blocks hold RL Zoo's keys and PPO's arguments (plus ``lagrangian``
+    for scripts/train.py), and its wrappers are the ones its header says."""
+    import inspect
+
+    from agents.policy import algorithm_class
+
+    zoo_keys = {"n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "env_wrapper"}
+    algo_args = set(inspect.signature(algorithm_class("ppo").__init__).parameters)
+    doc = yaml.safe_load((HYPERPARAMS_DIR / f"{name}.yml").read_text())
+    assert doc
+    for env_id, block in doc.items():
+        extra = set(block) - zoo_keys - algo_args - {"lagrangian"}
+        assert not extra, f"{name}.yml {env_id}: unknown keys {sorted(extra)}"
+        residual, drop = block_wrappers(block)
+        assert drop == ["time_left"]
+        expected = {
+            "ppo-plain": None,
+            "ppo-residual-tuned": "tension-limited-tuned",
+            "ppo-lagrangian": "tension-limited",
+        }[name]
+        assert (residual or {}).get("name") == expected, (env_id, residual)
