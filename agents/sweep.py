@@ -119,11 +119,12 @@ def train_trial(config: dict[str, Any]) -> None:
     from ray import tune
     from stable_baselines3 import PPO, SAC
 
+    from agents.evaluation import train_env_seed
     from tether_gym.envs import make_sb3_vec_env
 
     torch.set_num_threads(1)
     venv = make_sb3_vec_env(config["task"], config["num_envs"], **config["env_options"])
-    venv.seed(config["seed"])
+    venv.seed(train_env_seed(config["seed"]))  # in the protocol's train split
     start, restored = 0, 0
     ckpt = tune.get_checkpoint()
     if ckpt is not None:
@@ -167,14 +168,16 @@ def evaluate_model(
     from stable_baselines3 import PPO, SAC
 
     import tether_gym  # noqa: F401
+    from agents.evaluation import validation_seeds
 
     cls = PPO if algo == "ppo" else SAC
     model = cls.load(model_zip, device="cpu")
     env_id = "tether_gym/Deploy-v1" if task == "deploy" else "tether_gym/Retrieve-v1"
     env = gym.make(env_id, **env_options, **wind)
     returns, success, broken = [], 0, 0
-    for ep in range(episodes):
-        obs, _ = env.reset(seed=10_000 + ep)
+    # A sweep selects hyperparameters: it reads the protocol's validation seeds, never test ones.
+    for ep_seed in validation_seeds(episodes):
+        obs, _ = env.reset(seed=ep_seed)
         total, info = 0.0, {}
         while True:
             action, _ = model.predict(obs, deterministic=True)

@@ -2,7 +2,9 @@
 # the tension-limited controller) plus a Lagrange multiplier on info["cost"] (1 in a control
 # step whose tension/strength ratio reaches 0.8), see agents/constrained.py: the policy trains
 # on r - lambda c, lambda <- clip(lambda + lr (mean episode cost - cost_limit), 0, max) once per
-# rollout. cost_limit 10 = 100 s above 0.8 per episode. For scripts/train.py only
+# rollout. cost_limit 1 = 10 s above 0.8 per episode (with 10, five 1M-step launches never
+# raised lambda from 0: their mean episode cost was 2-6, so the constraint never bound and
+# the result was the residual policy's). For scripts/train.py only
 # (`--algo ppo --config agents/hyperparams/ppo-lagrangian.yml`): RL Zoo does not know the
 # `lagrangian` key.
 tether_gym/Deploy-v1:
@@ -36,8 +38,8 @@ tether_gym/Deploy-v1:
   max_grad_norm: 0.5
   policy_kwargs: dict(log_std_init=-1.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))
   lagrangian:
-    cost_limit: 10.0
-    lr: 0.01
+    cost_limit: 1.0
+    lr: 0.05
     initial: 0.0
     max_multiplier: 5.0
 tether_gym/Retrieve-v1:
@@ -72,7 +74,7 @@ tether_gym/Retrieve-v1:
   max_grad_norm: 0.5
   policy_kwargs: dict(log_std_init=-1.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))
   lagrangian:
-    cost_limit: 10.0
-    lr: 0.01
+    cost_limit: 1.0
+    lr: 0.05
     initial: 0.0
     max_multiplier: 5.0
