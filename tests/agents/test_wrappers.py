@@ -103,16 +103,19 @@ def test_block_wrappers_reads_both_spellings_and_checks_the_order():
         block_wrappers({"env_wrapper": ["gymnasium.wrappers.ClipAction"]})
 
 
-@pytest.mark.parametrize("name", ["ppo-plain", "ppo-residual-tuned", "ppo-lagrangian"])
+@pytest.mark.parametrize(
+    "name", ["ppo-plain", "ppo-residual-tuned", "ppo-lagrangian", "sac-residual"]
+)
 def test_the_baseline_variants_files_are_well_formed(name):
-    """Each variant YAML: its blocks hold RL Zoo's keys and PPO's arguments (plus ``lagrangian``
-    for scripts/train.py), and its wrappers are the ones its header says."""
+    """Each variant YAML: its blocks hold RL Zoo's keys and the algorithm's arguments (plus
+    ``lagrangian`` for scripts/train.py), and its wrappers are the ones its header says."""
     import inspect
 
     from agents.policy import algorithm_class
 
     zoo_keys = {"n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "env_wrapper"}
-    algo_args = set(inspect.signature(algorithm_class("ppo").__init__).parameters)
+    algo = name.split("-")[0]
+    algo_args = set(inspect.signature(algorithm_class(algo).__init__).parameters)
     doc = yaml.safe_load((HYPERPARAMS_DIR / f"{name}.yml").read_text())
     assert doc
     for env_id, block in doc.items():
@@ -124,5 +127,6 @@ def test_the_baseline_variants_files_are_well_formed(name):
             "ppo-plain": None,
             "ppo-residual-tuned": "tension-limited-tuned",
             "ppo-lagrangian": "tension-limited",
+            "sac-residual": "tension-limited",
         }[name]
         assert (residual or {}).get("name") == expected, (env_id, residual)
