@@ -296,7 +296,14 @@ def agent_params(agent) -> dict[str, Any]:
     import inspect
 
     skip = {"self", "task", "n_links", "observe_wind_percentile"}
-    names = inspect.signature(type(agent).__init__).parameters
+    names: list[str] = []
+    for cls in type(agent).__mro__:  # a subclass taking **kwargs (the tuned controller)
+        init = cls.__dict__.get("__init__")  # passes them on: read its bases' names too
+        if init is None:
+            continue
+        for n, prm in inspect.signature(init).parameters.items():
+            if prm.kind in (prm.POSITIONAL_OR_KEYWORD, prm.KEYWORD_ONLY) and n not in names:
+                names.append(n)
     return {n: getattr(agent, n) for n in names if n not in skip and hasattr(agent, n)}
 
 

@@ -130,3 +130,17 @@ def test_the_baseline_variants_files_are_well_formed(name):
             "sac-residual": "tension-limited",
         }[name]
         assert (residual or {}).get("name") == expected, (env_id, residual)
+
+
+def test_a_residual_on_the_tuned_controller_records_its_parameters():
+    """The tuned controller takes **kwargs: its parameters (from tuned_controllers.json) are
+    still recorded, so a policy trained on it keeps its base if the file is re-tuned."""
+    from agents.registry import make_agent
+    from agents.rule_based import tuned_parameters
+    from agents.training import agent_params
+
+    for task in ("deploy", "retrieve"):
+        got = agent_params(make_agent("tension-limited-tuned", task))
+        want = tuned_parameters(task)
+        assert {k: got[k] for k in want} == want, (task, got)
+        assert agent_params(make_agent("tension-limited-tuned", task, **got)) == got
