@@ -48,6 +48,8 @@ KERNEL_FILES = tuple(
         ("physics", "atmosphere.py"),
         ("physics", "balloon.py"),
         ("physics", "layout.py"),
+        # The task rows' columns (the tasks' own blocks are laid out by its code).
+        ("tasks", "_layout.py"),
     )
 )
 """The files whose code or constants the compiled kernels contain."""
@@ -74,16 +76,23 @@ _DATA_MAGIC = b"tether_gym numba cache data v2\n"
 endian; against damage, not tampering: whoever can write the cache can write a valid entry)."""
 _CHECK = 4
 
-_stamps: dict[tuple, bytes] = {}
+_stamps: dict[str | None, bytes] = {}
 
 
 def _combined_stamp(extra: str | None = None) -> bytes:
     """sha256 of the kernel files (and ``extra``, a function's own file, if not one of them),
-    recomputed only when one of them changes on disk."""
+    as they were when this process first asked: the stamp is frozen for the process.
+
+    It names the source the process compiles from, so it must not follow later edits: a
+    process that imported the kernels and then saw a file change on disk would otherwise save
+    machine code of the old source under the new source's stamp, and every later process
+    would load that stale code (seen: a test run left a task kernel that computed rewards from
+    an older layout). :func:`enable_cache` asks at decoration, i.e. at import.
+    """
     paths = KERNEL_FILES
     if extra is not None and os.path.abspath(extra) not in KERNEL_FILES:
         paths = (*KERNEL_FILES, os.path.abspath(extra))
-    key = tuple((p, (st := os.stat(p)).st_mtime_ns, st.st_size) for p in paths)
+    key = None if len(paths) == len(KERNEL_FILES) else paths[-1]
     if key not in _stamps:
         digest = hashlib.sha256(_DATA_MAGIC)  # entries in an older format are stale, not bad
         for path in paths:
@@ -270,6 +279,7 @@ def enable_cache(dispatcher) -> None:
     if KernelCache is None:  # pragma: no cover - another numba layout
         dispatcher.enable_caching()
         return
+    _combined_stamp(dispatcher.py_func.__code__.co_filename)  # frozen now, at import
     try:
         dispatcher._cache = KernelCache(dispatcher.py_func)
     except Exception as exc:  # numba: "cannot cache function ...: no locator available"

@@ -315,3 +315,25 @@ def test_read_only_package_with_no_writable_cache_dirs_steps_then_survives_damag
         assert any("unreadable numba cache" in w for w in second["warnings"]), second
     finally:
         _make_writable(root)
+
+
+def test_the_stamp_is_frozen_at_first_use_in_a_process(tmp_path, monkeypatch):
+    """A process compiles the source it imported: its stamp must not follow later edits of
+    the files on disk, or it would save old machine code under the new source's stamp (and
+    every later process would load it). A new process (an empty table) sees the edit."""
+    files = [tmp_path / f"k{i}.py" for i in range(2)]
+    for f in files:
+        f.write_text("x = 1\n")
+    monkeypatch.setattr(_numba_cache, "KERNEL_FILES", tuple(str(f) for f in files))
+    monkeypatch.setattr(_numba_cache, "_stamps", {})
+    extra = tmp_path / "task.py"
+    extra.write_text("y = 2\n")
+    first, first_extra = _numba_cache._combined_stamp(), _numba_cache._combined_stamp(str(extra))
+    files[1].write_text("x = 2  # edited after import\n")
+    extra.write_text("y = 3\n")
+    assert _numba_cache._combined_stamp() == first
+    assert _numba_cache._combined_stamp(str(extra)) == first_extra
+    assert first_extra != first
+    monkeypatch.setattr(_numba_cache, "_stamps", {})  # as a new process
+    assert _numba_cache._combined_stamp() != first
+    assert _numba_cache._combined_stamp(str(extra)) != first_extra

@@ -325,6 +325,7 @@ def _task_njit(**options):
                 fp = dict(zip(names, (c.cell_contents for c in cells), strict=True))["fingerprint"]
                 return (key[0], key[1], (key[2][0], fp))
 
+        _numba_cache._combined_stamp(dispatcher.py_func.__code__.co_filename)  # frozen now
         try:
             dispatcher._cache = _TaskKernelCache(dispatcher.py_func)
         except Exception:  # no usable cache location: the package's cache warns and compiles
