@@ -1,12 +1,13 @@
 """Compiled (numba) kernels of the hot loop: the chain's equations and both integrators.
 
-``evaluate_one`` is the chain's equations of motion for one system (the same equations as
-:func:`tether_gym.physics.chain.evaluate`, the plain numpy reference); ``ros_step_one`` is the
+``evaluate_one`` is the chain's equations of motion for one system (as stated in
+:mod:`tether_gym.physics.chain`; the package's only implementation, tested against the test
+suite's numpy oracle, ``tests/reference/numpy_oracle.py``); ``ros_step_one`` is the
 default ROS34PW2 step, ``step_one`` RK4's sub-steps (see :mod:`tether_gym.physics.system`);
 ``advance_one`` is one control step of one packed system and ``advance_batch`` runs it over a
 batch (threads for 32 systems or more). Each system's arithmetic depends only on its own
 inputs, so results never depend on the batch; a test keeps the compiled RK4 within 1e-10 of
-the numpy path.
+the oracle's.
 """
 
 from __future__ import annotations

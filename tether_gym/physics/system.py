@@ -601,7 +601,7 @@ class Simulator:
         )
 
     def _evaluate_full_compiled(self, psi, psi_dot, length, rate, accel, helium, widx, gustf):
-        """chain.evaluate(..., full=True) through the compiled kernel (the diagnostics' needs)."""
+        """One full evaluation through the compiled kernel, as a chain.ChainEval."""
         p = self.params
         n, k = p.n_links, p.n_segments
         y = np.concatenate((psi, psi_dot, np.stack((length, rate, helium), axis=1)), axis=1)
