@@ -564,8 +564,9 @@ def _evaluate(
         rx = wk[W_GX, j] - 0.5 * ix + sfx
         rz = wk[W_GZ, j] - 0.5 * iz + sfz
         wk[W_RHS, j] = wk[W_LAM, j] * (-wk[W_SN, j] * rx + wk[W_CS, j] * rz)
-        wk[W_RX, j] = rx  # the force through the segment's centre (the statics' fixed point)
-        wk[W_RZ, j] = rz
+        if full:  # the force through the segment's centre (for the statics, not the stepping)
+            wk[W_RX, j] = rx
+            wk[W_RZ, j] = rz
         sfx += efx
         sfz += efz
         wk[W_INERTIA, j] = wk[W_M, j] * wk[W_LAM, j] * wk[W_LAM, j] / 12.0
