@@ -152,6 +152,19 @@ def suite_seeds(suite: str, seed: int = 0) -> list[int]:
     return split_seeds("test", SUITES[suite], start=int(seed) * SUITE_BLOCK)
 
 
+def test_episodes(seeds: Sequence[int]) -> list[int]:
+    """``seeds`` as a list, checked to be distinct seeds of the test split."""
+    lo, hi = SPLITS["test"]
+    out = []
+    for s in seeds:
+        if not isinstance(s, (int, np.integer)) or isinstance(s, bool) or not lo <= s < hi:
+            raise ValueError(f"episodes: a test-split seed in [{lo}, {hi}) expected, got {s!r}")
+        out.append(int(s))
+    if not out or len(set(out)) < len(out):
+        raise ValueError(f"episodes: distinct test-split seeds expected, got {list(seeds)!r}")
+    return out
+
+
 def run_episodes(
     make_agent: Callable[[], Agent],
     task: str,
@@ -357,10 +370,11 @@ def _policy_info(spec: str) -> _Policy:
 
 
 def _unknown(spec: str, task: str) -> ValueError:
-    from agents.registry import list_agents
+    from agents.registry import PLANNERS, list_agents
 
     return ValueError(
-        f"unknown agent {spec!r}: expected one of {list_agents(task)}, a policy folder, a "
+        f"unknown agent {spec!r}: expected one of {[*list_agents(task), *PLANNERS]}, a policy "
+        "folder, a "
         "training run's best/ folder, a checkpoint zip, a glob of them, or NAME=PATTERN[,...]"
     )
 
@@ -404,7 +418,7 @@ def resolve_agents(
     one entry too. Raises ValueError for an unknown agent.
     """
     from agents.policy import shipped_policies
-    from agents.registry import RULE_BASED
+    from agents.registry import PLANNERS, RULE_BASED
 
     check_task(task)
     entries: list[AgentEntry] = []
@@ -426,9 +440,9 @@ def resolve_agents(
             if not paths:
                 raise ValueError(f"agent {spec!r}: no pattern after {head}=")
             order.append(("entry", _group(head, policies(paths, spec))))
-        elif spec in RULE_BASED:
+        elif spec in RULE_BASED or spec in PLANNERS:
             order.append(("entry", AgentEntry(spec, (spec,), ("",), (None,), None)))
-        elif spec in ("ppo", "sac"):
+        elif spec in ("ppo", "sac", "tqc"):
             key = f"{spec}-{task}"
             if key not in shipped_policies():
                 skipped.append((spec, f"no shipped {key} policy"))
@@ -498,8 +512,10 @@ def evaluate(
     log: Callable[[str], None] | None = None,
     baseline: str | None = None,
     reps: int = stats.DEFAULT_REPS,
+    episodes: Sequence[int] | None = None,
 ) -> dict[str, Any]:
-    """Evaluate agents side by side on the suite's paired test episodes; returns the JSON
+    """Evaluate agents side by side on the suite's paired test episodes (or on the test-split
+    seeds ``episodes``, e.g. those another agent broke in); returns the JSON
     document (every episode, per-percentile and all-percentile summaries with intervals, per-run
     summaries of agents with several training runs, and the probability of improvement of
     every agent over ``baseline``, default the first agent, on the return).
@@ -521,7 +537,7 @@ def evaluate(
     else:
         entries = list(agents)
     pcts = [float(p) for p in (percentiles or default_percentiles(task))]
-    seeds = suite_seeds(suite, seed)
+    seeds = suite_seeds(suite, seed) if episodes is None else test_episodes(episodes)
     kwargs = {"gusts": True, **(env_kwargs or {})}
     kwargs.setdefault("n_links", n_links)
     results: dict[str, Any] = {}
@@ -584,7 +600,7 @@ def evaluate(
     doc = {
         "task": task,
         "env_id": ENV_IDS[task],
-        "suite": suite,
+        "suite": suite if episodes is None else "episodes",
         "seed": seed,
         "seeds": seeds,
         "split": "test",
@@ -1005,6 +1021,14 @@ def main(argv: list[str] | None = None) -> int:
         default=0,
         help="block of the test split the suite is drawn from (0: the reported one)",
     )
+    ap.add_argument(
+        "--episodes",
+        nargs="+",
+        type=int,
+        metavar="SEED",
+        help="test-split seeds to play instead of a suite (e.g. the episodes another agent "
+        "broke in, from its --json)",
+    )
     ap.add_argument("--baseline", help="agent the others are compared with (default: the first)")
     ap.add_argument(
         "--reps", type=int, default=stats.DEFAULT_REPS, help="bootstrap replicates (seeded)"
@@ -1027,6 +1051,11 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.reps < 100:
         ap.error(f"--reps must be >= 100, got {args.reps}")
+    if args.episodes is not None:
+        try:
+            test_episodes(args.episodes)
+        except ValueError as err:
+            ap.error(f"--{err}")
 
     env_kwargs: dict[str, Any] = {"gusts": not args.no_gusts}
     if args.max_episode_s is not None:
@@ -1070,18 +1099,29 @@ def main(argv: list[str] | None = None) -> int:
                 log=log,
                 baseline=args.baseline,
                 reps=args.reps,
+                episodes=args.episodes,
             )
         except ValueError as err:  # a policy's layout that does not fit the environment
             ap.error(str(err))
         docs[task]["command"] = command
-        n = SUITES[args.suite]
+        if args.episodes is None:
+            which = (
+                f"suite {args.suite} ({SUITES[args.suite]} paired test episodes per "
+                f"percentile), seed {args.seed}"
+            )
+        else:
+            which = f"{len(args.episodes)} chosen paired test episodes per percentile"
         print(
-            f"\n{ENV_IDS[task]}, suite {args.suite} ({n} paired test episodes per percentile), "
-            f"seed {args.seed}; 95 % intervals: Wilson for rates, stratified bootstrap "
+            f"\n{ENV_IDS[task]}, {which}; 95 % intervals: Wilson for rates, stratified bootstrap "
             f"({args.reps} reps) for means and IQMs:\n"
         )
         print(format_report(docs[task]))
-    out = {"command": command, "suite": args.suite, "seed": args.seed, "tasks": docs}
+    out = {
+        "command": command,
+        "suite": args.suite if args.episodes is None else "episodes",
+        "seed": args.seed,
+        "tasks": docs,
+    }
     if args.json:
         write_json(out, args.json)
     if args.csv:

@@ -24,20 +24,23 @@ from agents.wrappers import kept_indices
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
 
 
-ALGOS = ("ppo", "sac")
+ALGOS = ("ppo", "sac", "tqc")
 
 
 def algorithm_class(algo: str):
-    """The stable-baselines3 class of ``algo`` (``"ppo"`` or ``"sac"``)."""
+    """The stable-baselines3 class of ``algo``: ``"ppo"``, ``"sac"`` or ``"tqc"`` (Truncated
+    Quantile Critics, from sb3-contrib, the ``train`` extra)."""
+    if algo not in ALGOS:
+        raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
+    if algo == "tqc":
+        try:
+            from sb3_contrib import TQC
+        except ImportError as err:  # pragma: no cover - the train extra installs it
+            raise ImportError("algo 'tqc' needs sb3-contrib: pip install -e '.[train]'") from err
+        return TQC
     from stable_baselines3 import PPO, SAC
 
-    algos = {"ppo": PPO, "sac": SAC}
-    if algo not in algos:
-        hint = (
-            " (TQC would need sb3-contrib, which tether_gym does not use)" if algo == "tqc" else ""
-        )
-        raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}{hint}")
-    return algos[algo]
+    return {"ppo": PPO, "sac": SAC}[algo]
 
 
 def shipped_policies() -> list[str]:

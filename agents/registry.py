@@ -64,7 +64,7 @@ def make_agent(
         from agents.mpc import MPCPlanner  # imports the planner's task machinery on demand
 
         return MPCPlanner(task, **layout, **kwargs)
-    if key in ("ppo", "sac"):
+    if key in ("ppo", "sac", "tqc"):
         key = f"{key}-{task}"
     try:
         resolve_policy_dir(key)

@@ -1,4 +1,4 @@
-"""Train PPO or SAC on ``Deploy-v1`` / ``Retrieve-v1`` (the engine of ``scripts/train.py``).
+"""Train PPO, SAC or TQC on ``Deploy-v1`` / ``Retrieve-v1`` (the engine of ``scripts/train.py``).
 
 Hyperparameters come from YAML files in RL Baselines3 Zoo's layout (``agents/hyperparams/
 ppo.yml``, ``sac.yml``): one block per environment id with ``n_envs``, ``n_timesteps``,
@@ -971,13 +971,13 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
 
     ap = argparse.ArgumentParser(
-        description="Train PPO or SAC on tether_gym's Deploy-v1 / Retrieve-v1."
+        description="Train PPO, SAC or TQC on tether_gym's Deploy-v1 / Retrieve-v1."
     )
     ap.add_argument(
         "--algo",
         choices=ALGOS,
         required=True,
-        help="stable-baselines3 algorithm (TQC would need sb3-contrib, which is not used)",
+        help="algorithm: stable-baselines3 PPO / SAC, or sb3-contrib TQC",
     )
     ap.add_argument("--task", choices=TASKS, required=True)
     ap.add_argument(

@@ -13,6 +13,7 @@ from agents.training import HYPERPARAMS_DIR
 SMALL = {
     "ppo": {"n_steps": 32, "batch_size": 32, "n_epochs": 2},
     "sac": {"learning_starts": 64, "buffer_size": 2000, "batch_size": 32},
+    "tqc": {"learning_starts": 64, "buffer_size": 2000, "batch_size": 32},
 }
 
 

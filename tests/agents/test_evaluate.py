@@ -318,3 +318,37 @@ def test_summaries_and_tables_hold_for_any_mix_of_outcomes(outcomes, n_strata):
     doc = {"agents": {"a": {"percentiles": {"90": {"summary": s}}, "all": {"summary": s}}}}
     table = format_report(doc)
     assert table.count("\n") == 2 and "nan" not in table
+
+
+def test_the_planner_is_evaluated_by_name(capsys):
+    """``--agent mpc`` (the README's command) reaches the planner, and the error for an unknown
+    agent lists it (the planner is left out of list_agents() only because it is slow)."""
+    args = ["--task", "deploy", "--suite", "tiny", "--percentiles", "90", "--quiet"]
+    assert main(["--agent", "mpc", "tension-limited", "--max-episode-s", "60", *args]) == 0
+    out = capsys.readouterr().out
+    assert "| mpc | 90 | 2 |" in out and "| tension-limited | 90 | 2 |" in out
+    err = _cli_error(capsys, ["--agent", "no-such-agent", "--max-episode-s", "60", *args])
+    assert "'mpc'" in err
+
+
+def test_chosen_episodes_replay_those_of_the_suite(capsys, tmp_path):
+    """``--episodes`` plays the given test-split seeds: the same episodes, bit for bit, as in
+    the suite they come from; seeds outside the test split are refused by name."""
+    args = ["--agent", "tension-limited", "--task", "deploy", "--percentiles", "90", "--quiet"]
+    short = ["--max-episode-s", "300"]
+    suite = tmp_path / "suite.json"
+    assert main([*args, *short, "--suite", "tiny", "--json", str(suite)]) == 0
+    doc = json.loads(suite.read_text())["tasks"]["deploy"]
+    eps = doc["agents"]["tension-limited"]["percentiles"]["90"]["episodes"]
+    second = eps[1]["seed"]
+    chosen = tmp_path / "chosen.json"
+    assert main([*args, *short, "--episodes", str(second), "--json", str(chosen)]) == 0
+    assert "1 chosen paired test episodes" in capsys.readouterr().out
+    doc2 = json.loads(chosen.read_text())["tasks"]["deploy"]
+    assert doc2["suite"] == "episodes" and doc2["seeds"] == [second]
+    (ep,) = doc2["agents"]["tension-limited"]["percentiles"]["90"]["episodes"]
+    assert ep == eps[1]
+    err = _cli_error(capsys, [*args, *short, "--episodes", "5"])
+    assert "--episodes" in err and "test-split seed" in err
+    err = _cli_error(capsys, [*args, *short, "--episodes", str(second), str(second)])
+    assert "distinct" in err

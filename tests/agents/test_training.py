@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SHORT = {"deploy": {"max_episode_s": 300.0}, "retrieve": {"max_episode_s": 600.0}}
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize("algo", ["ppo", "sac", "tqc"])
 @pytest.mark.parametrize("task", ["deploy", "retrieve"])
 def test_a_few_hundred_steps_then_resume(tmp_path, small_config, algo, task):
     out = tmp_path / "run"
@@ -72,7 +72,7 @@ def test_a_few_hundred_steps_then_resume(tmp_path, small_config, algo, task):
     state = training_state(ckpts[0])
     assert state["timesteps"] == int(ckpts[0].name.split("_")[1]) and state["wall_s"] > 0
     buffers = sorted((out / "checkpoints").glob("model_replay_buffer_*"))
-    if algo == "sac":  # only the newest checkpoint keeps one, beside it
+    if algo in ("sac", "tqc"):  # only the newest checkpoint keeps one, beside it
         assert len(buffers) == 1 and buffers[0].name.endswith(f"_{s['timesteps']}_steps.pkl")
     else:
         assert not buffers

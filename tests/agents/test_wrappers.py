@@ -70,7 +70,7 @@ def test_zero_residual_is_the_base_controller():
     assert info["vent_rate_kgps"] == 0.0  # 1 - 2 clipped: the valve closed
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize("algo", ["ppo", "sac", "tqc"])
 def test_committed_files_hold_only_rl_zoo_keys(algo):
     """RL Zoo passes every key it does not know to the algorithm (a TypeError), so the files
     hold only the Zoo's own keys and the algorithm's arguments."""
@@ -87,7 +87,7 @@ def test_committed_files_hold_only_rl_zoo_keys(algo):
         assert set(block) & set(OWN_KEYS) <= zoo_keys
         residual, drop = block_wrappers(block)
         assert drop == ["time_left"]
-        assert (residual is not None) == (algo == "ppo")
+        assert (residual is not None) == (algo in ("ppo", "tqc"))  # sac.yml: plain SAC
 
 
 def test_block_wrappers_reads_both_spellings_and_checks_the_order():

@@ -466,14 +466,14 @@ _PAPER_LIMITS = {  # N: (altitude %, winch tension %, top tension %, winch angle
 }
 
 
-@pytest.mark.parametrize("full_length", [True, False], ids=["full_cable", "L20km"])
-@pytest.mark.parametrize("percentile", [75, 90, 95])
-def test_paper_chain_matches_continuous_cable(percentile: int, full_length: bool) -> None:
+def _paper_errors(percentile: float, full_length: bool, n_links: list[int]):
+    """(N, (altitude %, winch tension %, top tension %, winch angle deg)) of the paper's system
+    at ``percentile`` against the continuous cable, full cable or 20 km deployed."""
     base = SystemConfig.paper(wind_percentile=percentile)
     assert base.load_rule == "gauss"
     length = base.tether.length_m if full_length else 20_000.0
     rows, cont = [], None
-    for n, limits in _PAPER_LIMITS.items():
+    for n in n_links:
         cfg = dataclasses.replace(base, n_links=n)
         _state, d = _solve(cfg, length)
         z = float(d.balloon_position[0, 1])
@@ -487,15 +487,43 @@ def test_paper_chain_matches_continuous_cable(percentile: int, full_length: bool
             100.0 * (float(d.tensions[0, -1]) / prof.tension[0] - 1.0),
             math.degrees(math.atan2(-fz, -fx) - prof.phi[-1]),
         )
-        rows.append((n, errs, limits))
+        rows.append((n, errs))
+    return length, rows
+
+
+def _check_limits(percentile, length, rows, limits) -> None:
     table = "\n".join(
         f"N = {n}: altitude {e[0]:+.3f} %, T winch {e[1]:+.3f} %, T top {e[2]:+.3f} %, "
-        f"winch angle {e[3]:+.3f} deg (limits {lim})"
-        for n, e, lim in rows
+        f"winch angle {e[3]:+.3f} deg (limits {limits[n]})"
+        for n, e in rows
     )
     print(f"\np{percentile}, L = {length:.0f} m:\n{table}")
-    for _n, errs, limits in rows:
-        assert all(abs(e) < lim for e, lim in zip(errs, limits, strict=True)), table
+    for n, errs in rows:
+        assert all(abs(e) < lim for e, lim in zip(errs, limits[n], strict=True)), table
+
+
+@pytest.mark.parametrize("full_length", [True, False], ids=["full_cable", "L20km"])
+@pytest.mark.parametrize("percentile", [75, 90, 95])
+def test_paper_chain_matches_continuous_cable(percentile: int, full_length: bool) -> None:
+    length, rows = _paper_errors(percentile, full_length, list(_PAPER_LIMITS))
+    _check_limits(percentile, length, rows, _PAPER_LIMITS)
+
+
+# The fidelity goal (within 2 % in altitude and both tensions) over every tabulated Summer I
+# percentile, p50 to p99, not only the three of the launches: N = 6 is the smallest N that
+# meets it (measured, full cable: N = 6 worst 1.9 % altitude at p99, -1.4 % winch tension at
+# p50; N = 5 misses at p50, -2.1 % in winch tension; N = 4 -3.3 %; N = 3 -5.3 %, and +6.3 %
+# in altitude at p99). The winch angle is held to 1 deg.
+_WIDE_LIMITS = {6: (2.0, 2.0, 2.0, 1.0)}
+
+
+@pytest.mark.parametrize("full_length", [True, False], ids=["full_cable", "L20km"])
+@pytest.mark.parametrize("percentile", [50, 75, 85, 90, 95, 99])
+def test_six_links_meet_the_two_percent_goal_at_every_percentile(
+    percentile: int, full_length: bool
+) -> None:
+    length, rows = _paper_errors(percentile, full_length, list(_WIDE_LIMITS))
+    _check_limits(percentile, length, rows, _WIDE_LIMITS)
 
 
 # ---------------------------------------------------------------------------------------------
