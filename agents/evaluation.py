@@ -1087,7 +1087,12 @@ def main(argv: list[str] | None = None) -> int:
     docs = {}
     for task, entries in plan.items():
         if log:
-            log(f"{task}: suite {args.suite} (seed {args.seed}), {len(entries)} agents")
+            which = (
+                f"suite {args.suite} (seed {args.seed})"
+                if args.episodes is None
+                else f"{len(args.episodes)} chosen episodes"
+            )
+            log(f"{task}: {which}, {len(entries)} agents")
         try:
             docs[task] = evaluate(
                 entries,

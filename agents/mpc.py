@@ -203,6 +203,8 @@ class MPCPlanner(Agent):
             raise ValueError(f"init_std must be in (0, 2], got {init_std!r}")
         if gusts not in GUST_MODES:
             raise ValueError(f"gusts must be one of {GUST_MODES}, got {gusts!r}")
+        if gusts == "mean":
+            self.name = "mpc-mean"  # the registry's name of the non-clairvoyant planner
         if not (isinstance(break_penalty, (int, float)) and 0.0 <= break_penalty <= 1e9):
             raise ValueError(f"break_penalty must be in [0, 1e9], got {break_penalty!r}")
         if not (isinstance(terminal_weight, (int, float)) and 0.0 <= terminal_weight <= 1e6):

@@ -18,9 +18,11 @@ RULE_BASED = (
     "tension-limited-tuned",
     "random",
 )
-PLANNERS = ("mpc",)
-"""Planners ``make_agent`` builds but ``list_agents`` leaves out: at tens of milliseconds per
-decision they are too slow for the every-agent sweeps (``scripts/evaluate.py --agent mpc``)."""
+PLANNERS = ("mpc", "mpc-mean")
+"""Planners ``make_agent`` builds but ``list_agents`` leaves out: at tenths of a second per
+decision they are too slow for the every-agent sweeps (``scripts/evaluate.py --agent mpc``).
+``mpc`` knows the episode's future gusts (a clairvoyant upper reference), ``mpc-mean`` predicts
+their mean path from what it observes (``gusts="mean"``)."""
 
 
 def list_agents(task: str | None = None) -> list[str]:
@@ -43,7 +45,8 @@ def make_agent(
 
     ``name`` is a rule-based agent (``constant-slow``, ``constant-intermediate``,
     ``constant-fast``, ``tension-limited``, ``tension-limited-tuned``, ``random``), the planner
-    ``mpc`` (:class:`agents.mpc.MPCPlanner`; for these ``kwargs`` go to the constructor), a
+    ``mpc`` or ``mpc-mean`` (:class:`agents.mpc.MPCPlanner` with gusts known or predicted;
+    ``kwargs`` go to the constructor), a
     shipped policy (``ppo-deploy``; ``ppo`` alone means ``ppo-<task>``) or the folder of a
     policy trained by ``scripts/train.py``.
     """
@@ -60,9 +63,11 @@ def make_agent(
         return RandomAgent(task, **layout, **kwargs)
     if key == "tension-feedback":
         return TensionFeedback(task, **layout, **kwargs)
-    if key == "mpc":
+    if key in PLANNERS:
         from agents.mpc import MPCPlanner  # imports the planner's task machinery on demand
 
+        if key == "mpc-mean":
+            kwargs = {"gusts": "mean", **kwargs}
         return MPCPlanner(task, **layout, **kwargs)
     if key in ("ppo", "sac", "tqc"):
         key = f"{key}-{task}"

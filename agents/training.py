@@ -843,7 +843,8 @@ def write_model_card(path: Path, s: dict[str, Any]) -> None:
         "",
         "| field | value |",
         "| --- | --- |",
-        f"| algorithm | stable-baselines3 {s['algo'].upper()} |",
+        f"| algorithm | {'sb3-contrib' if s['algo'] == 'tqc' else 'stable-baselines3'} "
+        f"{s['algo'].upper()} |",
         f"| environment | `{s['env_id']}` |",
         f"| training env_kwargs | `{json.dumps(s['env_kwargs'])}` |",
         f"| observations dropped | {', '.join(s['drop_observations']) or 'none'} |",

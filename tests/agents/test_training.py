@@ -113,6 +113,8 @@ def test_a_few_hundred_steps_then_resume(tmp_path, small_config, algo, task):
         meta["training"]["complete"]
         and "2 segments together" in (out / "MODEL_CARD.md").read_text()
     )
+    library = "sb3-contrib" if algo == "tqc" else "stable-baselines3"
+    assert f"| algorithm | {library} {algo.upper()} |" in (out / "MODEL_CARD.md").read_text()
 
     # The result loads as an agent acting on raw observations.
     agent = agents.make_agent(str(out), task)

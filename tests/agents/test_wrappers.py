@@ -104,7 +104,7 @@ def test_block_wrappers_reads_both_spellings_and_checks_the_order():
 
 
 @pytest.mark.parametrize(
-    "name", ["ppo-plain", "ppo-residual-tuned", "ppo-lagrangian", "sac-residual"]
+    "name", ["ppo-plain", "ppo-residual-tuned", "ppo-lagrangian", "sac-residual", "ppo-station"]
 )
 def test_the_baseline_variants_files_are_well_formed(name):
     """Each variant YAML: its blocks hold RL Zoo's keys and the algorithm's arguments (plus
@@ -119,7 +119,7 @@ def test_the_baseline_variants_files_are_well_formed(name):
     doc = yaml.safe_load((HYPERPARAMS_DIR / f"{name}.yml").read_text())
     assert doc
     for env_id, block in doc.items():
-        extra = set(block) - zoo_keys - algo_args - {"lagrangian"}
+        extra = set(block) - zoo_keys - algo_args - {"lagrangian", "initial_action"}
         assert not extra, f"{name}.yml {env_id}: unknown keys {sorted(extra)}"
         residual, drop = block_wrappers(block)
         assert drop == ["time_left"]
@@ -128,6 +128,7 @@ def test_the_baseline_variants_files_are_well_formed(name):
             "ppo-residual-tuned": "tension-limited-tuned",
             "ppo-lagrangian": "tension-limited",
             "sac-residual": "tension-limited",
+            "ppo-station": None,
         }[name]
         assert (residual or {}).get("name") == expected, (env_id, residual)
 
