@@ -152,7 +152,7 @@ def suite_seeds(suite: str, seed: int = 0) -> list[int]:
     return split_seeds("test", SUITES[suite], start=int(seed) * SUITE_BLOCK)
 
 
-def test_episodes(seeds: Sequence[int]) -> list[int]:
+def chosen_episodes(seeds: Sequence[int]) -> list[int]:
     """``seeds`` as a list, checked to be distinct seeds of the test split."""
     lo, hi = SPLITS["test"]
     out = []
@@ -537,7 +537,7 @@ def evaluate(
     else:
         entries = list(agents)
     pcts = [float(p) for p in (percentiles or default_percentiles(task))]
-    seeds = suite_seeds(suite, seed) if episodes is None else test_episodes(episodes)
+    seeds = suite_seeds(suite, seed) if episodes is None else chosen_episodes(episodes)
     kwargs = {"gusts": True, **(env_kwargs or {})}
     kwargs.setdefault("n_links", n_links)
     results: dict[str, Any] = {}
@@ -1053,7 +1053,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--reps must be >= 100, got {args.reps}")
     if args.episodes is not None:
         try:
-            test_episodes(args.episodes)
+            chosen_episodes(args.episodes)
         except ValueError as err:
             ap.error(f"--{err}")
 
@@ -1084,14 +1084,16 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("no agent given applies to the task(s) asked for: " + "; ".join(notes))
     for note in notes:
         print(note, file=sys.stderr)
+    if args.episodes is None:
+        which = (
+            f"suite {args.suite} ({SUITES[args.suite]} paired test episodes per percentile), "
+            f"seed {args.seed}"
+        )
+    else:
+        which = f"{len(args.episodes)} chosen paired test episodes per percentile"
     docs = {}
     for task, entries in plan.items():
         if log:
-            which = (
-                f"suite {args.suite} (seed {args.seed})"
-                if args.episodes is None
-                else f"{len(args.episodes)} chosen episodes"
-            )
             log(f"{task}: {which}, {len(entries)} agents")
         try:
             docs[task] = evaluate(
@@ -1109,13 +1111,6 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as err:  # a policy's layout that does not fit the environment
             ap.error(str(err))
         docs[task]["command"] = command
-        if args.episodes is None:
-            which = (
-                f"suite {args.suite} ({SUITES[args.suite]} paired test episodes per "
-                f"percentile), seed {args.seed}"
-            )
-        else:
-            which = f"{len(args.episodes)} chosen paired test episodes per percentile"
         print(
             f"\n{ENV_IDS[task]}, {which}; 95 % intervals: Wilson for rates, stratified bootstrap "
             f"({args.reps} reps) for means and IQMs:\n"
