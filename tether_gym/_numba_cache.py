@@ -71,7 +71,7 @@ def _warn(kind: str, message: str) -> None:
     warnings.warn(f"tether_gym: {message}", CacheWarning, stacklevel=2)
 
 
-_DATA_MAGIC = b"tether_gym numba cache data v2\n"
+_DATA_MAGIC = b"tether_gym numba cache data v3\n"
 """The start of a data file: the format, then the CRC-32 of the pickled entry (4 bytes, big
 endian; against damage, not tampering: whoever can write the cache can write a valid entry)."""
 _CHECK = 4
@@ -120,6 +120,11 @@ def _private_temp_root() -> str:
 
 class _CorruptEntry(Exception):
     pass
+
+
+def _key_digest(key) -> str:
+    """A stable name for a cache entry's key (numba's signature, target and code hashes)."""
+    return hashlib.sha256(repr(key).encode()).hexdigest()[:24]
 
 
 def _crc(data: bytes) -> bytes:
@@ -201,6 +206,41 @@ def _build():
                 return {}
             return overloads
 
+        # numba names an entry's data file by the index's size when it is added, so two
+        # processes adding different entries to one index at once pick the same file, and the
+        # index of one then points at the other's code (a kernel of another signature or
+        # another task). Here the file is named by a digest of the entry's key, and the data
+        # carries that digest, checked on load.
+        def save(self, key, data):
+            overloads = self._load_index()
+            name = overloads.get(key)
+            if name is None:
+                name = self._index_name.removesuffix(".nbi") + f".{_key_digest(key)}.nbc"
+                overloads[key] = name
+                self._save_index(overloads)
+            self._save_data(name, (_key_digest(key), data))
+
+        def load(self, key):
+            try:
+                overloads = self._load_index()
+                name = overloads.get(key)
+                if name is None:
+                    return None
+                try:
+                    digest, data = self._load_data(name)
+                except OSError:  # removed meanwhile: compile
+                    return None
+                if digest != _key_digest(key):
+                    raise _CorruptEntry("the data file holds another entry's code")
+                return data
+            except Exception as exc:
+                _warn(
+                    "corrupt",
+                    f"unreadable numba cache entry in {self._cache_path} ({exc!r}); compiling "
+                    "and rewriting it",
+                )
+                return None
+
         def _save_data(self, name, data):
             data = self._dump(data)
             with self._open_for_write(self._data_path(name)) as f:
@@ -217,17 +257,6 @@ def _build():
             ):
                 raise _CorruptEntry("bad checksum (truncated or overwritten)")
             return pickle.loads(body)
-
-        def load(self, key):
-            try:
-                return super().load(key)
-            except Exception as exc:
-                _warn(
-                    "corrupt",
-                    f"unreadable numba cache entry in {self._cache_path} ({exc!r}); compiling "
-                    "and rewriting it",
-                )
-                return None
 
     class _Impl(impl_base):
         _locator_classes = [*map(stamped, locators), TetherGymTempDirCacheLocator]

@@ -337,3 +337,50 @@ def test_the_stamp_is_frozen_at_first_use_in_a_process(tmp_path, monkeypatch):
     monkeypatch.setattr(_numba_cache, "_stamps", {})  # as a new process
     assert _numba_cache._combined_stamp() != first
     assert _numba_cache._combined_stamp(str(extra)) != first_extra
+
+
+def _cache_file(path: Path):
+    """A fresh view of the package's index + data files for one function, under ``path``."""
+    cls = type(_compiled.step_one._cache._cache_file)
+    return cls(cache_path=str(path), filename_base="f-1.py311", source_stamp=b"stamp")
+
+
+def test_two_processes_adding_entries_at_once_never_swap_their_code(tmp_path):
+    """numba names an entry's data by the index's size when it is added: two processes that
+    both read an index of n entries and add different keys wrote the same data file, so one
+    key could load the other's code (a kernel of another task, seen as Retrieve-v1 judging by
+    Deploy-v1's rule). Here each entry's file is named by its key and carries the key's
+    digest; an index pointing at another entry's data is refused and recompiled."""
+    a, b = _cache_file(tmp_path), _cache_file(tmp_path)
+    stale_index = a._load_index()  # both "processes" read the index before either writes
+    a._load_index = b._load_index = lambda: dict(stale_index)
+    a.save(("sig-a", "target", ("code", "deploy")), {"code": "A"})
+    b.save(("sig-b", "target", ("code", "retrieve")), {"code": "B"})
+    fresh = _cache_file(tmp_path)
+    assert fresh.load(("sig-b", "target", ("code", "retrieve"))) == {"code": "B"}
+    # The index kept only the last writer's entry: the other is a miss (a compilation), not
+    # the other's code.
+    assert fresh.load(("sig-a", "target", ("code", "deploy"))) is None
+    assert len(list(tmp_path.glob("f-1.py311.*.nbc"))) == 2
+    # An index entry whose data file holds another key's code is refused.
+    index = fresh._load_index()
+    index[("sig-c", "target", ("code", "station"))] = index[
+        ("sig-b", "target", ("code", "retrieve"))
+    ]
+    fresh._save_index(index)
+    with pytest.warns(_numba_cache.CacheWarning, match="another entry"):
+        assert _cache_file(tmp_path).load(("sig-c", "target", ("code", "station"))) is None
+
+
+def test_each_task_compiles_its_step_under_its_own_name():
+    """The tasks' kernels are closures of one function: each gets a name of its own (with the
+    task's fingerprint), so their compiled symbols and cache files never coincide."""
+    from tether_gym.tasks import get_task
+
+    names = {}
+    for task in ("deploy", "retrieve", "station"):
+        k = get_task(task).kernels
+        for f in (k.reset_rows, k.update, k.step_serial, k.step_parallel):
+            assert k.fingerprint[:16] in f.py_func.__qualname__, f.py_func.__qualname__
+            names.setdefault(f.py_func.__qualname__, set()).add(task)
+    assert all(len(tasks) == 1 for tasks in names.values()), names

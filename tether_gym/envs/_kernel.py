@@ -297,6 +297,12 @@ def _fingerprint(*parts) -> str:
     return h.hexdigest()
 
 
+def _cell(func, name: str):
+    """The value of closure variable ``name`` of ``func``."""
+    cells = func.__closure__ or ()
+    return dict(zip(func.__code__.co_freevars, (c.cell_contents for c in cells), strict=True))[name]
+
+
 def _task_njit(**options):
     """``numba.njit`` for the closures :func:`make_kernels` builds, with a disk cache keyed by
     the task's fingerprint.
@@ -312,6 +318,13 @@ def _task_njit(**options):
     from tether_gym import _numba_cache
 
     def wrap(func):
+        # A name of the task's own: numba links compiled functions by a symbol made of the
+        # qualified name and a per-process counter, so two tasks' closures of the same name
+        # compiled in two processes can carry one symbol; loaded from the cache into a third
+        # process, the second library's calls then bind to the first's code (seen: Retrieve's
+        # step judging success by Deploy's rule after a Deploy run in the same process).
+        func.__qualname__ = f"{func.__qualname__}_{_cell(func, 'fingerprint')[:16]}"
+        func.__name__ = f"{func.__name__}_{_cell(func, 'fingerprint')[:16]}"
         dispatcher = numba.njit(**_numba_cache.numba_options(options))(func)
         base = _numba_cache.KernelCache
         if base is None or not hasattr(dispatcher, "enable_caching"):  # pragma: no cover
@@ -320,10 +333,7 @@ def _task_njit(**options):
         class _TaskKernelCache(base):
             def _index_key(self, sig, codegen):
                 key = super()._index_key(sig, codegen)
-                cells = self._py_func.__closure__ or ()
-                names = self._py_func.__code__.co_freevars
-                fp = dict(zip(names, (c.cell_contents for c in cells), strict=True))["fingerprint"]
-                return (key[0], key[1], (key[2][0], fp))
+                return (key[0], key[1], (key[2][0], _cell(self._py_func, "fingerprint")))
 
         _numba_cache._combined_stamp(dispatcher.py_func.__code__.co_filename)  # frozen now
         try:
