@@ -418,7 +418,7 @@ def resolve_agents(
     one entry too. Raises ValueError for an unknown agent.
     """
     from agents.policy import shipped_policies
-    from agents.registry import PLANNERS, RULE_BASED
+    from agents.registry import PLANNERS, RULE_BASED, STATION_AGENTS
 
     check_task(task)
     entries: list[AgentEntry] = []
@@ -440,7 +440,7 @@ def resolve_agents(
             if not paths:
                 raise ValueError(f"agent {spec!r}: no pattern after {head}=")
             order.append(("entry", _group(head, policies(paths, spec))))
-        elif spec in RULE_BASED or spec in PLANNERS:
+        elif spec in RULE_BASED or spec in PLANNERS or spec in STATION_AGENTS:
             order.append(("entry", AgentEntry(spec, (spec,), ("",), (None,), None)))
         elif spec in ("ppo", "sac", "tqc"):
             key = f"{spec}-{task}"

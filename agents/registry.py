@@ -25,13 +25,19 @@ decision they are too slow for the every-agent sweeps (``scripts/evaluate.py --a
 their mean path from what it observes (``gusts="mean"``)."""
 
 
+STATION_AGENTS = ("tension-feedback",)
+"""Rule-based agents for Station-v1 only (listed for that task, or for no task)."""
+
+
 def list_agents(task: str | None = None) -> list[str]:
     """The rule-based agents' names and the shipped policies (those for ``task``, if given)."""
     policies = shipped_policies()
+    station = STATION_AGENTS
     if task is not None:
         check_task(task)
         policies = [p for p in policies if p.endswith(f"-{task}")]
-    return [*RULE_BASED, *policies]
+        station = STATION_AGENTS if task == "station" else ()
+    return [*RULE_BASED, *station, *policies]
 
 
 def make_agent(

@@ -352,3 +352,13 @@ def test_chosen_episodes_replay_those_of_the_suite(capsys, tmp_path):
     assert "--episodes" in err and "test-split seed" in err
     err = _cli_error(capsys, [*args, *short, "--episodes", str(second), str(second)])
     assert "distinct" in err
+
+
+def test_the_station_keeper_is_evaluated_by_name(capsys):
+    """``--agent tension-feedback --task station`` (the Station-v1 baseline) is an agent of the
+    evaluator, listed for that task only."""
+    assert "tension-feedback" in agents.list_agents("station")
+    assert "tension-feedback" not in agents.list_agents("deploy")
+    args = ["--task", "station", "--suite", "tiny", "--percentiles", "75", "--quiet"]
+    assert main(["--agent", "tension-feedback", "random", "--max-episode-s", "600", *args]) == 0
+    assert "| tension-feedback | 75 | 2 |" in capsys.readouterr().out

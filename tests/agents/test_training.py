@@ -302,7 +302,7 @@ def test_sigint_stops_the_command_line_with_a_saved_model(tmp_path, small_config
 def test_cli_rejects_bad_arguments(capsys, tmp_path):
     base = ["--task", "deploy", "--out", str(tmp_path / "x")]
     for argv, text in (
-        (["--algo", "tqc", *base], "invalid choice: 'tqc'"),
+        (["--algo", "a2c", *base], "invalid choice: 'a2c'"),
         (["--algo", "ppo", "--seed", "-1", *base], "--seed"),
         (["--algo", "ppo", "--eval-episodes", "0", *base], "--eval-episodes"),
         (["--algo", "ppo", "--resume", str(tmp_path / "none"), *base], "--resume"),
@@ -313,8 +313,8 @@ def test_cli_rejects_bad_arguments(capsys, tmp_path):
             main(argv)
         err = capsys.readouterr().err
         assert exc.value.code == 2 and text in err, (argv, err)
-    with pytest.raises(ValueError, match="sb3-contrib"):
-        agents.policy.algorithm_class("tqc")
+    with pytest.raises(ValueError, match="'ppo', 'sac', 'tqc'"):
+        agents.policy.algorithm_class("a2c")
 
 
 def test_lagrangian_block_trains_with_a_multiplier_and_loads(tmp_path):
