@@ -12,9 +12,9 @@ from agents.base import ENV_IDS
 SHIPPED = agents.shipped_policies()
 
 
-def test_both_tasks_have_a_shipped_policy():
+def test_every_task_has_a_shipped_policy():
     tasks = {name.rsplit("-", 1)[1] for name in SHIPPED}
-    assert tasks == {"deploy", "retrieve"}, SHIPPED
+    assert tasks == {"deploy", "retrieve", "station"}, SHIPPED
     for name in SHIPPED:
         assert name in agents.list_agents()
 
