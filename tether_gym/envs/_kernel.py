@@ -323,8 +323,8 @@ def _task_njit(**options):
         # compiled in two processes can carry one symbol; loaded from the cache into a third
         # process, the second library's calls then bind to the first's code (seen: Retrieve's
         # step judging success by Deploy's rule after a Deploy run in the same process).
-        func.__qualname__ = f"{func.__qualname__}_{_cell(func, 'fingerprint')[:16]}"
-        func.__name__ = f"{func.__name__}_{_cell(func, 'fingerprint')[:16]}"
+        tag = _cell(func, "fingerprint")[:16]
+        func.__qualname__, func.__name__ = f"{func.__qualname__}_{tag}", f"{func.__name__}_{tag}"
         dispatcher = numba.njit(**_numba_cache.numba_options(options))(func)
         base = _numba_cache.KernelCache
         if base is None or not hasattr(dispatcher, "enable_caching"):  # pragma: no cover
