@@ -5,7 +5,8 @@ batched :class:`~tether_gym.envs.core.TetherTask` (same task options, so the sam
 wind and reward) and scores P candidate action sequences over the next H control steps by the
 task's own reward (the one the benchmark ranks), with a cable break or ground contact
 penalised a further ``break_penalty``, a planner-only margin cost above ``safe_ratio`` of the
-strength, and credit ``terminal_weight x phi`` for the fraction phi of the task done at the end.
+strength, and credit ``terminal_weight x phi`` for the fraction phi of the task done at the
+horizon's end (a launch to the station counts the cable paid out as well as the altitude).
 Each rollout then flies ``tail`` more steps under the tension-limited controller, so that a
 break that an over-fast pay-out only brings on ~1,000 s later (the jet at p95) still counts:
 with the 200 s horizon alone two of ten p95 launches broke at ~1,100 s. Candidates are
@@ -47,6 +48,7 @@ from gymnasium.utils import seeding
 
 from agents.base import ENV_IDS, Agent
 from agents.rule_based import TensionLimited
+from tether_gym.envs._kernel import E_STATION_GOAL
 from tether_gym.envs.core import TetherTask
 
 GUST_MODES = ("known", "mean")
@@ -112,14 +114,22 @@ class _TaskAdapter:
     @staticmethod
     def outcome(model: TetherTask) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(broken or grounded, fraction of the task done, the step's peak tension / strength)
-        of every row after the last step: the fraction is the progress potential's phi
-        (deploy: 1 - |altitude - goal| / goal; retrieve: 1 - cable length / drum capacity),
-        clipped to [0, 1]."""
+        of every row after the last step: the fraction phi is what the task's success needs
+        (deploy: 1 - |altitude - goal| / goal, and where the goal is the station the mean of
+        that and the fraction of the cable paid out; retrieve: 1 - cable length / drum
+        capacity), clipped to [0, 1]."""
         info = model.info_arrays()
         failed = info["broken"] | info["ground_contact"]
         if model.config.task == "deploy":
             goal = info["goal_altitude_m"]
             phi = 1.0 - np.abs(info["altitude_m"] - goal) / goal
+            # Where the goal is the station, success also needs the whole cable out: phi is
+            # then the mean of the altitude's and the cable's fractions (else a balloon held at
+            # the station altitude short of the full cable scores as done, and the planner
+            # held it there; a difference, clipped at 0, would give no credit early on).
+            station = model._ep[:, E_STATION_GOAL] > 0.5
+            cable = info["cable_length_m"] / model.full_length
+            phi = np.where(station, 0.5 * (phi + cable), phi)
         else:
             phi = 1.0 - info["cable_length_m"] / model.full_length
         ratio = np.nan_to_num(info["tension_ratio_peak"], nan=1.0)
@@ -140,11 +150,11 @@ class MPCPlanner(Agent):
         gusts: ``"known"`` (the environment's gust sequence) or ``"mean"`` (unknown gusts).
         break_penalty: added penalty (reward units) for a break or ground contact in a rollout.
         terminal_weight: value of the whole task beyond the horizon (reward units): a rollout
-            still flying at its end scores ``terminal_weight x phi``, phi the fraction of the
-            task done (the progress potential's); it stands in for the success bonus the
-            horizon cannot see (deployment's goal needs 300 s on station) and outweighs the
-            potential's per-step leak (1 - gamma) Phi, which on its own makes an undiscounted
-            short-horizon planner back away from the goal.
+            still flying after its tail scores ``terminal_weight x phi``, phi the fraction of
+            the task done at the horizon's end (see ``_TaskAdapter.outcome``); it stands in
+            for the success bonus the horizon cannot see (deployment's goal needs 300 s on
+            station) and outweighs the potential's per-step leak (1 - gamma) Phi, which on its
+            own makes an undiscounted short-horizon planner back away from the goal.
         tail: steps every rollout continues past the horizon under the tension-limited
             controller (a cheap look further ahead: a break there counts too).
         safe_ratio, margin_penalty: a planner-only cost of ``margin_penalty x excess^2`` per
@@ -373,7 +383,7 @@ class MPCPlanner(Agent):
         p, h = actions.shape[:2]
         score = np.zeros(p)
         alive = np.ones(p, dtype=bool)
-        phi = np.zeros(p)
+        phi = phi_h = np.zeros(p)
         for t in range(h + self.tail):
             if t < h:
                 step_actions = actions[:, t]
@@ -390,10 +400,15 @@ class MPCPlanner(Agent):
             excess = np.clip((ratio - self.safe_ratio) / (1.0 - self.safe_ratio), 0.0, 1.0)
             score[alive] -= self.margin_penalty * excess[alive] ** 2
             alive &= ~(term | trunc)
+            if t == h - 1:
+                phi_h = phi.copy()
             if not alive.any():
                 break
-        # Beyond the horizon: credit for the fraction of the task done (rows still flying).
-        score[alive] += self.terminal_weight * phi[alive]
+        # Beyond the horizon: credit for the fraction of the task done at the horizon's end,
+        # where the candidates differ (rows still flying after the tail, which only looks for
+        # breaks: by its end every row has flown ~800 s of the same controller, and credit read
+        # there hardly tells a pay-out from a hold, so the planner dithered short of the goal).
+        score[alive] += self.terminal_weight * phi_h[alive]
         return score
 
     def plan(

@@ -140,3 +140,45 @@ def test_a_wrong_model_is_refused():
 def test_bad_parameters_are_named(kwargs, name):
     with pytest.raises(ValueError, match=name):
         MPCPlanner("deploy", **kwargs)
+
+
+@pytest.mark.parametrize(("pct", "station_goal"), [(95.0, True), (75.0, False)])
+def test_launch_credit_counts_the_cable_left_on_the_drum_where_the_goal_is_the_station(
+    pct, station_goal
+):
+    """At p95 the goal is the station (success needs the whole cable out), so a balloon near
+    the station altitude on a short cable is not "done": the planner's phi is the mean of the
+    altitude's and the cable's fractions (without the cable three of ten p95 launches held
+    station 1-2 km short of the full cable until the time limit). At p75 the goal is the
+    target altitude: no cable term."""
+    from agents.mpc import _TaskAdapter
+
+    task = TetherTask(
+        1, task="deploy", wind_percentile=pct, gusts=False, initial_cable_length_m=31_500.0
+    )
+    task.reset([0], [np.random.default_rng(0)], None)
+    info = task.info_arrays()
+    z, goal, length = info["altitude_m"][0], info["goal_altitude_m"][0], 31_500.0
+    _, phi, _ = _TaskAdapter.outcome(task)
+    out = length / task.full_length
+    assert out < 0.97
+    altitude = 1.0 - abs(z - goal) / goal
+    expected = 0.5 * (altitude + out) if station_goal else altitude
+    assert phi[0] == pytest.approx(expected, rel=1e-12)
+
+
+def test_planner_climbs_into_the_jet_at_the_95th_percentile():
+    """Below the p95 jet on a 10 km cable (the goal the station) the planner pays out: its
+    credit grows with both altitude and cable. A version whose cable term was a clipped
+    difference gave every candidate zero credit until well above the jet, and the planner held
+    all ten p95 test launches here, at 9-10 km of cable, until the time limit."""
+    opts = {
+        "wind_percentile": 95.0,
+        "gusts": True,
+        "max_episode_s": 300.0,
+        "initial_cable_length_m": 10_000.0,
+    }
+    planner = MPCPlanner("deploy", env_options=opts, **SMALL)
+    actions, _, info = _episode("deploy", opts, 0, planner)
+    assert len(actions) == 30 and not info["broken"]
+    assert info["cable_length_m"] > 10_000.0 + 0.5 * 300.0 * 10.0  # > 5 m/s on average
