@@ -167,18 +167,27 @@ def test_launch_credit_counts_the_cable_left_on_the_drum_where_the_goal_is_the_s
     assert phi[0] == pytest.approx(expected, rel=1e-12)
 
 
-def test_planner_climbs_into_the_jet_at_the_95th_percentile():
-    """Below the p95 jet on a 10 km cable (the goal the station) the planner pays out: its
-    credit grows with both altitude and cable. A version whose cable term was a clipped
-    difference gave every candidate zero credit until well above the jet, and the planner held
-    all ten p95 test launches here, at 9-10 km of cable, until the time limit."""
+def test_paying_out_the_last_cable_scores_above_holding_near_the_station():
+    """At p95 on 31.5 of 32.7 km of cable, near the station altitude: a plan that pays out
+    scores above holding. Its credit counts the cable and is read at the horizon's end; when
+    it saw only the altitude, after the 800 s tension-limited tail (where every plan has paid
+    out alike), the two scored within noise and three of ten p95 test launches held station
+    1-2 km short of the full cable until the time limit."""
+    from agents.mpc import _TaskAdapter
+
     opts = {
         "wind_percentile": 95.0,
-        "gusts": True,
-        "max_episode_s": 300.0,
-        "initial_cable_length_m": 10_000.0,
+        "gusts": False,
+        "initial_cable_length_m": 31_500.0,
+        "station_window_s": 5000.0,  # no success within the rollouts: the credit decides
     }
-    planner = MPCPlanner("deploy", env_options=opts, **SMALL)
-    actions, _, info = _episode("deploy", opts, 0, planner)
-    assert len(actions) == 30 and not info["broken"]
-    assert info["cable_length_m"] > 10_000.0 + 0.5 * 300.0 * 10.0  # > 5 m/s on average
+    source = TetherTask(1, task="deploy", **opts)
+    source.reset([0], [np.random.default_rng(0)], None)
+    planner = MPCPlanner("deploy", env_options=opts)
+    snap = _TaskAdapter.snapshot(source, 0)
+    model = planner._model(source, snap["percentile"])
+    cand = np.tile(HOLD_ACTION, (planner.population, planner.horizon, 1))
+    cand[1, :, 0] = 1.0  # pay out at the winch's largest rate
+    score = planner._rollout(model, snap, cand, np.zeros(planner.horizon + planner.tail))
+    assert np.all(np.isfinite(score))
+    assert score[1] > score[0] + 0.5, score[:2]
