@@ -411,14 +411,15 @@ def resolve_agents(
     """The agent entries of ``specs`` for ``task``, and ``(spec, reason)`` for those skipped
     (policies trained for another task; ``ppo``/``sac`` where no such policy ships).
 
-    A spec is a rule-based agent's name, a shipped policy's name (``ppo`` alone: ``ppo-<task>``),
+    A spec is a rule-based agent's name (``constant-<rate>mps`` for any constant rate), a
+    shipped policy's name (``ppo`` alone: ``ppo-<task>``),
     a policy folder, a training run's ``best/``, a checkpoint zip, a glob of policies (one entry)
     or ``NAME=PATTERN[,PATTERN...]`` (one entry named NAME). Policy folders given one by one
     whose agent.json share the name and kind (final, best, checkpoint) and differ in seed are
     one entry too. Raises ValueError for an unknown agent.
     """
     from agents.policy import shipped_policies
-    from agents.registry import PLANNERS, RULE_BASED, STATION_AGENTS
+    from agents.registry import CONSTANT_RATE, PLANNERS, RULE_BASED, STATION_AGENTS
 
     check_task(task)
     entries: list[AgentEntry] = []
@@ -440,7 +441,12 @@ def resolve_agents(
             if not paths:
                 raise ValueError(f"agent {spec!r}: no pattern after {head}=")
             order.append(("entry", _group(head, policies(paths, spec))))
-        elif spec in RULE_BASED or spec in PLANNERS or spec in STATION_AGENTS:
+        elif (
+            spec in RULE_BASED
+            or spec in PLANNERS
+            or spec in STATION_AGENTS
+            or CONSTANT_RATE.fullmatch(spec)
+        ):
             order.append(("entry", AgentEntry(spec, (spec,), ("",), (None,), None)))
         elif spec in ("ppo", "sac", "tqc"):
             key = f"{spec}-{task}"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +24,10 @@ PLANNERS = ("mpc", "mpc-mean")
 decision they are too slow for the every-agent sweeps (``scripts/evaluate.py --agent mpc``).
 ``mpc`` knows the episode's future gusts (a clairvoyant upper reference), ``mpc-mean`` predicts
 their mean path from what it observes (``gusts="mean"``)."""
+
+
+CONSTANT_RATE = re.compile(r"constant-[0-9]*\.?[0-9]+mps")
+"""``constant-<rate>mps``: a constant winch rate of that many m/s (``constant-15mps``)."""
 
 
 STATION_AGENTS = ("tension-feedback",)
@@ -50,15 +55,25 @@ def make_agent(
     """Build an agent for ``task`` by name.
 
     ``name`` is a rule-based agent (``constant-slow``, ``constant-intermediate``,
-    ``constant-fast``, ``tension-limited``, ``tension-limited-tuned``, ``random``), the planner
-    ``mpc`` or ``mpc-mean`` (:class:`agents.mpc.MPCPlanner` with gusts known or predicted;
-    ``kwargs`` go to the constructor), a
-    shipped policy (``ppo-deploy``; ``ppo`` alone means ``ppo-<task>``) or the folder of a
+    ``constant-fast``, ``constant-<rate>mps`` for any rate in m/s, e.g. ``constant-15mps``
+    (pay-out up to 15, reel-in up to 5), ``tension-limited``, ``tension-limited-tuned``,
+    ``random``), the planner ``mpc`` or ``mpc-mean`` (:class:`agents.mpc.MPCPlanner` with
+    gusts known or predicted; ``kwargs`` go to the constructor), a shipped policy
+    (``ppo-deploy``; ``ppo`` alone means ``ppo-<task>``) or the folder of a
     policy trained by ``scripts/train.py``.
     """
     check_task(task)
     layout = {"n_links": n_links, "observe_wind_percentile": observe_wind_percentile}
     key = str(name)
+    if key.startswith("constant-") and key.endswith("mps"):  # constant-15mps: any rate
+        text = key.removeprefix("constant-").removesuffix("mps")
+        try:
+            rate = float(text)
+        except ValueError:
+            raise ValueError(
+                f"unknown agent {key!r}: constant-<rate>mps needs a number of m/s, got {text!r}"
+            ) from None
+        return ConstantRate(task, rate_mps=rate, **layout, **kwargs)
     if key.startswith("constant-"):
         return ConstantRate(task, speed=key.removeprefix("constant-"), **layout, **kwargs)
     if key == "tension-limited":

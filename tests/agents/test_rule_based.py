@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 import agents
 from agents.base import MAX_PAYOUT_MPS, MAX_REEL_IN_MPS
+from agents.evaluation import resolve_agents
 from agents.rule_based import ConstantRate, RandomAgent, TensionLimited, tuned_parameters
 from tether_gym.envs import observation_names
 
@@ -43,6 +44,25 @@ def test_constant_rates_are_the_stated_ones(speed, deploy_mps, retrieve_mps):
     assert _winch_mps(a) == pytest.approx(deploy_mps)
     assert a[1] <= 0.0  # launches never vent
     assert _winch_mps(ret.act(_obs(helium_left=0.5))) == pytest.approx(-retrieve_mps)
+
+
+def test_any_constant_rate_by_name():
+    """``constant-<rate>mps`` builds that rate, named as the agent names itself, for both
+    tasks; a rate out of the winch's range or not a number is refused by name."""
+    dep = agents.make_agent("constant-15mps", "deploy")
+    assert dep.name == "constant-15mps"
+    assert _winch_mps(dep.act(_obs())) == pytest.approx(15.0)
+    ret = agents.make_agent("constant-0.75mps", "retrieve")
+    assert ret.name == "constant-0.75mps"
+    assert _winch_mps(ret.act(_obs(helium_left=0.5))) == pytest.approx(-0.75)
+    with pytest.raises(ValueError, match=r"rate_mps must be in \(0, 15"):
+        agents.make_agent("constant-16mps", "deploy")
+    with pytest.raises(ValueError, match=r"rate_mps must be in \(0, 5"):
+        agents.make_agent("constant-6mps", "retrieve")
+    with pytest.raises(ValueError, match="needs a number of m/s"):
+        agents.make_agent("constant-fastmps", "deploy")
+    (entry,), _ = resolve_agents(["constant-15mps"], "deploy")  # evaluate.py --agent
+    assert entry.name == "constant-15mps"
 
 
 def test_constant_rate_retrieval_valves_until_twenty_percent_is_gone():
