@@ -36,23 +36,65 @@ import warnings
 import zlib
 
 _ROOT = os.path.dirname(os.path.abspath(__file__))
-KERNEL_FILES = tuple(
-    os.path.join(_ROOT, *parts)
-    for parts in (
-        ("physics", "_compiled.py"),
-        ("physics", "winch.py"),
-        ("physics", "reference.py"),
-        ("envs", "_kernel.py"),
-        # Their constants are compiled into the kernels (atmosphere layers, helium's gas
-        # constant, the smooth-sphere drag table, the packed rows' columns).
-        ("physics", "atmosphere.py"),
-        ("physics", "balloon.py"),
-        ("physics", "layout.py"),
-        # The task rows' columns (the tasks' own blocks are laid out by its code).
-        ("tasks", "_layout.py"),
-    )
-)
-"""The files whose code or constants the compiled kernels contain."""
+def _kernel_files() -> tuple[str, ...]:
+    """The files whose code or constants the compiled kernels contain, derived from the source:
+    every module of the package that defines a compiled function (a line starting with
+    ``@njit``), and every package module those import, transitively (their constants, the
+    packed rows' columns, the atmosphere's layers, helium's gas constant..., are compiled in).
+    Read as text (``ast``), never imported, so a new kernel module or a new import can never be
+    forgotten from the cache's stamp."""
+    import ast
+
+    def path_of(module: str) -> str | None:
+        parts = module.split(".")
+        if parts[0] != "tether_gym":
+            return None
+        base = os.path.join(_ROOT, *parts[1:])
+        for cand in (base + ".py", os.path.join(base, "__init__.py")):
+            if os.path.isfile(cand):
+                return cand
+        return None
+
+    def imports(path: str) -> set[str]:
+        rel = os.path.relpath(path, _ROOT)[:-3].replace(os.sep, ".")
+        package = ("tether_gym." + rel).rsplit(".", 1)[0]
+        if rel.endswith("__init__"):
+            package = "tether_gym." + rel.removesuffix(".__init__").removesuffix("__init__")
+        with open(path, encoding="utf-8") as fh:
+            tree = ast.parse(fh.read(), path)
+        names: set[str] = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names.update(a.name for a in node.names)
+            elif isinstance(node, ast.ImportFrom):
+                mod = node.module or ""
+                if node.level:
+                    up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    mod = ".".join([*up, mod] if mod else up)
+                names.add(mod)
+                names.update(f"{mod}.{a.name}" for a in node.names)  # a submodule
+        return {p for p in (path_of(n) for n in names) if p is not None}
+
+    seeds = []
+    for folder, _dirs, files in os.walk(_ROOT):
+        for f in files:
+            if f.endswith(".py"):
+                path = os.path.join(folder, f)
+                with open(path, encoding="utf-8") as fh:
+                    if any(line.startswith("@njit") for line in fh):
+                        seeds.append(path)
+    found: set[str] = set()
+    todo = list(seeds)
+    while todo:
+        path = todo.pop()
+        if path not in found:
+            found.add(path)
+            todo.extend(imports(path) - found)
+    return tuple(sorted(found))
+
+
+KERNEL_FILES = _kernel_files()
+"""The files whose code or constants the compiled kernels contain (see :func:`_kernel_files`)."""
 
 
 class CacheWarning(UserWarning):

@@ -1,4 +1,4 @@
-"""The Gymnasium API of Deploy-v1 and Retrieve-v1: checkers, registration, spaces, info,
+"""The Gymnasium API of Deploy-v2 and Retrieve-v2: checkers, registration, spaces, info,
 rewards, input validation and the safety-gymnasium wrapper."""
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import tether_gym
 from tether_gym.envs import INFO_KEYS, SafetyGymnasiumWrapper
 
-DEPLOY = "tether_gym/Deploy-v1"
-RETRIEVE = "tether_gym/Retrieve-v1"
+DEPLOY = "tether_gym/Deploy-v2"
+RETRIEVE = "tether_gym/Retrieve-v2"
 FAST = {"max_episode_s": 100.0, "initial_cable_length_m": 5000.0}
 REWARD_TERMS = (
     "reward_progress",
@@ -29,6 +29,7 @@ REWARD_TERMS = (
     "reward_ground",
     "reward_success",
     "reward_time",
+    "reward_cable_on_ground",
 )
 # Documented step-info entries beyond INFO_KEYS (see the environments' docstrings).
 EXTRA_STEP_KEYS = (
@@ -36,6 +37,7 @@ EXTRA_STEP_KEYS = (
     "is_success",
     "diverged",
     "ground_contact",
+    "cable_on_ground",
     "wind_percentile",
     "tension_ratio_peak",
     "episode_peak_tension_ratio",
@@ -53,13 +55,13 @@ EXTRA_STEP_KEYS = (
 
 
 def test_the_builtin_ids_are_registered():
-    assert tether_gym.ENV_IDS == (DEPLOY, RETRIEVE, "tether_gym/Station-v1")
+    assert tether_gym.ENV_IDS == (DEPLOY, RETRIEVE, "tether_gym/Station-v2")
     for env_id in tether_gym.ENV_IDS:
         spec = gym.spec(env_id)
         assert spec.vector_entry_point is not None, f"{env_id} has no vector_entry_point"
 
 
-@pytest.mark.parametrize("env_id", [DEPLOY, RETRIEVE, "tether_gym/Station-v1"])
+@pytest.mark.parametrize("env_id", [DEPLOY, RETRIEVE, "tether_gym/Station-v2"])
 def test_gymnasium_env_checker(env_id):
     # The default configuration (short time limit only), so the checker sees the real spaces.
     env = gym.make(env_id, max_episode_s=50.0)
@@ -92,7 +94,7 @@ def test_make_with_module_prefix_in_a_fresh_interpreter(tmp_path):
         "import sys\n"
         "import gymnasium as gym\n"
         "assert 'tether_gym' not in sys.modules, 'tether_gym imported before make'\n"
-        "env = gym.make('tether_gym:tether_gym/Deploy-v1', max_episode_s=20, "
+        "env = gym.make('tether_gym:tether_gym/Deploy-v2', max_episode_s=20, "
         "initial_cable_length_m=5000)\n"
         "obs, info = env.reset(seed=0)\n"
         "obs, r, te, tr, info = env.step(env.action_space.sample())\n"
@@ -270,7 +272,7 @@ def test_wrong_shape_action_raises(fast_env, action):
 
 
 def test_non_numeric_action_raises(fast_env):
-    with pytest.raises(ValueError, match=r"\(2,\)"):
+    with pytest.raises(TypeError, match="action must hold real numbers"):
         fast_env.unwrapped.step(["fast", "slow"])
 
 
@@ -383,7 +385,7 @@ def test_observation_names_match_the_layout():
     from tether_gym.envs import observation_names
 
     for n_links, pct in [(1, False), (3, False), (5, True)]:
-        env = gym.make("tether_gym/Deploy-v1", n_links=n_links, observe_wind_percentile=pct)
+        env = gym.make("tether_gym/Deploy-v2", n_links=n_links, observe_wind_percentile=pct)
         names = observation_names(n_links, pct)
         obs, info = env.reset(seed=0)
         assert len(names) == env.observation_space.shape[0], (n_links, pct, len(names))

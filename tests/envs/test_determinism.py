@@ -7,8 +7,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-DEPLOY = "tether_gym/Deploy-v1"
-RETRIEVE = "tether_gym/Retrieve-v1"
+DEPLOY = "tether_gym/Deploy-v2"
+RETRIEVE = "tether_gym/Retrieve-v2"
 # Long enough for a few dozen steps without truncation; 5 km of cable keeps steps cheap.
 DET = {"max_episode_s": 1000.0, "initial_cable_length_m": 5000.0}
 N_STEPS = 30

@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-DEPLOY = "tether_gym/Deploy-v1"
+DEPLOY = "tether_gym/Deploy-v2"
 TARGET_M = 30_480.0
 BREAK_PENALTY = 100.0
 SUCCESS_BONUS = 100.0
@@ -131,7 +131,7 @@ def test_excess_helium_launch_in_95_percentile_wind_breaks(excess_helium_95: Epi
 
 def test_balloon_out_of_lift_comes_down_and_ends_the_episode():
     """Venting the helium brings the balloon down: the slack cable ends the episode."""
-    env = gym.make("tether_gym/Deploy-v1")
+    env = gym.make("tether_gym/Deploy-v2")
     env.reset(seed=0)
     info = {}
     for _ in range(400):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from reference.numpy_oracle import numpy_twin
 
-from tether_gym.envs import _kernel
-from tether_gym.envs.core import TetherTask
+from tether_gym.tasks import kernel as _kernel
+from tether_gym.tasks.runtime import TetherTask
 
 
 def _run(task: TetherTask, actions: np.ndarray, seeds, *, fused: bool):

@@ -1,6 +1,9 @@
 """Fuzz of the environments: random options and random action streams, as a new user or an
 untrained policy would drive them. Nothing diverges, nothing is NaN or infinite, and no step
 both breaks the cable and fails its integration (a failed step is never reported as a break).
+No step reports a tension/strength ratio of 1 or more without a break (the three ids, N from 1
+to 8, launches run into the drum's end at the top rate, where a lagged Jacobian once gave a
+step of T/S 3.5e5 reported as ground contact).
 
 The default run draws a few dozen episodes; ``-m slow`` draws many more.
 """
@@ -45,7 +48,7 @@ def _actions(kind: str, rng: np.random.Generator) -> np.ndarray:
 
 def _run(case) -> None:
     task, options, kind, seed = case
-    env = gym.make(f"tether_gym/{task}-v1", **options)
+    env = gym.make(f"tether_gym/{task}-v2", **options)
     obs, info = env.reset(seed=seed)
     assert np.all(np.isfinite(obs)), (case, obs)
     for a in _actions(kind, np.random.default_rng(seed)):
@@ -72,3 +75,62 @@ def test_fuzz_options_and_actions(case):
 @given(_case())
 def test_fuzz_options_and_actions_long(case):
     _run(case)
+
+
+IDS = ("tether_gym/Deploy-v2", "tether_gym/Retrieve-v2", "tether_gym/Station-v2")
+DRUM_M = 32_655.57  # the paper tether's length (just above: a start at the drum's end)
+
+
+@st.composite
+def _overload_case(draw):
+    env_id = draw(st.sampled_from(IDS))
+    options = {
+        "n_links": draw(st.integers(1, 8)),
+        "wind_percentile": draw(st.sampled_from([75.0, 90.0, 95.0, 99.0])),
+        "gusts": draw(st.booleans()),
+        "max_episode_s": 1500.0,
+    }
+    if env_id.startswith("tether_gym/Deploy") and draw(st.booleans()):
+        # near the drum's end: the winch brakes to rest there within the episode
+        options["initial_cable_length_m"] = draw(st.sampled_from([29_000.0, 31_500.0]))
+    kind = draw(st.sampled_from(["uniform", "extreme", "sticky", "pay-out"]))
+    return env_id, options, kind, draw(st.integers(0, 2**16))
+
+
+def _overload_run(case) -> None:
+    env_id, options, kind, seed = case
+    env = gym.make(env_id, **options)
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    steps = 150
+    if kind == "pay-out":
+        actions = np.tile([1.0, -1.0], (steps, 1))
+    elif kind == "sticky":
+        actions = np.repeat(rng.uniform(-1.0, 1.0, (5, 2)), steps // 5, axis=0)
+    elif kind == "extreme":
+        actions = rng.choice([-1.0, 1.0], (steps, 2))
+    else:
+        actions = rng.uniform(-1.0, 1.0, (steps, 2))
+    for a in actions:
+        _obs, _r, terminated, truncated, info = env.step(a.astype(np.float32))
+        ratio = max(info["tension_ratio_peak"], info["tension_ratio_max"])
+        assert ratio < 1.0 or info["broken"], (case, "T/S >= 1 without a break", ratio, info)
+        assert not (info["broken"] and info["ground_contact"]), (case, info)
+        assert not info["diverged"], case
+        if terminated or truncated:
+            assert terminated or not info["broken"], case
+            break
+    env.close()
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_overload_case())
+def test_no_step_reports_an_overload_without_a_break(case):
+    _overload_run(case)
+
+
+@pytest.mark.slow
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_overload_case())
+def test_no_step_reports_an_overload_without_a_break_long(case):
+    _overload_run(case)

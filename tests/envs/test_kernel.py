@@ -17,13 +17,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from tether_gym.envs import _kernel
-from tether_gym.envs.core import INFO_KEYS, TetherTask
 from tether_gym.physics import Simulator, WindProfile, _compiled
+from tether_gym.tasks import kernel as _kernel
+from tether_gym.tasks.base import INFO_KEYS
+from tether_gym.tasks.runtime import TetherTask
 
 B = 3
 MAX_STEPS = 150
-BOOL_KEYS = ("broken", "is_success", "diverged", "ground_contact")
+BOOL_KEYS = ("broken", "is_success", "diverged", "ground_contact", "cable_on_ground")
 
 
 class ReferenceTask:
@@ -115,6 +116,7 @@ class ReferenceTask:
         vented = self.state.helium_vented_valve - vented_before
         r_helium = -w.helium * np.clip(vented / self.helium0, 0.0, 1.0)
         r_time = np.full(self.batch_size, -w.time * inv_n)
+        r_cable = np.where(d.cable_grounded, -w.cable_on_ground * inv_n, 0.0)
         broken = d.broken
         diverged = d.diverged
         grounded = (d.slack | (d.altitude <= 0.0)) & ~broken
@@ -127,6 +129,7 @@ class ReferenceTask:
         r_ground = np.where(grounded, -w.cable_break, 0.0)
         r_success = np.where(success, w.success, 0.0)
         reward = r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success + r_time
+        reward = reward + r_cable
         truncated = ~terminated & (self.elapsed >= tc.episode_seconds - 1e-9)
         cost = (ratio >= tc.cost_threshold).astype(float)
         info = self.info_arrays(d)
@@ -139,10 +142,12 @@ class ReferenceTask:
             reward_ground=r_ground,
             reward_success=r_success,
             reward_time=r_time,
+            reward_cable_on_ground=r_cable,
             cost=cost,
             is_success=success,
             diverged=diverged,
             ground_contact=grounded,
+            cable_on_ground=d.cable_grounded.copy(),
             winch_rate_mps=d.winch_rate,
             vent_rate_kgps=d.vent_rate,
             tension_ratio_peak=ratio,

@@ -12,8 +12,8 @@ import pytest
 
 import tether_gym
 from tether_gym.envs import DeployEnv, DeployVectorEnv, RetrieveEnv
-from tether_gym.envs.core import INITIAL_HELIUM_MIN, RESET_OPTIONS
 from tether_gym.physics import GustModel, SystemConfig, WindProfile
+from tether_gym.tasks.base import INITIAL_HELIUM_MIN, RESET_OPTIONS
 
 FAST = {"max_episode_s": 100.0, "initial_cable_length_m": 5000.0}
 USER_WIND = WindProfile.summer_i(80.0)  # a user profile: it has no percentile of its own

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from stable_baselines3.common.vec_env import SubprocVecEnv
 
-DEPLOY = "tether_gym/Deploy-v1"
+DEPLOY = "tether_gym/Deploy-v2"
 FAST = {"max_episode_s": 100.0, "initial_cable_length_m": 5000.0}
 
 
@@ -44,14 +44,14 @@ FORK_BUG = (
 def env_factory(**options):
     """An env constructor for subprocesses; the ``tether_gym:`` prefix imports the package
     in a fresh (spawned / forkserver) child, where nothing has registered the ids yet."""
-    return lambda: gym.make("tether_gym:tether_gym/Deploy-v1", **options)
+    return lambda: gym.make("tether_gym:tether_gym/Deploy-v2", **options)
 
 
 def make_deploy_fast():
-    return gym.make("tether_gym:tether_gym/Deploy-v1", **FAST)
+    return gym.make("tether_gym:tether_gym/Deploy-v2", **FAST)
 
 
-@pytest.mark.parametrize("env_id", [DEPLOY, "tether_gym/Retrieve-v1"])
+@pytest.mark.parametrize("env_id", [DEPLOY, "tether_gym/Retrieve-v2"])
 def test_fresh_env_pickles(env_id):
     env = gym.make(env_id, **FAST)
     clone = pickle.loads(pickle.dumps(env))

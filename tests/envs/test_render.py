@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-DEPLOY = "tether_gym/Deploy-v1"
+DEPLOY = "tether_gym/Deploy-v2"
 FAST = {"max_episode_s": 100.0, "initial_cable_length_m": 5000.0}
 
 
@@ -23,7 +23,7 @@ def check_frame(frame, where: str) -> None:
     assert frame.min() != frame.max(), f"{where}: frame is a single value {frame.min()}"
 
 
-@pytest.mark.parametrize("env_id", [DEPLOY, "tether_gym/Retrieve-v1"])
+@pytest.mark.parametrize("env_id", [DEPLOY, "tether_gym/Retrieve-v2"])
 def test_rgb_array_frames(env_id):
     import matplotlib.pyplot as plt
 
@@ -92,13 +92,13 @@ def test_no_render_mode_never_imports_matplotlib(tmp_path):
         "import numpy as np\n"
         "import gymnasium as gym\n"
         "import tether_gym\n"
-        "env = gym.make('tether_gym/Deploy-v1', max_episode_s=30, initial_cable_length_m=5000)\n"
+        "env = gym.make('tether_gym/Deploy-v2', max_episode_s=30, initial_cable_length_m=5000)\n"
         "env.reset(seed=0)\n"
         "env.step(np.array([0.5, -1.0], np.float32))\n"
         "with warnings.catch_warnings():\n"
         "    warnings.simplefilter('ignore')\n"
         "    assert env.unwrapped.render() is None\n"
-        "vec = gym.make_vec('tether_gym/Deploy-v1', num_envs=2, "
+        "vec = gym.make_vec('tether_gym/Deploy-v2', num_envs=2, "
         "vectorization_mode='vector_entry_point', max_episode_s=30, "
         "initial_cable_length_m=5000)\n"
         "vec.reset(seed=0)\n"
@@ -147,7 +147,7 @@ def test_reused_renderer_draws_the_frames_a_fresh_one_draws():
         )
 
     deploy = gym.make(DEPLOY, **FAST)
-    retrieve = gym.make("tether_gym/Retrieve-v1", wind_percentile=99.0)
+    retrieve = gym.make("tether_gym/Retrieve-v2", wind_percentile=99.0)
     deploy.reset(seed=0)
     retrieve.reset(seed=0)
     assert args(retrieve)[0].balloon_position[0, 0] / 0.3048 > 50_000.0, "limits not grown"

@@ -25,7 +25,8 @@ import numpy as np
 import pytest
 
 import agents
-from tether_gym.envs.core import RewardWeights, TetherTask
+from tether_gym.tasks.base import RewardWeights
+from tether_gym.tasks.runtime import TetherTask
 
 PERCENTILES = (50.0, 75.0, 90.0, 95.0, 99.0)
 RULE_BASED = ("tension-limited", "constant-slow", "constant-intermediate", "constant-fast")
@@ -42,6 +43,7 @@ TERMS = (
     "reward_ground",
     "reward_success",
     "reward_time",
+    "reward_cable_on_ground",
 )
 
 
@@ -103,6 +105,7 @@ def run_group(task_name: str, percentile: float, gusts: bool, seeds, **options) 
         "reward_dynamic_pressure": (-w.dynamic_pressure / n, 0.0),
         "reward_helium": (-w.helium, 0.0),
         "reward_time": (-w.time / n, -w.time / n),
+        "reward_cable_on_ground": (-w.cable_on_ground / n, 0.0),
         "reward_break": (-w.cable_break, 0.0),
         "reward_ground": (-w.cable_break, 0.0),
         "reward_success": (0.0, w.success),

@@ -8,7 +8,7 @@ import pytest
 
 import agents
 import tether_gym  # noqa: F401
-from tether_gym.envs.core import RewardWeights, TaskConfig
+from tether_gym.tasks.base import RewardWeights, TaskConfig
 
 
 @pytest.mark.parametrize("interval", [5.0, 10.0, 20.0])
@@ -17,7 +17,7 @@ def test_penalties_are_capped_and_normalised_by_the_step_count(interval):
     tension and dynamic-pressure penalties equal the documented capped excess x weight / N,
     N = time limit / interval, and the time cost is -time / N."""
     env = gym.make(
-        "tether_gym/Deploy-v1",
+        "tether_gym/Deploy-v2",
         wind_percentile=95,
         control_interval_s=interval,
         max_episode_s=3000,
@@ -53,8 +53,8 @@ def test_reward_options_are_checked():
         ({"reward_weights": {"time": -1}}, "reward_weights.time"),
     ):
         with pytest.raises(ValueError, match=name):
-            gym.make("tether_gym/Deploy-v1", **options)
-    assert RewardWeights().margin() == 140.0 and RewardWeights().budget == 60.0
+            gym.make("tether_gym/Deploy-v2", **options)
+    assert RewardWeights().margin() == 130.0 and RewardWeights().budget == 70.0
 
 
 def test_returns_do_not_depend_on_the_interval():
@@ -63,7 +63,7 @@ def test_returns_do_not_depend_on_the_interval():
     totals = {}
     for interval in (5.0, 10.0):
         env = gym.make(
-            "tether_gym/Deploy-v1",
+            "tether_gym/Deploy-v2",
             wind_percentile=90,
             control_interval_s=interval,
             max_episode_s=4000,
@@ -84,7 +84,7 @@ def test_retrieval_limit_fits_the_papers_slowest_retrieval():
     """The paper's slow retrieval (0.25 m/s, 20 % of the helium valved) ends in success before
     the default 150,000 s limit in the 75-percentile wind."""
     assert TaskConfig(task="retrieve").episode_seconds == 150_000.0
-    env = gym.make("tether_gym/Retrieve-v1", wind_percentile=75)
+    env = gym.make("tether_gym/Retrieve-v2", wind_percentile=75)
     obs, info = env.reset(seed=0)
     agent = agents.make_agent("constant-slow", "retrieve")
     agent.reset(seed=0)
@@ -99,7 +99,7 @@ def test_retrieval_limit_fits_the_papers_slowest_retrieval():
 def test_time_limit_counts_steps_without_drift():
     """0.1 s steps: the episode truncates after exactly limit / dt steps (time = steps x dt)."""
     env = gym.make(
-        "tether_gym/Deploy-v1",
+        "tether_gym/Deploy-v2",
         control_interval_s=0.1,
         max_episode_s=2000.0,
         initial_cable_length_m=30000.0,

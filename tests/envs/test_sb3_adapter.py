@@ -106,7 +106,7 @@ def test_get_attr_set_attr_env_method_env_is_wrapped():
     vec = make_sb3_vec_env("deploy", 3, **FAST)
     vec.seed(3)
     vec.reset()
-    single = gym.make("tether_gym/Deploy-v1", **FAST)
+    single = gym.make("tether_gym/Deploy-v2", **FAST)
     single.reset(seed=4)
     gen = vec.get_attr("np_random", indices=[1])[0]
     assert gen.bit_generator.state == single.unwrapped.np_random.bit_generator.state
@@ -162,8 +162,8 @@ def test_making_gymnasium_envs_does_not_import_sb3(tmp_path):
 
     code = (
         "import sys, gymnasium as gym, tether_gym\n"
-        "gym.make('tether_gym/Deploy-v1')\n"
-        "gym.make_vec('tether_gym/Deploy-v1', 2, vectorization_mode='vector_entry_point')\n"
+        "gym.make('tether_gym/Deploy-v2')\n"
+        "gym.make_vec('tether_gym/Deploy-v2', 2, vectorization_mode='vector_entry_point')\n"
         "import tether_gym.envs\n"
         "print(tether_gym.__file__)\n"
         "print(sorted(m for m in ('stable_baselines3', 'torch') if m in sys.modules))\n"

@@ -1,4 +1,4 @@
-"""Station-v1: options, its reward contract on real episodes, and the tension-feedback
+"""Station-v2: options, its reward contract on real episodes, and the tension-feedback
 baseline against doing nothing and constant actions.
 
 Contract (the task's docstring, "Station reward"): (a) every episode that lasts to the time
@@ -17,10 +17,10 @@ import pytest
 
 import tether_gym
 from agents.station import TensionFeedback
-from tether_gym.envs.core import TetherTask
 from tether_gym.tasks import get_task
+from tether_gym.tasks.runtime import TetherTask
 
-STATION = "tether_gym/Station-v1"
+STATION = "tether_gym/Station-v2"
 HOUR = {"max_episode_s": 3600.0}
 
 
@@ -122,7 +122,7 @@ def test_station_contract(gusts):
             assert -10.0 / n - 1e-12 <= lo <= hi <= 0.0
     assert survivors and failures, "no episode broke (or none lasted): the test shows nothing"
     assert min(survivors) > max(failures), (min(survivors), max(failures))
-    assert min(survivors) >= -30.0 and max(failures) <= -100.0
+    assert min(survivors) >= -40.0 and max(failures) <= -100.0
 
 
 # ---------------------------------------------------------------------------- baseline

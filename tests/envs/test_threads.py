@@ -67,7 +67,7 @@ JOBS = [
     lambda: run_env(lambda: TetherVectorEnv(num_envs=B, **FAST), 0),
     lambda: run_env(
         lambda: gym.make_vec(
-            "tether_gym/Deploy-v1", num_envs=B, vectorization_mode="vector_entry_point", **FAST
+            "tether_gym/Deploy-v2", num_envs=B, vectorization_mode="vector_entry_point", **FAST
         ),
         1,
     ),
@@ -170,8 +170,8 @@ def test_forked_children_step_threaded_batches_while_a_parent_thread_does():
 def test_every_parallel_kernel_is_one_whose_callers_take_the_lock():
     """A new ``parallel=True`` kernel needs its call wrapped in ``with PARALLEL_LOCK:`` (as
     ``_compiled.advance_batch`` and ``TetherTask.step`` do); then add it here."""
-    from tether_gym.envs import _kernel
     from tether_gym.tasks import get_task, task_names
+    from tether_gym.tasks import kernel as _kernel
 
     found = {
         f"{module.__name__}.{name}"

@@ -15,7 +15,7 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from tether_gym.envs import make_sb3_vec_env
 
-DEPLOY = "tether_gym/Deploy-v1"
+DEPLOY = "tether_gym/Deploy-v2"
 N_ENVS = 3
 # Episodes of 10 steps; gusts and a per-episode percentile make every sub-environment's random
 # stream matter (an extra or missing draw shows up in the next episode's wind).
@@ -291,9 +291,9 @@ def test_retrieve_vector_env_with_staggered_resets_matches_single_envs():
     """A retrieval sub-environment that resets alone keeps the others' episodes intact."""
     kwargs = {"initial_cable_length_m": 2000.0, "max_episode_s": 60.0}
     vec = gym.make_vec(
-        "tether_gym/Retrieve-v1", num_envs=2, vectorization_mode="vector_entry_point", **kwargs
+        "tether_gym/Retrieve-v2", num_envs=2, vectorization_mode="vector_entry_point", **kwargs
     )
-    singles = [gym.make("tether_gym/Retrieve-v1", **kwargs) for _ in range(2)]
+    singles = [gym.make("tether_gym/Retrieve-v2", **kwargs) for _ in range(2)]
     v_obs, _ = vec.reset(seed=3)
     for i, e in enumerate(singles):
         np.testing.assert_array_equal(v_obs[i], e.reset(seed=3 + i)[0], err_msg=f"reset env {i}")
@@ -328,3 +328,106 @@ def test_empty_reset_mask_is_a_no_op_and_step_before_reset_is_an_error():
     obs2, info = env.reset(options={"reset_mask": np.zeros(3, bool)})
     np.testing.assert_array_equal(obs, obs2)
     assert info["altitude_m"].shape == (3,)
+
+
+# --------------------------------------------------------------------------- bad arguments
+
+NOT_NUM_ENVS = [True, np.bool_(True), 1.5, "3", None]  # a bool would make one env
+OUT_OF_RANGE_NUM_ENVS = [0, -1, 2**16 + 1, 10**12]  # 10**12 used to be a MemoryError
+
+
+@pytest.mark.parametrize("num_envs", NOT_NUM_ENVS, ids=["bool", "np.bool_", "float", "str", "None"])
+def test_num_envs_must_be_an_int(num_envs):
+    from tether_gym.envs.vector import DeployVectorEnv
+
+    match = r"num_envs must be an int in \[1, 65536\]"
+    with pytest.raises(TypeError, match=match):
+        DeployVectorEnv(num_envs)
+    with pytest.raises(TypeError, match=match):
+        gym.make_vec(DEPLOY, num_envs, vectorization_mode="vector_entry_point")
+    with pytest.raises(TypeError, match=match):
+        make_sb3_vec_env("deploy", num_envs)
+
+
+@pytest.mark.parametrize("num_envs", OUT_OF_RANGE_NUM_ENVS)
+def test_num_envs_must_be_in_range(num_envs):
+    from tether_gym.envs import MAX_NUM_ENVS, DeployVectorEnv
+
+    assert MAX_NUM_ENVS == 2**16
+    match = r"num_envs must be in \[1, 65536\], got " + str(num_envs)
+    with pytest.raises(ValueError, match=match):
+        DeployVectorEnv(num_envs)
+    with pytest.raises(ValueError, match=match):
+        make_sb3_vec_env("deploy", num_envs)
+
+
+def test_num_envs_takes_numpy_integers():
+    from tether_gym.envs.vector import DeployVectorEnv
+
+    vec = DeployVectorEnv(np.int64(2))
+    assert type(vec.num_envs) is int and vec.num_envs == 2
+    sb3 = make_sb3_vec_env("deploy", np.uint8(2))
+    assert type(sb3.num_envs) is int and sb3.num_envs == 2
+
+
+ACCEPTED = r"seed must be None, an int >= 0 or a sequence of 3 ints >= 0 or None"
+
+
+@pytest.mark.parametrize(
+    ("seed", "error", "match"),
+    [
+        # Was "'float' object is not iterable".
+        pytest.param(1.5, TypeError, ACCEPTED + r".*got 1\.5 \(float\)", id="float"),
+        pytest.param(np.random.default_rng(0), TypeError, ACCEPTED + ".*Generator", id="rng"),
+        pytest.param(True, TypeError, ACCEPTED + ".*got True", id="bool"),
+        pytest.param("abc", TypeError, ACCEPTED + ".*got 'abc'", id="str"),
+        pytest.param({1, 2, 3}, TypeError, ACCEPTED + r".*\(set\)", id="set"),
+        pytest.param(np.zeros((3, 1), int), TypeError, ACCEPTED + r".*\(3, 1\)", id="2-D"),
+        pytest.param(-1, ValueError, ACCEPTED + ".*got -1", id="negative"),  # as Gymnasium
+        pytest.param([1, 2], ValueError, ACCEPTED + ".*got a sequence of 2", id="length"),
+        pytest.param([1, -2, 3], ValueError, r"seed\[1\] .* >= 0, got -2", id="item<0"),
+        pytest.param([1, 2.5, 3], TypeError, r"seed\[1\] .* >= 0, got 2\.5", id="item-float"),
+        pytest.param([1, None, False], TypeError, r"seed\[2\] .* got False", id="item-bool"),
+    ],
+)
+def test_vector_reset_refuses_bad_seeds(seed, error, match):
+    from tether_gym.envs.vector import DeployVectorEnv
+
+    vec = DeployVectorEnv(N_ENVS)
+    with pytest.raises(error, match=match):
+        vec.reset(seed=seed)
+
+
+def test_vector_reset_takes_numpy_seeds(assert_obs_equal):
+    from tether_gym.envs.vector import DeployVectorEnv
+
+    vec = DeployVectorEnv(N_ENVS, **VEC)
+    ref, _ = vec.reset(seed=[4, 5, 6])
+    for seed in (4, np.int64(4), np.array([4, 5, 6]), (np.uint8(4), 5, np.int32(6))):
+        obs, _ = vec.reset(seed=seed)
+        assert_obs_equal(obs, ref, f"seed={seed!r}")
+    assert vec.get_attr("np_random_seed") == (4, 5, 6)
+
+
+@pytest.mark.parametrize(
+    ("seed", "error", "match"),
+    [
+        pytest.param(1.5, TypeError, r"got 1\.5 \(float\)", id="float"),
+        pytest.param(True, TypeError, "got True", id="bool"),
+        pytest.param(np.random.default_rng(0), TypeError, "Generator", id="rng"),
+        pytest.param([1, 2, 3], TypeError, r"got \[1, 2, 3\]", id="list"),
+        pytest.param(-1, ValueError, "got -1", id="negative"),
+    ],
+)
+def test_sb3_seed_refuses_bad_seeds(seed, error, match):
+    vec = make_sb3_vec_env("deploy", num_envs=N_ENVS)
+    with pytest.raises(error, match="seed must be None or an int >= 0, .*" + match):
+        vec.seed(seed)
+
+
+def test_sb3_seed_takes_a_numpy_integer():
+    vec = make_sb3_vec_env("deploy", num_envs=N_ENVS)
+    seeds = vec.seed(np.int64(7))
+    assert seeds == [7, 8, 9] and all(type(s) is int for s in seeds), seeds
+    vec.reset()  # np.int64 + i was a gymnasium Error ("Seed must be a python integer") here
+    assert vec.get_attr("np_random_seed") == [7, 8, 9]

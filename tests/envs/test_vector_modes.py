@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
-DEPLOY = "tether_gym/Deploy-v1"
+DEPLOY = "tether_gym/Deploy-v2"
 N = 3
 # Episodes of 10 steps, all ending together (in next-step mode the following step autoresets
 # every sub-env at once, so the step-only keys are absent from the info); gusts and a

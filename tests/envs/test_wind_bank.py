@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from tether_gym.envs import DeployEnv, DeployVectorEnv
-from tether_gym.envs.core import TetherTask
 from tether_gym.physics import WindProfile
+from tether_gym.tasks.runtime import TetherTask
 
 FAST = {"max_episode_s": 100.0, "initial_cable_length_m": 5000.0}
 

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from tether_gym.envs import DeployEnv, RetrieveEnv, WindDrift
-from tether_gym.envs.core import TetherTask
 from tether_gym.physics import WindProfile
 from tether_gym.physics.kernels import C_VALID
+from tether_gym.tasks.runtime import TetherTask
 
 # A fast drift, so that a short episode crosses several quanta.
 FAST = WindDrift(low=60.0, high=95.0, rate_pct_per_h=100.0, reversion_h=2.0, quantum_pct=0.5)
@@ -146,5 +146,5 @@ def test_bad_wind_drift_raises_naming_it(value, err, text):
 def test_wind_drift_needs_a_percentile_wind():
     with pytest.raises(ValueError, match="wind_drift"):
         RetrieveEnv(wind_drift=WindDrift(), wind_profile=WindProfile.uniform(10.0))
-    with pytest.raises(ValueError, match="wind_percentile"):  # the site's range is [70, 99]
+    with pytest.raises(ValueError, match=r"wind_drift.low must be in \[70, 99\]"):  # the site's
         DeployEnv(wind_drift=WindDrift(low=60.0), wind_profile="zonal_lat_45", wind_percentile=80)

@@ -2,8 +2,9 @@
 
 Every reference here is computed in the test from the model's stated physics, not from the
 package's kernel: the external forces are rebuilt from the geometry the simulator returns, and
-the continuous cable is integrated by a small RK4 solver written below (tension T, angle phi
-above the horizontal, x downwind, z up; the cable at rest in a horizontal wind V(z)):
+the continuous cable is integrated by the RK4 solver of :mod:`tether_gym.physics.statics`
+(tension T, angle phi above the horizontal, x downwind, z up; the cable at rest in a
+horizontal wind V(z)):
 
     dT/ds = w sin(phi) - D_t,   T dphi/ds = D_n + w cos(phi),   dx/ds = cos(phi),
     dz/ds = sin(phi)            (s from the winch upward)
@@ -19,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -27,6 +27,7 @@ import pytest
 from tether_gym.physics import Simulator, SystemConfig, WindProfile, atmosphere
 from tether_gym.physics.atmosphere import R_AIR
 from tether_gym.physics.balloon import R_HELIUM
+from tether_gym.physics.statics import ContinuousCable, Medium, continuous_equilibrium
 
 # ---------------------------------------------------------------------------------------------
 # Configurations
@@ -204,178 +205,6 @@ def test_equilibrium_with_excess_helium_at_full_length_is_an_equilibrium() -> No
 # Independent continuous-cable reference
 # ---------------------------------------------------------------------------------------------
 
-_Z_LO, _Z_HI, _DZ = -2000.0, 45_000.0, 1.0
-
-
-@dataclass
-class _Medium:
-    """Air density and wind speed on a uniform altitude grid (linear interpolation, clipped)."""
-
-    rho: list[float]
-    wind: list[float]
-
-    @classmethod
-    def of(cls, wind: WindProfile) -> _Medium:
-        z = np.arange(_Z_LO, _Z_HI + 0.5 * _DZ, _DZ)
-        return cls(atmosphere(z).density.tolist(), wind.speed(z).tolist())
-
-    @classmethod
-    def constant(cls, rho: float, wind: float) -> _Medium:
-        n = round((_Z_HI - _Z_LO) / _DZ) + 1
-        return cls([rho] * n, [wind] * n)
-
-    def at(self, z: float) -> tuple[float, float]:
-        f = (z - _Z_LO) / _DZ
-        f = min(max(f, 0.0), len(self.rho) - 1.000001)
-        i = int(f)
-        f -= i
-        r0, w0 = self.rho[i], self.wind[i]
-        return r0 + f * (self.rho[i + 1] - r0), w0 + f * (self.wind[i + 1] - w0)
-
-
-@dataclass
-class _Profile:
-    """A continuous static cable from the balloon end (index 0) to the bottom."""
-
-    s: np.ndarray  # arc length from the balloon end, m
-    tension: np.ndarray
-    phi: np.ndarray
-    x: np.ndarray  # relative to the top of the cable
-    z: np.ndarray
-
-
-class _CableRef:
-    """RK4 (fixed step) on the static cable equations, from the balloon end downward.
-
-    The cable's weight per length w and diameter d are sampled at every RK4 stage point
-    (s = j h / 2) up front, so the integration itself is plain float arithmetic.
-    """
-
-    def __init__(self, length, weight_per_length, diameter, cd_n, cf, medium, step=2.0):
-        self.length = float(length)
-        self.n = max(1, math.ceil(self.length / step - 1e-9))
-        self.h = self.length / self.n
-        s_half = np.linspace(0.0, self.length, 2 * self.n + 1)
-        self.w = np.broadcast_to(weight_per_length(s_half), s_half.shape).astype(float).tolist()
-        self.d = np.broadcast_to(diameter(s_half), s_half.shape).astype(float).tolist()
-        self.cd_n, self.cf, self.medium = float(cd_n), float(cf), medium
-
-    @classmethod
-    def of(cls, cfg: SystemConfig, length: float, step: float = 2.0) -> _CableRef:
-        tether = cfg.tether
-        return cls(
-            length,
-            lambda s: tether.mass_per_length(s) * cfg.gravity,
-            tether.diameter,
-            tether.normal_drag_coefficient,
-            tether.tangential_drag_coefficient,
-            _Medium.of(cfg.wind),
-            step,
-        )
-
-    def _rhs(self, j: int, tension: float, phi: float, z: float):
-        """d/ds (T, phi, x, z) with s increasing downward, at stage point j (s = j h / 2)."""
-        w, d = self.w[j], self.d[j]
-        rho, v = self.medium.at(z)
-        sn, cs = math.sin(phi), math.cos(phi)
-        un, ut = v * sn, v * cs
-        dn = 0.5 * rho * self.cd_n * d * abs(un) * un
-        dt = 0.5 * rho * self.cf * math.pi * d * abs(ut) * ut
-        return -(w * sn - dt), -(dn + w * cs) / tension, -cs, -sn
-
-    def integrate(self, tension: float, phi: float, z_top: float, record: bool = False):
-        """Integrate from the top (x = 0, z = z_top). Returns the bottom (T, phi, x, z), or None
-        if the cable loses its tension or turns horizontal; with ``record`` a _Profile."""
-        h, rhs = self.h, self._rhs
-        y = (tension, phi, 0.0, z_top)
-        rows = [y] if record else None
-        for k in range(self.n):
-            j = 2 * k
-            t0, p0, _x0, z0 = y
-            a = rhs(j, t0, p0, z0)
-            b = rhs(j + 1, t0 + 0.5 * h * a[0], p0 + 0.5 * h * a[1], z0 + 0.5 * h * a[3])
-            c = rhs(j + 1, t0 + 0.5 * h * b[0], p0 + 0.5 * h * b[1], z0 + 0.5 * h * b[3])
-            e = rhs(j + 2, t0 + h * c[0], p0 + h * c[1], z0 + h * c[3])
-            y = tuple(y[m] + h / 6.0 * (a[m] + 2.0 * b[m] + 2.0 * c[m] + e[m]) for m in range(4))
-            if not (y[0] > 0.0 and 0.0 < y[1] < math.pi):
-                return None
-            if record:
-                rows.append(y)
-        if not record:
-            return y
-        arr = np.array(rows)
-        s = np.linspace(0.0, self.length, self.n + 1)
-        return _Profile(s, arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3])
-
-
-def _root(f, a: float, b: float, xtol: float = 1e-7, maxiter: int = 200) -> float:
-    """Bracketed root of f on [a, b] by the Illinois (modified regula falsi) method."""
-    fa, fb = f(a), f(b)
-    assert fa < 0.0 < fb, f"root not bracketed: f({a}) = {fa}, f({b}) = {fb}"
-    side, c_old = 0, None
-    for _ in range(maxiter):
-        c = (a * fb - b * fa) / (fb - fa)
-        fc = f(c)
-        if fc == 0.0 or (c_old is not None and abs(c - c_old) < xtol):
-            return c
-        c_old = c
-        if fc < 0.0:
-            a, fa = c, fc
-            if side == -1:
-                fb *= 0.5
-            side = -1
-        else:
-            b, fb = c, fc
-            if side == 1:
-                fa *= 0.5
-            side = 1
-    raise AssertionError(f"root finding did not converge in [{a}, {b}]")
-
-
-@dataclass
-class _Continuous:
-    z_top: float  # altitude of the top of the cable, m
-    balloon: np.ndarray  # (x, z) of the balloon's centre relative to the winch, m
-    profile: _Profile
-
-
-def _continuous_equilibrium(
-    cfg: SystemConfig, length: float, z_guess: float, step: float = 2.0
-) -> _Continuous:
-    """Continuous cable of the given length whose bottom is at z = 0 (the winch)."""
-    ref = _CableRef.of(cfg, length, step)
-    harness = cfg.balloon.harness_length_m
-
-    def top_state(z_top: float):
-        drag, buoyancy, weight = _balloon_forces(cfg, z_top + harness, cfg.balloon.helium_mass_kg)
-        lift = buoyancy - weight
-        return math.hypot(drag, lift), math.atan2(lift, drag)
-
-    def miss(z_top: float) -> float:
-        tension, phi = top_state(z_top)
-        if tension <= 0.0 or not 0.0 < phi < math.pi:
-            return -length
-        end = ref.integrate(tension, phi, z_top)
-        return -length if end is None else end[3]  # a collapsed cable counts as too low
-
-    # Bracket outward from the guess (far above it the balloon cannot hold the cable up,
-    # which also reads as "too low", so the miss is not monotonic over [0, L]).
-    step = 2e-3 * length
-    lo, hi = z_guess - step, z_guess + step
-    while miss(lo) >= 0.0 and lo > 0.0:
-        step *= 2.0
-        lo = max(z_guess - step, 0.0)
-    step = 2e-3 * length
-    while miss(hi) <= 0.0 and hi < length:
-        step *= 2.0
-        hi = min(z_guess + step, length - 1e-6)
-    z_top = _root(miss, lo, hi)
-    prof = ref.integrate(*top_state(z_top), z_top, record=True)
-    assert prof is not None
-    balloon = np.array([prof.x[0] - prof.x[-1], z_top + harness])
-    return _Continuous(z_top, balloon, prof)
-
-
 # ---------------------------------------------------------------------------------------------
 # 2. The reference solver against the weightless closed form; the N-link chain converging
 # ---------------------------------------------------------------------------------------------
@@ -385,13 +214,13 @@ def test_reference_solver_matches_weightless_closed_form() -> None:
     rho, v, d, cd_n = 0.2, 25.0, 0.02, 1.1
     length, tension, phi_top = 20_000.0, 2.0e4, math.radians(70.0)  # phi: 70 -> 30 deg
     k = 0.5 * rho * cd_n * d * v * v
-    ref = _CableRef(
+    ref = ContinuousCable(
         length,
         lambda s: np.zeros_like(s),
         lambda s: np.full_like(s, d),
         cd_n,
         0.0,
-        _Medium.constant(rho, v),
+        Medium.constant(rho, v),
     )
     z_top = 15_000.0
     prof = ref.integrate(tension, phi_top, z_top, record=True)
@@ -434,7 +263,7 @@ def test_chain_converges_to_continuous_cable(case: str) -> None:
         _state, d = _solve(_config(n, wind), length)
         nlink[n] = d.balloon_position[0].copy()
     cfg = _config(20, wind)
-    cont = _continuous_equilibrium(cfg, length, nlink[20][1] - cfg.balloon.harness_length_m)
+    cont = continuous_equilibrium(cfg, length, nlink[20][1] - cfg.balloon.harness_length_m)
     ref = cont.balloon
     errors = {n: float(np.hypot(*(nlink[n] - ref)) / np.hypot(*ref)) for n in _N_VALUES}
     lines = [
@@ -478,7 +307,7 @@ def _paper_errors(percentile: float, full_length: bool, n_links: list[int]):
         _state, d = _solve(cfg, length)
         z = float(d.balloon_position[0, 1])
         if cont is None:
-            cont = _continuous_equilibrium(cfg, length, z - cfg.balloon.harness_length_m)
+            cont = continuous_equilibrium(cfg, length, z - cfg.balloon.harness_length_m)
         prof = cont.profile
         fx, fz = d.hinge_forces[0, 0]  # the cable's pull on the winch is -(fx, fz)
         errs = (
@@ -536,7 +365,7 @@ def test_designed_tether_at_design_condition() -> None:
     tether = cfg.tether
     length = tether.length_m
     target = cfg.float_altitude_m - cfg.balloon.harness_length_m
-    cont = _continuous_equilibrium(cfg, length, target)
+    cont = continuous_equilibrium(cfg, length, target)
     assert cont.z_top == pytest.approx(target, rel=5e-3), (
         f"continuous top altitude {cont.z_top:.2f} m vs design {target:.2f} m"
     )

@@ -22,7 +22,7 @@ def test_kernel_constants_follow_the_declaration(layout):
     assert _compiled.D_HINGE == DIAG.offset("hinge", 3)
     assert _compiled.D_HINGE + 3 + 1 == DIAG.offset("strength", 3)
     for n in (1, 3, 20):
-        assert _compiled.diag_size(n) == DIAG.size(n) == 16 + 2 * (n + 1)
+        assert _compiled.diag_size(n) == DIAG.size(n) == 17 + 2 * (n + 1)
     assert AUX.size(0) == _compiled.N_AUX == 4
 
 

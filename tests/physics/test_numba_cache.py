@@ -28,17 +28,18 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def test_every_kernel_uses_the_package_locator():
-    from tether_gym.envs import _kernel
+    from tether_gym.tasks import get_task
 
+    deploy = get_task("deploy").kernels
     kernels = [
         _compiled.step_one,
         _compiled.advance_one,
         _compiled._advance_serial,
         _compiled._advance_parallel,
-        _kernel._step_serial,
-        _kernel._step_parallel,
-        _kernel.update,
-        _kernel.reset_rows,
+        deploy.step_serial,
+        deploy.step_parallel,
+        deploy.update,
+        deploy.reset_rows,
     ]
     for f in kernels:
         assert isinstance(f._cache, _numba_cache.KernelCache), f"{f.py_func.__name__}"
@@ -264,7 +265,7 @@ def test_read_only_package_imports_with_no_cache_location_at_all(tmp_path):
         tempfile.tempdir = {str(_unwritable(tmp_path))!r}  # and no temporary directory either
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            import tether_gym.envs._kernel as kernel
+            import tether_gym.tasks.kernel as kernel
             from tether_gym import _numba_cache
             from tether_gym.physics import _compiled
         assert kernel.__file__.startswith({str(root)!r}), kernel.__file__
@@ -348,8 +349,8 @@ def _cache_file(path: Path):
 def test_two_processes_adding_entries_at_once_never_swap_their_code(tmp_path):
     """numba names an entry's data by the index's size when it is added: two processes that
     both read an index of n entries and add different keys wrote the same data file, so one
-    key could load the other's code (a kernel of another task, seen as Retrieve-v1 judging by
-    Deploy-v1's rule). Here each entry's file is named by its key and carries the key's
+    key could load the other's code (a kernel of another task, seen as Retrieve-v2 judging by
+    Deploy-v2's rule). Here each entry's file is named by its key and carries the key's
     digest; an index pointing at another entry's data is refused and recompiled."""
     a, b = _cache_file(tmp_path), _cache_file(tmp_path)
     stale_index = a._load_index()  # both "processes" read the index before either writes
@@ -384,3 +385,27 @@ def test_each_task_compiles_its_step_under_its_own_name():
             assert k.fingerprint[:16] in f.py_func.__qualname__, f.py_func.__qualname__
             names.setdefault(f.py_func.__qualname__, set()).add(task)
     assert all(len(tasks) == 1 for tasks in names.values()), names
+
+
+def test_the_stamped_files_are_derived_from_the_source():
+    """Every package module that defines a compiled function, and every package module those
+    import (their constants are compiled in), is in the cache's stamp: none kept by hand."""
+    import ast
+    import os
+
+    root = Path(_numba_cache._ROOT)
+    files = set(_numba_cache.KERNEL_FILES)
+    for path in root.rglob("*.py"):
+        text = path.read_text(encoding="utf-8")
+        if any(line.startswith("@njit") for line in text.splitlines()):
+            assert str(path) in files, path
+            for node in ast.walk(ast.parse(text)):
+                if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(
+                    "tether_gym."
+                ):
+                    target = root.joinpath(*node.module.split(".")[1:])
+                    mod = target.with_suffix(".py")
+                    init = target / "__init__.py"
+                    assert str(mod) in files or str(init) in files, (path, node.module)
+    for name in ("atmosphere.py", "balloon.py", "layout.py", "winch.py", "_compiled.py"):
+        assert os.path.join(str(root), "physics", name) in files, name

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from reference.numpy_oracle import make_simulator
 
-from tether_gym.physics import SimState, Simulator, SystemConfig, WindProfile, _compiled, _validate
+from tether_gym.physics import SimState, Simulator, SystemConfig, WindProfile, _compiled, validate
 
 BACKENDS = [
     pytest.param(
@@ -113,7 +113,7 @@ def test_packed_check_names_the_field_for_every_column(cfg, state):
     y, aux = sim.pack(state)
     with pytest.raises(ValueError, match=r"^gust\[0\] must be finite, got inf"):
         sim.check_packed(y, aux, state.wind_index, np.array([np.inf, 0.0]))
-    assert _validate.N_AUX == _compiled.N_AUX == aux.shape[1]
+    assert validate.N_AUX == _compiled.N_AUX == aux.shape[1]
     # (solver is the integrator's memory: one of another shape or not finite is ignored)
     checked = {name for name, _ in FLOAT_FIELDS} | {"wind_index", "diverged", "solver"}
     assert checked == {f.name for f in dataclasses.fields(SimState)}

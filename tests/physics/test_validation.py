@@ -102,7 +102,7 @@ def test_nan_commands_raise(cfg):
 
 
 def test_batch_size_invalid(cfg):
-    with pytest.raises(ValueError, match=r"batch_size must be an integer in \[1, inf\]"):
+    with pytest.raises(ValueError, match=r"batch_size must be an integer in \[1, 1048576\]"):
         Simulator(cfg, batch_size=0)
 
 

@@ -17,7 +17,7 @@ import pytest
 
 import tether_gym
 from tether_gym import tasks
-from tether_gym.envs.core import TetherTask
+from tether_gym.tasks.runtime import TetherTask
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -27,10 +27,10 @@ PLUGIN = '''
 """Hover: a plug-in task for the tests (one file, one registry call)."""
 from dataclasses import dataclass
 
-from tether_gym.envs import _kernel as K
-from tether_gym.envs.core import TaskConfig
+from tether_gym.tasks import kernel as K
+from tether_gym.tasks.base import TaskConfig
 from tether_gym.physics import kernels as pc
-from tether_gym.physics._validate import check_range
+from tether_gym.physics.validate import check_range
 from tether_gym.physics.kernels import njit
 from tether_gym.tasks import TaskSpec, col, register_task
 
@@ -220,7 +220,7 @@ import gymnasium as gym
 import tether_gym
 from tether_gym.tasks import get_task
 e = gym.make("test_plugins/Hover-v1"); e.reset(seed=0); e.step(np.zeros(2))
-d = gym.make("tether_gym/Deploy-v1"); d.reset(seed=0); d.step(np.zeros(2))
+d = gym.make("tether_gym/Deploy-v2"); d.reset(seed=0); d.step(np.zeros(2))
 out = {{}}
 for name in ("hover", "deploy"):
     k = get_task(name).kernels
@@ -248,7 +248,7 @@ def test_a_second_process_loads_the_task_kernels_from_the_cache(plugin, tmp_path
 
 
 def test_the_fingerprint_follows_the_task_file(plugin, tmp_path):
-    from tether_gym.envs import _kernel
+    from tether_gym.tasks import kernel as _kernel
 
     a = _kernel._fingerprint(plugin.potential, plugin.judge)
     other = _load_plugin(tmp_path)  # the same source elsewhere: the same key

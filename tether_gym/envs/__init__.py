@@ -1,31 +1,23 @@
-"""Gymnasium environments of tether_gym's tasks (``tether_gym/Deploy-v1``, ``Retrieve-v1``
+"""Gymnasium environments of tether_gym's tasks (``tether_gym/Deploy-v2``, ``Retrieve-v2``
 and the others of :mod:`tether_gym.tasks`).
 
-``import tether_gym`` registers them; ``gymnasium.make("tether_gym:tether_gym/Deploy-v1")`` works
+``import tether_gym`` registers them; ``gymnasium.make("tether_gym:tether_gym/Deploy-v2")`` works
 from any codebase without the import.
 """
 
-from tether_gym.envs.core import (
-    INFO_KEYS,
-    RewardWeights,
-    TaskConfig,
-    TetherTask,
-    make_config,
-    observation_dim,
-    observation_names,
-)
+from tether_gym.envs.batched import MAX_NUM_ENVS, DeferredInterrupt
 from tether_gym.envs.tether_env import DeployEnv, RetrieveEnv, TetherEnv
-from tether_gym.envs.vector import (
-    DeployVectorEnv,
-    RetrieveVectorEnv,
-    TetherVectorEnv,
-    make_sb3_vec_env,
-)
+from tether_gym.envs.vector import DeployVectorEnv, RetrieveVectorEnv, TetherVectorEnv
 from tether_gym.envs.wrappers import SafetyGymnasiumWrapper
 from tether_gym.physics.wind import WindDrift
+from tether_gym.tasks.base import INFO_KEYS, RewardWeights, TaskConfig, make_config
+from tether_gym.tasks.observation import observation_dim, observation_names
+from tether_gym.tasks.runtime import TetherTask
 
 __all__ = [
     "INFO_KEYS",
+    "MAX_NUM_ENVS",
+    "DeferredInterrupt",
     "DeployEnv",
     "DeployVectorEnv",
     "RetrieveEnv",
@@ -47,8 +39,8 @@ __all__ = [
 
 def __getattr__(name: str):
     # The SB3 adapter imports stable-baselines3 (and torch): only when asked for.
-    if name == "SB3VecEnv":
-        from tether_gym.envs.sb3 import SB3VecEnv
+    if name in ("SB3VecEnv", "make_sb3_vec_env"):
+        from tether_gym.envs import sb3
 
-        return SB3VecEnv
+        return getattr(sb3, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

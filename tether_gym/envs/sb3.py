@@ -7,19 +7,20 @@ environment never imports stable-baselines3 (nor torch).
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from tether_gym.envs.core import check_actions
-from tether_gym.envs.vector import _BatchedBase
+from tether_gym.envs.batched import BatchedBase, check_seed, defer_sigint
 from tether_gym.tasks import get_task
+from tether_gym.tasks.runtime import check_actions
 
-__all__ = ["SB3VecEnv"]
+__all__ = ["SB3VecEnv", "make_sb3_vec_env"]
 
 
-class SB3VecEnv(_BatchedBase, VecEnv):
+class SB3VecEnv(BatchedBase, VecEnv):
     """A stable-baselines3 ``VecEnv`` of ``num_envs`` systems of one task stepped
     together (same-step autoreset, as SB3's own vector envs).
 
@@ -31,13 +32,14 @@ class SB3VecEnv(_BatchedBase, VecEnv):
     (and ``render()`` SB3's tiling of them), so ``VecVideoRecorder`` records it.
     ``get_attr``/``set_attr``/``env_method`` reach the sub-environments' generators
     (``np_random``), frames (``env_method("render")``) and the batched env's shared
-    attributes (see :class:`~tether_gym.envs.vector._BatchedBase`). The adapter pickles
-    (pickle and cloudpickle) with its episodes' state.
+    attributes (see :class:`~tether_gym.envs.batched.BatchedBase`). The adapter pickles
+    (pickle and cloudpickle) with its episodes' state. ``reset`` and ``step_wait`` (so
+    ``step``) are atomic under Ctrl-C: see :class:`~tether_gym.envs.batched.DeferredInterrupt`.
 
     Args:
         task: a task name (``tether_gym.tasks.task_names()``: ``"deploy"``, ``"retrieve"``,
             or a registered plug-in task) or its Gymnasium id.
-        num_envs: number of sub-environments.
+        num_envs: number of sub-environments, an int in [1, ``MAX_NUM_ENVS``] (2**16).
         render_mode: ``"rgb_array"`` or None.
         **options: the single environment's keyword arguments (see ``DeployEnv``).
     """
@@ -50,13 +52,18 @@ class SB3VecEnv(_BatchedBase, VecEnv):
         **options: Any,
     ) -> None:
         self.task_name = get_task(task).name  # ValueError/TypeError naming the known tasks
-        self._init_batched(num_envs, render_mode, options)
-        VecEnv.__init__(
-            self, int(num_envs), self.single_observation_space, self.single_action_space
-        )
+        num_envs = self._init_batched(num_envs, render_mode, options)
+        VecEnv.__init__(self, num_envs, self.single_observation_space, self.single_action_space)
         self.metadata = {**self.metadata, "render_fps": 10}
         self._actions = None
 
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        """As ``VecEnv.seed`` (sub-environment i gets ``seed + i`` at the next reset), refusing
+        a seed that is not None or an int >= 0 (TypeError/ValueError naming ``seed``) here
+        rather than with an obscure error at the reset."""
+        return super().seed(check_seed(seed))
+
+    @defer_sigint
     def reset(self):
         seeds = self._seeds
         opts = self._options
@@ -75,6 +82,7 @@ class SB3VecEnv(_BatchedBase, VecEnv):
     def step_async(self, actions) -> None:
         self._actions = check_actions(actions, self.num_envs)
 
+    @defer_sigint
     def step_wait(self):
         n = self.num_envs
         reward, terminated, truncated = self.task.step(
@@ -119,3 +127,12 @@ class SB3VecEnv(_BatchedBase, VecEnv):
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]
+
+
+def make_sb3_vec_env(
+    task: str = "deploy", num_envs: int = 1, render_mode: str | None = None, **options: Any
+) -> SB3VecEnv:
+    """A stable-baselines3 ``VecEnv`` on the batched simulator (same-step autoreset): an
+    :class:`SB3VecEnv`. ``task``: a name of ``tether_gym.tasks.task_names()`` (or its
+    Gymnasium id)."""
+    return SB3VecEnv(task, num_envs, render_mode=render_mode, **options)

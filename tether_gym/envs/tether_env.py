@@ -1,6 +1,6 @@
 """Gymnasium environments: deploy (launch) and retrieve a 100,000 ft tethered balloon.
 
-The environments are thin layers over :class:`tether_gym.envs.core.TetherTask`, which drives the
+The environments are thin layers over :class:`tether_gym.tasks.runtime.TetherTask`, which drives the
 batched physics simulator; they only turn its diagnostics into observations, rewards and flags.
 """
 
@@ -15,13 +15,15 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.envs.registration import EnvSpec
 
-from tether_gym.envs.core import TetherTask, check_actions, observation_bounds
 from tether_gym.tasks import get_task
+from tether_gym.tasks.observation import observation_bounds
+from tether_gym.tasks.runtime import TetherTask, check_actions
 
 _DOC_COMMON = """
     ## Action Space
     ``Box(-1, 1, (2,), float32)``; values outside [-1, 1] are clipped, a NaN or a wrong shape
-    raises ``ValueError``.
+    raises ``ValueError``, anything but real numbers (a string, a bool, a complex number)
+    ``TypeError``.
 
     | Num | Action | Min | Max | Unit (after scaling) |
     |-----|--------|-----|-----|------|
@@ -31,7 +33,7 @@ _DOC_COMMON = """
     ## Observation Space
     ``Box(low, high, (obs_dim,), float32)`` with obs_dim = 14 + 3 N (+1 when
     ``observe_wind_percentile``). N is the number of links (default 3, obs_dim 23). The bounds
-    (``tether_gym.envs.core.observation_bounds``) are finite: the quantity's own where it is
+    (``tether_gym.tasks.observation.observation_bounds``) are finite: the quantity's own where it is
     bounded (sin and cos [-1, 1], cable length [0, 1], winch rate [-1, 1], helium left and
     time left [0, 1], lift margin <= 1, ratios and dynamic pressure >= 0), else +-1e6, the
     value every component is clipped to (a NaN reads 0).
@@ -70,12 +72,13 @@ _DOC_COMMON = """
     | ``reward_dynamic_pressure`` | -``dynamic_pressure`` x min(q / q_limit - 1, 1) / N above q_limit | [-``dynamic_pressure`` / N, 0] | [-``dynamic_pressure``, 0] |
     | ``reward_helium`` | -``helium`` x the fraction of the starting helium vented this step | [-``helium``, 0] | [-``helium``, 0] |
     | ``reward_time`` | -``time`` / N | -``time`` / N | [-``time``, 0] |
+    | ``reward_cable_on_ground`` | -``cable_on_ground`` / N in a step with the cable on the ground at the winch (``info["cable_on_ground"]``) | [-``cable_on_ground`` / N, 0] | [-``cable_on_ground``, 0] |
     | ``reward_break`` | -``cable_break`` when the cable breaks | | |
-    | ``reward_ground`` | -``cable_break`` when the balloon, out of lift, comes down (slack cable or the ground, ``info["ground_contact"]``) | | |
+    | ``reward_ground`` | -``cable_break`` when the balloon is out of lift: down at the winch's level, or the cable slack (``info["ground_contact"]``) | | |
     | ``reward_success`` | +``success`` on success | | |
 
     Defaults: ``progress`` 20, ``tension`` 10, ``dynamic_pressure`` 10, ``helium`` 10,
-    ``time`` 10, ``cable_break`` 100, ``success`` 100. r is the peak tension/strength ratio
+    ``time`` 10, ``cable_on_ground`` 10, ``cable_break`` 100, ``success`` 100. r is the peak tension/strength ratio
     over the step, t ``tension_threshold`` (default 0.7), q the dynamic pressure on the
     balloon and q_limit ``dynamic_pressure_limit_pa`` (default 100 Pa, about 2.1 lb/ft^2).
     Because every penalty per step is normalised by N, its sum over an episode does not depend
@@ -99,14 +102,15 @@ _DOC_COMMON = """
     (b) when ``success`` - budget > ``progress``):
 
     - (a) every successful episode returns more than every episode that breaks the cable or
-      loses the balloon: a success returns at least ``success`` - budget = 40, a failure at
+      loses the balloon: a success returns at least ``success`` - budget = 30, a failure at
       most -``cable_break`` = -100, where budget = ``progress`` + ``tension`` +
-      ``dynamic_pressure`` + ``helium`` + ``time`` = 60 is the most the shaping and penalty
-      terms can take from any episode, at any time limit (150,000 s retrievals included). An
-      episode cut off by the time limit returns within [-60, 20]: between the two.
+      ``dynamic_pressure`` + ``helium`` + ``time`` + ``cable_on_ground`` = 70 is the most the
+      shaping and penalty terms can take from any episode, at any time limit (150,000 s
+      retrievals included). An episode cut off by the time limit returns within [-70, 20]:
+      between the two.
     - (b) doing nothing (``[0, -1]``), and any constant action that does not succeed, scores
       below the best rule-based controller (``agents.rule_based``) wherever that controller
-      succeeds: a success returns at least 40, an episode without one at most 20. Among
+      succeeds: a success returns at least 30, an episode without one at most 20. Among
       successes the time cost and penalties rank: a faster, gentler success counts more.
     - (c) every per-step term is bounded as in the table above.
     - (d) progress is gamma Phi(s') - Phi(s) with Phi(terminal) = 0.
@@ -121,15 +125,31 @@ _DOC_COMMON = """
     tensions_n, strengths_n, tension_ratio_max, dynamic_pressure_pa, helium_mass_kg,
     wind_speed_mps, broken`` (SI units; hinge arrays run from the winch to the balloon), plus
     ``wind_percentile``, ``tension_ratio_peak`` (over the step), ``episode_peak_tension_ratio``,
-    ``winch_rate_mps``, ``vent_rate_kgps``, ``helium_vented_kg`` and ``time_s``.
+    ``winch_rate_mps``, ``vent_rate_kgps``, ``helium_vented_kg``, ``time_s``, and
+    ``cable_on_ground`` (the cable lay on the ground at the winch at a state of the step).
+
+    ## Ground contact
+    The cable lies on the ground at the winch when it leaves the winch at or below the
+    horizontal: the direction of the force the winch's hinge carries, the continuous cable's
+    tangent there, which does not depend on the link count (v1 asked whether a hinge was below
+    the winch's level, which a long first link never is: ground contact depended on N). It is
+    a state with a cost, not an end: the balloon flies on (the paper's valved retrievals lay
+    the cable on the ground near the winch in the 75-percentile wind and succeed), the model
+    keeps the part that would lie on the ground as free cable (its weight then loads the
+    balloon: conservative), and ``reward_cable_on_ground`` charges each such step. The balloon
+    itself at the winch's level, or a slack cable, is out of lift: a failure that ends the
+    episode (``info["ground_contact"]``, ``reward_ground``). Per-episode results (which
+    episodes break) can differ between link counts while the rates agree (see the README's
+    convergence table).
 
     ## Episode End
     ### Termination
     - success (see Starting State / Description),
-    - the cable breaks (tension >= local strength at any hinge during the step),
+    - the cable breaks (tension >= local strength at any hinge at a state of the step before
+      the balloon is out of lift; a break and ground contact never both hold),
     - the integration fails (``info["diverged"]`` is True; the observation stays finite),
-    - the balloon loses its lift: the cable goes slack or the balloon reaches the ground
-      (``info["ground_contact"]``).
+    - the balloon loses its lift: the cable goes slack or the balloon comes down to the
+      winch's level (``info["ground_contact"]``).
     ### Truncation
     The time limit ``max_episode_s`` (default 20,000 s for deployment, long enough for a launch
     at 2 m/s, and 150,000 s for retrieval, long enough for the paper's slowest retrieval at
@@ -158,7 +178,7 @@ _DOC_COMMON = """
     | ``observe_wind_percentile`` | bool | False | append the percentile to the observation |
     | ``initial_cable_length_m`` | float or None | None | starting cable length (deploy 200 m; retrieve full length; station 31 km) |
     | ``gamma`` | float | 0.99 | discount of the potential-based progress term (use the trainer's) |
-    | ``wind_drift`` | WindDrift, dict or None | None (Station-v1: ``WindDrift(rate_pct_per_h=10)``) | a drifting mean wind: the percentile wanders between bounds, quantised (``tether_gym.envs.WindDrift``); needs a percentile wind |
+    | ``wind_drift`` | WindDrift, dict or None | None (Station-v2: ``WindDrift(rate_pct_per_h=10)``) | a drifting mean wind: the percentile wanders between bounds (by default the wind's own percentile range; the start percentile must lie within them), quantised (``tether_gym.envs.WindDrift``); needs a percentile wind |
     | task options | | | the task's own, in its "Task options" table above |
     | ``render_mode`` | str or None | None | ``"rgb_array"`` or ``"human"`` |
 
@@ -172,6 +192,22 @@ _DOC_COMMON = """
     both name the parameter and what it accepts.
 
     ## Version History
+    - v2 (2026-12-18): episodes end where the cable's physics says, whatever the link count.
+      Ground contact is the cable leaving the winch at or below the horizontal (the winch
+      hinge's force), a state with a cost (``reward_cable_on_ground``, budget 10;
+      ``info["cable_on_ground"]``), no longer "a hinge below the winch's level", which ended
+      the episode only once a link was short enough (the paper's valved 1 m/s retrieval at
+      p90 broke in every episode at N = 3 and touched down in every one at N >= 10; now it
+      breaks at both). ``ground_contact`` (the end, ``reward_ground``) is the balloon down at
+      the winch's level or a slack cable. A break is judged over the step's states before the
+      balloon is out of lift and takes precedence, so no step reports a tension/strength
+      ratio of 1 or more without ``broken``. ROS34PW2 rejects a step whose embedded error
+      estimate exceeds ``step_error_limit`` (0.01): at the drum's end a lagged Jacobian had
+      given a step of T/S 3.5e5 reported as ground contact. A start percentile outside
+      ``wind_drift``'s bounds is refused (it used to jump to the bound on the first step), and
+      the bounds default to the wind's own range (Station with a ``zonal_lat_*`` site works).
+      The reward contract's budget is 70 (a success returns at least 30, a time-out within
+      [-70, 20]). Observations and actions keep their layout: policies trained on v1 run.
     - v1 (2026-12-15, not yet a tagged release): the reward contract above. Success and
       failure are terminal rewards that dominate (+100 / -100; v0: +50 / -100 with uncapped penalties that could
       exceed both: a retrieval that broke its cable could return more than one that
@@ -342,14 +378,17 @@ def _task_of(cls, options: dict) -> str:
 
 
 def _as_action(action) -> np.ndarray:
+    """A single action as a float64 (2,) array, with the batch path's checks (TypeError for
+    anything but real numbers, a complex one included; ValueError for NaN or inf) and a
+    single environment's shape (2,)."""
     try:
-        a = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError) as err:
+        arr = np.asarray(action)
+    except (TypeError, ValueError):  # ragged nesting
+        arr = None
+    if arr is None or arr.dtype.kind not in "fiu":
+        check_actions(action, 1)  # raises its TypeError
+    if arr.shape != (2,):
         raise ValueError(
-            f"action must be an array of shape (2,) with [winch, vent] in [-1, 1], got {action!r}"
-        ) from err
-    if a.shape != (2,):
-        raise ValueError(
-            f"action must have shape (2,) ([winch, vent] in [-1, 1]), got shape {a.shape}"
+            f"action must have shape (2,) ([winch, vent] in [-1, 1]), got shape {arr.shape}"
         )
-    return a
+    return check_actions(arr[None, :], 1)[0]

@@ -1,10 +1,13 @@
-"""Native batched vector environments (Gymnasium ``VectorEnv``) and the stable-baselines3
-adapter's factory (the adapter, :class:`~tether_gym.envs.sb3.SB3VecEnv`, lives in
-:mod:`tether_gym.envs.sb3` so that making an environment never imports stable-baselines3).
+"""Native batched vector environments (Gymnasium ``VectorEnv``). The stable-baselines3 adapter
+(:class:`~tether_gym.envs.sb3.SB3VecEnv`, ``make_sb3_vec_env``) lives in
+:mod:`tether_gym.envs.sb3`, so that making an environment never imports stable-baselines3; both
+build on :mod:`tether_gym.envs.batched`.
 
 Both step all sub-environments through one batched simulator (no loop over single envs). Each
 sub-environment owns a random generator seeded like Gymnasium's sync vector env (``seed + i``),
 so sub-environment i plays exactly the episodes of a single env reset with ``seed + i``.
+
+A step or reset is atomic under Ctrl-C: see :class:`DeferredInterrupt`.
 """
 
 from __future__ import annotations
@@ -13,27 +16,15 @@ import dataclasses
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.envs.registration import EnvSpec
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from tether_gym.envs import _kernel
-from tether_gym.envs.core import TetherTask, check_actions, observation_bounds
+from tether_gym.envs.batched import BatchedBase, defer_sigint, seeds_of
+from tether_gym.tasks import kernel as _kernel
+from tether_gym.tasks.runtime import check_actions
 
 _STEP_ONLY = frozenset(_kernel.INFO_STEP_ONLY)  # info keys a step reports and a reset does not
-
-
-def _seeds(seed, n: int) -> list[int | None]:
-    if seed is None:
-        return [None] * n
-    if isinstance(seed, (int, np.integer)):
-        return [int(seed) + i for i in range(n)]
-    seeds = list(seed)
-    if len(seeds) != n:
-        raise ValueError(f"seed must be an int or a list of {n} seeds, got {len(seeds)}")
-    return seeds
 
 
 def _autoreset_mode(mode) -> AutoresetMode:
@@ -46,139 +37,7 @@ def _autoreset_mode(mode) -> AutoresetMode:
         raise ValueError(f"autoreset_mode must be {valid}; got {mode!r}") from None
 
 
-class _BatchedBase:
-    """Shared state of the batched faces: the task, the sub-environments' generators and
-    spaces, their frames, and the per-sub-environment attribute access of ``call``/``get_attr``
-    /``set_attr`` (Gymnasium) and ``env_method``/``get_attr``/``set_attr`` (SB3).
-
-    The sub-environments are rows of one simulator, not objects: per sub-environment there are
-    its generator ``np_random`` (and ``np_random_seed``), its single ``observation_space`` and
-    ``action_space`` and its frame ``render()``; any other attribute is the batched env's own,
-    the same for every sub-environment (``render_mode``, ``metadata``, ``spec``, ``task``...).
-    """
-
-    task_name: str | None = None
-    render_mode: str | None = None
-
-    def _init_batched(self, num_envs: int, render_mode: str | None, options: dict) -> None:
-        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
-        self.render_mode = render_mode
-        options = dict(options)
-        if self.task_name is None:  # the generic class: the task option
-            task = options.pop("task", "deploy")
-        elif "task" in options:
-            raise TypeError(
-                f"{type(self).__name__} got multiple values for 'task' (it is the "
-                f"{self.task_name!r} task's; use TetherVectorEnv(n, task=...) for another)"
-            )
-        else:
-            task = self.task_name
-        self.task = TetherTask(int(num_envs), task=task, **options)
-        self.task_name = self.task.spec.name
-        low, high = observation_bounds(self.task.n_links, self.task.config.observe_wind_percentile)
-        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.max_episode_steps = self.task.config.max_episode_steps
-        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self._rngs: list[np.random.Generator | None] = [None] * int(num_envs)
-        self._rng_seeds: list[int | None] = [None] * int(num_envs)
-        self._throwaway = np.random.default_rng(0)
-        self._renderer = None
-
-    def _reset_systems(self, index, seeds, options) -> None:
-        for i, s in zip(index, seeds, strict=True):
-            if s is not None or self._rngs[i] is None:
-                self._rngs[i], self._rng_seeds[i] = seeding.np_random(s)
-        self.task.reset(index, [self._rngs[i] for i in index], options)
-
-    def _step_rngs(self, skip: np.ndarray) -> list[np.random.Generator]:
-        # Systems about to be reset must not consume their generator in the discarded step.
-        return [self._throwaway if skip[i] else self._rngs[i] for i in range(len(self._rngs))]
-
-    # ------------------------------------------------------------------ frames
-    def _frames(self, index) -> list:
-        """The rgb_array frames of the sub-environments at ``index`` (None without that
-        render mode)."""
-        if self.render_mode != "rgb_array":
-            return [None for _ in index]
-        if not self.task._started:
-            raise RuntimeError("call reset() before render(): there is no state to draw yet")
-        if self._renderer is None:
-            from tether_gym.envs.render import Renderer
-
-            self._renderer = Renderer()
-        t = self.task
-        diag = t.last_diag
-        q_limit = t.config.dynamic_pressure_limit_pa
-        return [
-            self._renderer.frame(
-                diag, i, t.sim.wind_profile(int(t._widx[i])), q_limit, float(t.helium0[i])
-            )
-            for i in index
-        ]
-
-    def _close_renderer(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-
-    # ------------------------------------------------------------------ sub-environment access
-    def _sub_attr(self, name: str, index) -> list:
-        if name == "np_random":
-            return [self._rngs[i] for i in index]
-        if name == "np_random_seed":
-            return [self._rng_seeds[i] for i in index]
-        if name == "observation_space":
-            return [self.single_observation_space for _ in index]
-        if name == "action_space":
-            return [self.single_action_space for _ in index]
-        value = getattr(self, name)  # AttributeError as a missing attribute of a sub-env
-        return [value for _ in index]
-
-    def _sub_call(self, name: str, index, args: tuple, kwargs: dict) -> list:
-        if name == "render":
-            return self._frames(index)
-        if name in ("get_wrapper_attr", "has_wrapper_attr", "set_wrapper_attr"):
-            attr, *rest = args
-            if name == "get_wrapper_attr":
-                return self._sub_attr(attr, index)
-            if name == "has_wrapper_attr":
-                return [self._has_sub_attr(attr) for _ in index]
-            self._sub_set(attr, list(index), rest[0])
-            return [None for _ in index]
-        values = self._sub_attr(name, index)
-        if values and callable(values[0]):
-            raise AttributeError(
-                f"{name!r} is a method of the batched environment {type(self).__name__}, not of "
-                "one sub-environment (they are rows of one simulator); call it on the batched "
-                "environment. Per sub-environment: render, get_wrapper_attr, has_wrapper_attr, "
-                "set_wrapper_attr and the attributes np_random, np_random_seed, "
-                "observation_space, action_space."
-            )
-        return values
-
-    def _has_sub_attr(self, name: str) -> bool:
-        return name in ("np_random", "np_random_seed") or hasattr(self, name)
-
-    def _sub_set(self, name: str, index, value) -> None:
-        if name == "np_random":
-            for i in index:
-                self._rngs[i] = value
-                self._rng_seeds[i] = -1  # as gymnasium.Env's setter: the seed is unknown
-            return
-        if len(index) != self.num_envs and not (
-            hasattr(self, name) and getattr(self, name) is value
-        ):
-            raise ValueError(
-                f"{name!r} is shared by the sub-environments of {type(self).__name__} (rows of "
-                "one simulator): set it for all of them at once, to one value"
-            )
-        setattr(self, name, value)
-
-
-class TetherVectorEnv(_BatchedBase, VectorEnv):
+class TetherVectorEnv(BatchedBase, VectorEnv):
     """Batched environments of one task, a Gymnasium ``VectorEnv`` (``TetherVectorEnv(n,
     task=name, ...)`` for any task; the built-in tasks' classes fix theirs).
 
@@ -186,8 +45,11 @@ class TetherVectorEnv(_BatchedBase, VectorEnv):
     with the same ``autoreset_mode``, seeds and actions (observations, rewards, flags, infos
     with their ``_key`` masks, ``final_obs``/``final_info`` in same-step mode).
 
+    A step or reset is atomic under Ctrl-C: a SIGINT during it is raised at its end, as a
+    :class:`DeferredInterrupt` carrying its result.
+
     Args:
-        num_envs: number of sub-environments.
+        num_envs: number of sub-environments, an int in [1, ``MAX_NUM_ENVS``] (2**16).
         render_mode: ``"rgb_array"`` (``render()`` returns a tuple of frames, one per
             sub-environment) or None.
         autoreset_mode: a ``gymnasium.vector.AutoresetMode`` or its value: ``"NextStep"``
@@ -216,9 +78,8 @@ class TetherVectorEnv(_BatchedBase, VectorEnv):
         **options: Any,
     ):
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
-        self._init_batched(num_envs, render_mode, options)
+        self.num_envs = self._init_batched(num_envs, render_mode, options)
         self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
-        self.num_envs = int(num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
@@ -237,7 +98,10 @@ class TetherVectorEnv(_BatchedBase, VectorEnv):
             value = dataclasses.replace(value, max_episode_steps=self.max_episode_steps)
         self._spec = value
 
+    @defer_sigint
     def reset(self, *, seed=None, options: dict | None = None):
+        """Reset every sub-environment, or those of ``options["reset_mask"]``. ``seed``: None,
+        an int s >= 0 (sub-environment i gets s + i) or a list of ``num_envs`` ints/None."""
         if options is not None and not isinstance(options, dict):
             raise TypeError(f"options must be a dict or None, got {options!r}")
         options = dict(options or {})
@@ -256,7 +120,7 @@ class TetherVectorEnv(_BatchedBase, VectorEnv):
                     f"options['reset_mask'] must have shape ({n},), got {np.shape(mask)}"
                 )
         index = np.flatnonzero(rows)
-        seeds = _seeds(seed, n)
+        seeds = seeds_of(seed, n)
         self._reset_systems(index, [seeds[i] for i in index], options or None)
         self._autoreset[index] = False
         # As SyncVectorEnv: the info of the sub-environments reset, masked to them. (An
@@ -264,7 +128,9 @@ class TetherVectorEnv(_BatchedBase, VectorEnv):
         info = _masked(self.task.info_arrays(step=False), rows, all_rows=mask is None, keep=True)
         return self.task.observe(), info
 
+    @defer_sigint
     def step(self, actions):
+        """Step every sub-environment (atomic under Ctrl-C: see :class:`DeferredInterrupt`)."""
         a = check_actions(actions, self.num_envs)
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and self._autoreset.any():
@@ -312,7 +178,7 @@ class TetherVectorEnv(_BatchedBase, VectorEnv):
 
     def call(self, name: str, *args: Any, **kwargs: Any) -> tuple:
         """Per sub-environment: its frame (``"render"``), the ``*_wrapper_attr`` methods, or an
-        attribute (see :class:`_BatchedBase`), as ``SyncVectorEnv.call``."""
+        attribute (see :class:`~tether_gym.envs.batched.BatchedBase`), as ``SyncVectorEnv.call``."""
         return tuple(self._sub_call(name, range(self.num_envs), args, kwargs))
 
     def get_attr(self, name: str) -> tuple:
@@ -383,14 +249,3 @@ def _masked(
         where = rows.reshape((-1,) + (1,) * (value.ndim - 1))
         out[key], out["_" + key] = np.where(where, value, np.zeros((), value.dtype)), rows.copy()
     return out
-
-
-def make_sb3_vec_env(
-    task: str = "deploy", num_envs: int = 1, render_mode: str | None = None, **options: Any
-):
-    """A stable-baselines3 ``VecEnv`` on the batched simulator (same-step autoreset): an
-    :class:`~tether_gym.envs.sb3.SB3VecEnv`. ``task``: a name of
-    ``tether_gym.tasks.task_names()`` (or its Gymnasium id). See there."""
-    from tether_gym.envs.sb3 import SB3VecEnv
-
-    return SB3VecEnv(task, num_envs, render_mode=render_mode, **options)

@@ -144,7 +144,8 @@ P_COURANT, P_CMAX, P_DRAGF, P_HMAX = 15, 16, 17, 18
 P_AMAX, P_LMIN, P_LMAX, P_RIN, P_ROUT, P_VMAX, P_HWINCH, P_RFLOOR = 19, 20, 21, 22, 23, 24, 25, 26
 P_INTEG, P_HSTEP, P_HRAMP, P_JAGE, P_JLEN, P_JPSI, P_SWING = 27, 28, 29, 30, 31, 32, 33
 P_NQ, P_WCM, P_QSPACING, P_QMAX, P_QBLEND, P_QTAB, P_RHOOFF, P_RHON = 34, 35, 36, 37, 38, 39, 40, 41
-N_PARAMS = 42
+P_ETOL = 42
+N_PARAMS = 43
 """Fixed entries; then the Gauss-Legendre tables for q = 1 .. prm[P_QTAB] points (see
 :func:`gauss_offset`): q fractions u, then q weights summing to 1; then, from prm[P_RHOOFF],
 the air density on the wind's grid (prm[P_RHON] values, see chain.density_at)."""
@@ -811,8 +812,10 @@ def step_one(
 
     ``work`` (:func:`rk4_work_size` long, contents irrelevant) holds its work arrays.
 
-    ``res`` receives: [n_sub, peak ratio, last winch acceleration, helium vented, failed,
-    duct excess, drag rate of the final state]. ``forced_h`` > 0 forces the sub-step. ``out``
+    ``res`` receives: [n_sub, peak ratio over the sub-steps' starts (see _tally), last winch
+    acceleration, helium vented, failed, duct excess, drag rate of the final
+    state, (unset), out of lift at a sub-step's start (see _out_of_lift), the cable on the
+    ground at the winch before (see _cable_grounded)]. ``forced_h`` > 0 forces the sub-step. ``out``
     (full_size) is scratch space and, unless the step failed, ends holding the full evaluation
     of the final state (with the last winch acceleration; the duct venting leaves it
     unchanged). With ``start_drag`` >= 0, ``out`` already holds the full evaluation of ``y``
@@ -855,6 +858,8 @@ def step_one(
     t = 0.0
     count = 0
     peak = 0.0
+    slack = False
+    grounded = False
     acc = 0.0
     vented = 0.0
     failed = 0.0
@@ -863,7 +868,6 @@ def step_one(
     k3 = work[o + 2 * nv : o + 3 * nv]
     k4 = work[o + 3 * nv : o + 4 * nv]
     yt = work[o + 4 * nv : o + 5 * nv]
-    sigma = prm[P_SIGMA]
     while dt - t > 1e-9 * dt:
         h = h_base
         if dt - t < h_base * (1.0 + 1e-9):  # the last sub-step lands on dt
@@ -889,12 +893,7 @@ def step_one(
         # a steady winch starts from the evaluation that chose h: the same inputs.)
         if not (count == 0 and a_new == 0.0):
             _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, a_new, True, out, wk)
-        for i in range(n + 1):
-            tx = out[k + 2 * i]
-            tz = out[k + 2 * i + 1]
-            r = math.sqrt(tx * tx + tz * tz) / (sigma * out[k + 2 * (n + 1) + 2 + i])
-            if r > peak:
-                peak = r
+        peak, slack, grounded = _tally(prm, out, y, n, k, peak, slack, grounded)
         for j in range(k):
             k1[j] = y[k + j]
             k1[k + j] = out[j]
@@ -948,6 +947,8 @@ def step_one(
     res[4] = failed
     res[5] = excess
     res[6] = end_drag
+    res[8] = 1.0 if slack else 0.0
+    res[9] = 1.0 if grounded else 0.0
 
 
 # ---------------------------------------------------------------- ROS34PW2 (the default)
@@ -972,10 +973,17 @@ _RW_B3 = 1.5452602553351020e00
 _RW_B4 = 4.3586652150845900e-01
 _RW_C2 = _RW_A21
 _RW_C3 = _RW_A31 + _RW_A32
-ROS_OK, ROS_FAILED, ROS_GROUND = 0, 1, 2
+# The embedded second-order solution's weights b^ (same paper, Table 6): sum (b - b^) k_i
+# estimates the step's local error.
+_RW_E1 = _RW_B1 - 3.7810903145819369e-01
+_RW_E2 = _RW_B2 - -9.6042292212423178e-02
+_RW_E3 = _RW_B3 - 5.0000000000000000e-01
+_RW_E4 = _RW_B4 - 2.1793326075422950e-01
+ROS_OK, ROS_FAILED, ROS_GROUND, ROS_INACCURATE = 0, 1, 2, 3
 _RW_MAX_HALVINGS = 6
-"""A failed step (non-finite, or a runaway rate) is retried with a fresh Jacobian and half
-the step, at most this many times, before the system is flagged diverged."""
+"""A failed step (non-finite, a runaway rate, or an embedded error estimate above the
+limit) is retried with a fresh Jacobian and half the step, at most this many times, before
+the system is flagged diverged."""
 
 
 @njit(cache=True)
@@ -1004,22 +1012,61 @@ def _peak_of(prm, out, n, k, peak):
     return peak
 
 
+LIFT_OK, LIFT_DOWN, LIFT_SLACK = 0, 1, 2
+"""What :func:`_out_of_lift` finds: the balloon aloft on a cable in tension; the balloon down
+at the winch's level; a hinge in compression (a slack cable)."""
+
+
 @njit(cache=True, inline="always")
 def _out_of_lift(out, psi, n, k):
-    """Whether a full evaluation (angles psi[:K]; a packed y will do) shows a hinge in
-    compression (a slack cable, which rigid links cannot represent), or the balloon or a hinge
-    of the cable below the winch's level (the ground: the cable would lie on it)."""
-    off = full_size(n, k) - 11 - n
-    if out[off + 1] <= 0.0:
-        return True
-    for i in range(1, n + 1):
-        if out[off - 2 * (n + 1) + 2 * i + 1] < 0.0:
-            return True
+    """Whether a full evaluation (angles psi[:K]; a packed y will do) shows the balloon out of
+    lift (LIFT_*): a hinge in compression (a slack cable, which rigid links cannot represent:
+    LIFT_SLACK); the balloon at or below the winch's level (LIFT_DOWN); else LIFT_OK. Either
+    ends the model's validity (the environments end the episode there, as a failure)."""
     for i in range(n + 1):
         j = i if i < n else n - 1
         if out[k + 2 * i] * math.cos(psi[j]) + out[k + 2 * i + 1] * math.sin(psi[j]) > 0.0:
-            return True
-    return False
+            return LIFT_SLACK
+    if out[full_size(n, k) - 11 - n + 1] <= 0.0:
+        return LIFT_DOWN
+    return LIFT_OK
+
+
+@njit(cache=True, inline="always")
+def _cable_grounded(out, k):
+    """Whether a full evaluation shows the cable on the ground at the winch: it leaves the
+    winch at or below the horizontal (the force the winch's hinge carries has no downward
+    component), so the cable next to the winch would lie on the ground.
+
+    Judged by the direction of the winch hinge's force, the continuous cable's tangent at
+    the winch: it converges as the links get shorter (at the paper system's 90th-percentile
+    float, 36.49 / 36.41 / 36.35 degrees above the horizontal at N = 3 / 6 / 20), so the rule
+    does not depend on the link count, unlike "a hinge below the winch's level", which fired
+    only once a link was short enough to dip under it. Under tension the cable's vertical
+    force grows along it from the winch up (its weight, and the normal drag of a wind blowing
+    up the slope, add to it), so while the cable rises at the winch it is above the ground
+    everywhere. A cable on the ground is not out of lift: the balloon flies on, and the model
+    keeps the part that would lie on the ground as free cable (its weight, which the ground
+    would carry, then loads the balloon: the model errs on the heavy side there)."""
+    return out[k + 1] >= 0.0  # the winch hinge's force on the cable: downward while it rises
+
+
+@njit(cache=True, inline="always")
+def _tally(prm, out, psi, n, k, peak, slack, grounded):
+    """(peak, slack, grounded) after one more full evaluation of a step. Until the first
+    state out of lift, each state's hinge ratios count toward the peak, that first state's
+    too unless a hinge is in compression there (the balloon at the ground is still held by a
+    cable in tension; a compressed one's forces are not a cable's), so a break before or at
+    that state is a break; after it nothing counts (the model has ended). ``grounded``: the
+    cable lay on the ground at the winch at a state before (see _cable_grounded)."""
+    if slack:
+        return peak, slack, grounded
+    lift = _out_of_lift(out, psi, n, k)
+    if lift != LIFT_SLACK:
+        peak = _peak_of(prm, out, n, k, peak)
+    if lift == LIFT_OK:
+        grounded = grounded or _cable_grounded(out, k)
+    return peak, lift != LIFT_OK, grounded
 
 
 # Vectors of _ros_attempt in its flat work array ws (2K each, FS and RHS2 K): the four stages,
@@ -1130,18 +1177,13 @@ def _jacobian(prm, nodes, area, cum, wrow, gustf, y, k, ln, ld, acc, he, f0, ja,
 @njit(cache=True, borrows=True)
 def _ros_stage_eval(prm, nodes, area, cum, wrow, gustf, ws, m, k, seg, i, tau, acc, he, wk):
     """psi_ddot of the stage state (ws's WS_YST vector) tau s into segment i, into the WS_FS
-    vector; returns the lowest altitude of the balloon and the cable's hinges there."""
+    vector; returns the balloon's altitude there."""
     ln, ld = winch.kinematics(seg, i, tau)
     o = WS_YST * m
     fs = ws[WS_FS * m :]
     _he, _drag, _qx, qz = _evaluate(
         prm, nodes, area, cum, wrow, gustf, ws, o, ws, o + k, ln, ld, acc, he, False, fs, wk
     )
-    n = int(prm[P_N])
-    z = 0.0
-    for j in range(n):
-        z += ln / n * math.sin(ws[o + j])
-        qz = min(qz, z)
     return qz
 
 
@@ -1173,8 +1215,9 @@ def _ros_attempt(
     """One ROS34PW2 step of the angles and rates from tau to tau + h within segment i (the
     winch's L(t) exact); writes the new angles and rates into ws's WS_YNEW vector (``ws``
     flat, WS_ROWS vectors of 2K). Returns ROS_OK, or ROS_FAILED (a non-finite result or a
-    link rate of 100 rad/s or more), or ROS_GROUND (a stage put the balloon or the cable
-    below the winch's level, the ground: out of lift, the model ends there)."""
+    link rate of 100 rad/s or more), ROS_INACCURATE (the embedded error estimate of an angle,
+    rad, or of a rate, rad/s, above ``prm[P_ETOL]``), or ROS_GROUND (a stage put the balloon
+    below the winch's level: out of lift, the model ends there)."""
     m = 2 * k
     gh = _RW_GAMMA * h
     # Iteration matrix of the angle-rate block: I - gamma h B - (gamma h)^2 A.
@@ -1248,7 +1291,17 @@ def _ros_attempt(
     for j in range(k):
         if abs(ws[ynew + k + j]) >= 100.0:
             ok = False
-    return ROS_OK if ok else ROS_FAILED
+    if not ok:
+        return ROS_FAILED
+    # The error estimate: a lagged Jacobian far from the present one (the winch stopped at the
+    # drum's end after a pay-out, say) can leave a W-method's long step unstable without a
+    # non-finite number; such a step is redone, not taken.
+    etol = prm[P_ETOL]
+    for j in range(m):
+        e = _RW_E1 * ws[k1 + j] + _RW_E2 * ws[k2 + j] + _RW_E3 * ws[k3 + j] + _RW_E4 * ws[k4 + j]
+        if not abs(e) <= etol:
+            return ROS_INACCURATE
+    return ROS_OK
 
 
 @njit(cache=True, borrows=True)
@@ -1268,9 +1321,10 @@ def ros_step_one(
     serves as the first stage when it matches (y, gust factor, winch acceleration). A failed
     step is retried with a fresh Jacobian and half the step (at most _RW_MAX_HALVINGS times).
 
-    ``res`` receives: [n_steps, peak ratio, last winch acceleration, helium vented, failed,
-    duct excess, drag rate (unused: -1), evaluations, out of lift at any full evaluation of
-    the step (a hinge in compression or the balloon at the ground)]. The carry's full
+    ``res`` receives: [n_steps, peak ratio over the step's full evaluations (see _tally), last
+    winch acceleration, helium vented, failed, duct excess, drag rate (unused: -1),
+    evaluations, out of lift at any full evaluation of the step (see _out_of_lift), the cable
+    on the ground at the winch at one before (see _cable_grounded)]. The carry's full
     evaluation ends as that of the final state (with the last acceleration), unless the step
     failed. Tensions are checked at the start of every step, at the end of every segment with
     a nonzero acceleration (before the jump to the next one's) and at the end of the last.
@@ -1308,6 +1362,7 @@ def ros_step_one(
     steps = 0
     peak = 0.0
     slack = False
+    grounded = False
     stop = False
     t_stop = dt  # where the integration ended (earlier when the model's validity ends)
     failed = False
@@ -1376,8 +1431,7 @@ def ros_step_one(
                 )
                 evals += 1
                 have_f = True
-            peak = _peak_of(prm, out, n, k, peak)
-            slack = slack or _out_of_lift(out, y, n, k)
+            peak, slack, grounded = _tally(prm, out, y, n, k, peak, slack, grounded)
             for j in range(k):
                 f0[j] = out[j]
             fresh = False
@@ -1446,7 +1500,10 @@ def ros_step_one(
                 stop = True
                 t_stop = t_seg + tau
                 break
-            if status == ROS_FAILED:
+            if status == ROS_INACCURATE and not fresh:
+                jvalid = False  # first redo the step with a fresh Jacobian
+                continue
+            if status != ROS_OK:  # failed, or inaccurate with a fresh Jacobian: halve
                 if halvings >= _RW_MAX_HALVINGS:
                     failed = True
                     break
@@ -1494,8 +1551,7 @@ def ros_step_one(
                 wk,
             )
             evals += 1
-            peak = _peak_of(prm, out, n, k, peak)
-            slack = slack or _out_of_lift(out, y, n, k)
+            peak, slack, grounded = _tally(prm, out, y, n, k, peak, slack, grounded)
             ready = True
             ready_acc = acc
     carry[C_JVALID] = 1.0 if jvalid else 0.0
@@ -1509,8 +1565,7 @@ def ros_step_one(
             evals += 1
         else:
             he = out[full_size(n, k) - 11 - n + 4]  # the evaluation's helium held
-        peak = _peak_of(prm, out, n, k, peak)
-        slack = slack or _out_of_lift(out, y, n, k)
+        peak, slack, grounded = _tally(prm, out, y, n, k, peak, slack, grounded)
         excess = max(y[2 * k + 2] - he, 0.0)
         y[2 * k + 2] -= excess
     res[0] = steps
@@ -1522,7 +1577,11 @@ def ros_step_one(
     res[6] = -1.0
     res[7] = evals
     res[8] = 1.0 if slack else 0.0
+    res[9] = 1.0 if grounded else 0.0
 
+
+N_RES = 10
+"""Length of the integrators' result row (see ros_step_one's ``res``)."""
 
 PARALLEL_MIN_BATCH = 32
 """Smallest batch stepped with threads: below it, thread start-up costs more than it saves."""
@@ -1551,6 +1610,7 @@ N_AUX = AUX.size(0)
     D_PEAK,
     D_SLACK,
     D_BROKEN,
+    D_GROUNDED,
     D_NSUB,
     D_ACCEL,
     D_VENT_RATE,
@@ -1568,6 +1628,7 @@ N_AUX = AUX.size(0)
     "peak",
     "slack",
     "broken",
+    "grounded",
     "nsub",
     "accel",
     "vent_rate",
@@ -1583,12 +1644,18 @@ def diag_size(n: int) -> int:
 
 
 @njit(cache=True, borrows=True)
-def diagnose_one(prm, out, psi, peak_in, drow):
+def diagnose_one(prm, out, psi, peak_in, slack_in, grounded_in, drow):
     """Fill a diagnostic row from a full evaluation ``out`` of the state with angles
-    ``psi[:K]`` (a packed y will do).
+    ``psi[:K]`` (a packed y will do), after a step whose peak ratio is ``peak_in``, which was
+    out of lift at some state if ``slack_in`` and had the cable on the ground at the winch at
+    some state if ``grounded_in`` (see _tally: this state is tallied too).
 
     The same quantities as :meth:`Simulator.diagnostics` (net lift, tension ratios, the slack
-    and broken flags), computed in the same order.
+    and broken flags), computed in the same order. The cable breaks in a step whose peak
+    reaches 1: a hinge's tension reached its strength at a state before the balloon was out
+    of lift, or at the first such state if the balloon was down there, not the cable slack
+    (the break comes first). Otherwise a step with a state out of lift is flagged slack (the
+    balloon down or a slack cable, see _out_of_lift): the two flags never both hold.
     """
     n = int(prm[P_N])
     k = n + (1 if prm[P_PITCH] > 0.5 else 0)
@@ -1596,7 +1663,6 @@ def diagnose_one(prm, out, psi, peak_in, drow):
     i_area = k + 2 * (n + 1) + 2
     off = i_area + (n + 1) + 2 * (n + 1)
     ratio_max = 0.0
-    slack = False
     for i in range(n + 1):
         tx = out[k + 2 * i]
         tz = out[k + 2 * i + 1]
@@ -1607,10 +1673,8 @@ def diagnose_one(prm, out, psi, peak_in, drow):
             ratio_max = r
         drow[D_HINGE + i] = t
         drow[D_HINGE + n + 1 + i] = st
-        j = i if i < n else n - 1
-        if tx * math.cos(psi[j]) + tz * math.sin(psi[j]) > 0.0:
-            slack = True
-    peak = max(peak_in, ratio_max)
+    peak, slack, grounded = _tally(prm, out, psi, n, k, peak_in, slack_in, grounded_in)
+    broken = peak >= 1.0
     he = out[off + 4]
     g = prm[P_G]
     mass = 0.0
@@ -1626,8 +1690,9 @@ def diagnose_one(prm, out, psi, peak_in, drow):
     drow[D_CABLE_MASS] = mass
     drow[D_RATIO_MAX] = ratio_max
     drow[D_PEAK] = peak
-    drow[D_SLACK] = 1.0 if slack else 0.0
-    drow[D_BROKEN] = 1.0 if (peak >= 1.0 and not slack) else 0.0
+    drow[D_SLACK] = 1.0 if (slack and not broken) else 0.0
+    drow[D_BROKEN] = 1.0 if broken else 0.0
+    drow[D_GROUNDED] = 1.0 if grounded else 0.0
 
 
 C_VALID, C_GUSTF, C_DRAG, C_ACCEL, C_JVALID, C_JLEN, C_JAGE, C_Y = 0, 1, 2, 3, 4, 5, 6, 7
@@ -1648,7 +1713,7 @@ def carry_size(n: int, k: int) -> int:
 def advance_scratch_size(n: int, k: int) -> int:
     """Length of the work row :func:`advance_into` needs (n links, k angles, the packed state
     2k + 3 long)."""
-    return _work_end(n, k) + 9 + 2 * k + 3
+    return _work_end(n, k) + N_RES + 2 * k + 3
 
 
 @njit(cache=True)
@@ -1691,10 +1756,10 @@ def advance_into(
     cmd = min(max(cmd, -prm[P_RIN]), prm[P_ROUT])
     vent = min(max(vent, 0.0), prm[P_VMAX])
     end = _work_end(n, k)
-    res = scratch[end : end + 9]
-    for i in range(9):
+    res = scratch[end : end + N_RES]
+    for i in range(N_RES):
         res[i] = 0.0
-    ybk = scratch[end + 9 : end + 9 + nv]
+    ybk = scratch[end + N_RES : end + N_RES + nv]
     for i in range(nv):
         ybk[i] = y[i]
     alive = aux[A_DIVERGED] < 0.5
@@ -1724,6 +1789,8 @@ def advance_into(
         aux[A_DIVERGED] = 1.0
         carry[C_JVALID] = 0.0
         res[1] = 0.0  # the failed steps' values are not physical: no peak, no break
+        res[8] = 0.0
+        res[9] = 0.0
     elif alive:
         aux[A_TIME] += dt
         aux[A_VALVE] += res[3]
@@ -1740,10 +1807,7 @@ def advance_into(
     if failed or not alive:  # otherwise the step left the final state's evaluation in out
         wk = scratch[: (WK_ROWS + k) * (k + 1)].reshape((WK_ROWS + k, k + 1))
         _evaluate_y(prm, nodes, area, cum, wrow, gustf, y, k, accel, True, out, wk)
-    diagnose_one(prm, out, y, res[1], drow)
-    if res[8] > 0.5 and not failed:  # out of lift inside the step (ROS34PW2 checks each stage 1)
-        drow[D_SLACK] = 1.0
-        drow[D_BROKEN] = 0.0
+    diagnose_one(prm, out, y, res[1], res[8] > 0.5, res[9] > 0.5, drow)
     if failed:
         drow[D_BROKEN] = 0.0
     drow[D_NSUB] = res[0] if alive else 0.0
@@ -1820,7 +1884,7 @@ def diagnose_batch(prm, nodes, area, cum, wtables, widx, gustf, ys, accel, peak,
         _evaluate_y(
             prm, nodes, area, cum, wtables[widx[b]], gustf[b], ys[b], k, accel[b], True, out, wk
         )
-        diagnose_one(prm, out, ys[b, :k], peak[b], diag[b])
+        diagnose_one(prm, out, ys[b, :k], peak[b], False, False, diag[b])
         diag[b, D_NSUB] = 0.0
         diag[b, D_NEVAL] = 0.0
         diag[b, D_ACCEL] = accel[b]
@@ -1870,6 +1934,7 @@ def pack_params(p, cfg) -> np.ndarray:
     out[P_JLEN] = cfg.jacobian_length_change
     out[P_JPSI] = cfg.jacobian_angle_change_rad
     out[P_SWING] = cfg.steps_per_swing
+    out[P_ETOL] = cfg.step_error_limit
     out[P_NQ] = p.load_points
     out[P_WCM] = 1.0 if p.weight_at_cm else 0.0
     out[P_QSPACING] = p.load_spacing

@@ -33,8 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from tether_gym._numba import njit
-from tether_gym.physics._validate import check_range
 from tether_gym.physics.atmosphere import temperature_pressure_density
+from tether_gym.physics.validate import check_range
 from tether_gym.units import FT3
 
 R_HELIUM = 8.31432 / 0.0040026

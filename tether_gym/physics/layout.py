@@ -122,8 +122,15 @@ DIAG = Layout(
             "ratio_max", "", "largest tension/strength at the hinges now", "1", "tension_ratio_max"
         ),
         Field("peak", "", "largest tension/strength during the step", "1", "tension_ratio_peak"),
-        Field("slack", "", "1: out of lift during the step (slack cable or ground)", "1", "slack"),
+        Field("slack", "", "1: out of lift in the step (grounded, slack), no break", "1", "slack"),
         Field("broken", "", "1: tension reached strength during the step", "1", "broken"),
+        Field(
+            "grounded",
+            "",
+            "1: the cable lay on the ground at the winch in the step",
+            "1",
+            "cable_grounded",
+        ),
         Field("nsub", "", "integrator steps of the step", attr="substeps"),
         Field("accel", "m/s^2", "winch acceleration at the end", attr="winch_acceleration"),
         Field("vent_rate", "kg/s", "mean valve rate over the step", attr="vent_rate"),

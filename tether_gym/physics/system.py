@@ -52,14 +52,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tether_gym.physics import _compiled, chain
-from tether_gym.physics._validate import (
-    check_finite,
-    check_int_range,
-    check_packed_state,
-    check_range,
-    check_shapes,
-    check_state,
-)
 from tether_gym.physics.atmosphere import (
     R_AIR,
     sutherland_viscosity,
@@ -73,6 +65,16 @@ from tether_gym.physics.balloon import (
 )
 from tether_gym.physics.layout import DIAG
 from tether_gym.physics.tether import G0, TetherProfile, design_tapered_tether
+from tether_gym.physics.validate import (
+    as_real,
+    check_bool,
+    check_finite,
+    check_int_range,
+    check_packed_state,
+    check_range,
+    check_shapes,
+    check_state,
+)
 from tether_gym.physics.wind import GustModel, WindProfile
 from tether_gym.units import FT
 
@@ -160,6 +162,13 @@ class SystemConfig:
             refreshed, rad (a chain swinging in still air detunes a lagged Jacobian fast).
         steps_per_swing: ROS34PW2 steps per period 2 pi sqrt(L / g) of the balloon's swing
             about the winch, at least (it bounds the step on a cable shorter than ~250 m).
+        step_error_limit: largest embedded error estimate of a ROS34PW2 step, on any link
+            angle (rad) or angle rate (rad/s): a step above it is redone with a fresh
+            Jacobian, then with half the step. The default, 0.01, is ten times the largest
+            estimate of the steps of 16 gusty 95th-percentile launches at N = 6 (1.0e-3 rad,
+            9.6e-4 rad/s; median 1.2e-4 rad): a guard against a lagged Jacobian's unstable
+            step (seen: 38 rad when the winch stopped at the drum's end after a 15 m/s
+            pay-out), not an error control of ordinary steps.
         max_substep_s: longest RK4 sub-step, s.
         max_substep_winch_s: longest RK4 sub-step in a step where a braking curve at an end
             of the drum may act, s.
@@ -187,6 +196,7 @@ class SystemConfig:
     jacobian_length_change: float = 0.2
     jacobian_angle_change_rad: float = 0.04
     steps_per_swing: float = 3.0
+    step_error_limit: float = 0.01
     max_substep_s: float = 2.5
     max_substep_winch_s: float = 1.0
     courant: float = 0.5
@@ -194,6 +204,17 @@ class SystemConfig:
     drag_step_factor: float = 2.0
 
     def __post_init__(self) -> None:
+        for name, kind in (
+            ("balloon", BalloonConfig),
+            ("tether", TetherProfile),
+            ("wind", WindProfile),
+            ("winch", WinchConfig),
+        ):
+            if not isinstance(getattr(self, name), kind):
+                raise TypeError(f"{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
+        if self.gusts is not None and not isinstance(self.gusts, GustModel):
+            raise TypeError(f"gusts must be None or a GustModel, got {self.gusts!r}")
+        check_bool("pitch_dof", self.pitch_dof)
         check_int_range("n_links", self.n_links, 1, 200)
         if self.load_rule not in ("gauss", "centre"):
             raise ValueError(f"load_rule must be 'gauss' or 'centre', got {self.load_rule!r}")
@@ -212,6 +233,7 @@ class SystemConfig:
             "jacobian_angle_change_rad", self.jacobian_angle_change_rad, 0.0, 10.0, low_open=True
         )
         check_range("steps_per_swing", self.steps_per_swing, 0.0, 100.0, low_open=True)
+        check_range("step_error_limit", self.step_error_limit, 0.0, 10.0, low_open=True)
         check_range("max_substep_s", self.max_substep_s, 0.0, 100.0, low_open=True, unit="s")
         check_range(
             "max_substep_winch_s", self.max_substep_winch_s, 0.0, 100.0, low_open=True, unit="s"
@@ -457,8 +479,9 @@ class Diagnostics(_BatchOps):
     helium_vented_ducts: np.ndarray  # kg so far
     substeps: np.ndarray  # integrator steps (RK4 sub-steps) used in the last step
     evaluations: np.ndarray  # evaluations of the equations of motion in the last step
-    slack: np.ndarray  # some hinge is in compression: out of lift, the model no longer applies
-    broken: np.ndarray  # tension >= strength at some hinge during the step (never when slack)
+    slack: np.ndarray  # out of lift (ground contact or a hinge in compression): the model ends
+    broken: np.ndarray  # tension >= strength at a hinge in the step, before any out of lift
+    cable_grounded: np.ndarray  # the cable lay on the ground at the winch (not out of lift)
     diverged: np.ndarray  # the integration failed; the state is frozen
 
     @property
@@ -506,7 +529,9 @@ class Simulator:
     """
 
     def __init__(self, cfg: SystemConfig, batch_size: int = 1, backend: str = "auto") -> None:
-        check_int_range("batch_size", batch_size, 1)
+        if not isinstance(cfg, SystemConfig):
+            raise TypeError(f"cfg must be a SystemConfig (e.g. SystemConfig.paper()), got {cfg!r}")
+        check_int_range("batch_size", batch_size, 1, 1 << 20)
         if backend == "numpy":
             raise ValueError(
                 "backend 'numpy' is gone from the package: the plain numpy implementation is the "
@@ -585,7 +610,13 @@ class Simulator:
 
     # ------------------------------------------------------------------ helpers
     def _batch(self, name: str, value, dtype=float, size: int | None = None) -> np.ndarray:
+        """``value`` (a scalar or one per system) as a (size,) array; TypeError naming ``name``
+        unless it holds real numbers (integers for an integer dtype)."""
         size = self.batch_size if size is None else size
+        if dtype is float:
+            as_real(name, value)
+        elif np.asarray(value).dtype.kind not in "iu":
+            raise TypeError(f"{name} must hold integers, got {value!r}")
         arr = np.asarray(value, dtype=dtype)
         if arr.ndim == 0:
             arr = np.full(size, arr, dtype=dtype)
@@ -690,19 +721,30 @@ class Simulator:
             ValueError: bad arguments, or the balloon cannot hold the cable up.
         """
         cfg = self.cfg
+        check_range("tol", tol, 0.0, 1e-2, low_open=True, unit="rad")
+        check_int_range("max_iter", max_iter, 1, 10**7)
         sizes = [np.size(v) for v in (cable_length, wind_index, helium_mass) if np.ndim(v) > 0]
         bsz = max(sizes) if sizes else self.batch_size
         length = self._batch("cable_length", cable_length, size=bsz)
-        check_range("cable_length", length, cfg.winch.min_length_m, cfg.drum_capacity_m, unit="m")
+        check_range(
+            "cable_length",
+            length,
+            cfg.winch.min_length_m,
+            cfg.drum_capacity_m,
+            unit="m",
+            array=True,
+        )
         he = self._batch(
             "helium_mass",
             cfg.balloon.helium_mass_kg if helium_mass is None else helium_mass,
             size=bsz,
         )
-        check_range("helium_mass", he, 0.0, low_open=True, unit="kg")
+        check_range("helium_mass", he, 0.0, low_open=True, unit="kg", array=True)
         widx = self._batch("wind_index", wind_index, dtype=np.intp, size=bsz)
         if np.any((widx < 0) | (widx >= len(self._wind_profiles))):
             raise ValueError(f"wind_index must be in [0, {len(self._wind_profiles) - 1}]")
+        stamp = self._batch("time", time, size=bsz).copy()
+        check_range("time", stamp, 0.0, 1e12, unit="s", array=True)
         k = self.params.n_segments
         if initial_psi is None:
             psi = np.full((bsz, k), 0.5 * np.pi)
@@ -781,7 +823,7 @@ class Simulator:
             cable_length=length.copy(),
             winch_rate=zero_b.copy(),
             helium_mass=ev.helium_held.copy(),
-            time=self._batch("time", time, size=bsz).copy(),
+            time=stamp,
             gust=zero_b.copy(),
             wind_index=widx.copy(),
             helium_vented_valve=zero_b.copy(),
@@ -901,7 +943,12 @@ class Simulator:
                 array shapes) or holds a NaN or infinite entry.
         """
         cfg = self.cfg
+        if not isinstance(state, SimState):
+            raise TypeError(
+                f"state must be a SimState (from equilibrium(), step() or unpack()), got {state!r}"
+            )
         check_state(state, self.params.wind_tables.shape[0], self.params.n_segments)
+        self._check_state_ranges(state.cable_length, state.helium_mass, "state.")
         bsz = state.batch_size  # any batch size works; commands broadcast to it
         cmd = self._batch("winch_rate", winch_rate, size=bsz)
         vent = self._batch("vent_rate", vent_rate, size=bsz)
@@ -909,7 +956,9 @@ class Simulator:
             raise ValueError(f"winch_rate must be finite (m/s), got {winch_rate!r}")
         if not np.all(np.isfinite(vent)):
             raise ValueError(f"vent_rate must be finite (kg/s), got {vent_rate!r}")
-        if not (isinstance(dt, (int, float, np.floating)) and 0.0 < dt <= 3600.0):
+        if isinstance(dt, bool) or not (
+            isinstance(dt, (int, float, np.floating)) and 0.0 < dt <= 3600.0
+        ):
             check_range("dt", dt, 0.0, 3600.0, low_open=True, unit="s")
         if substep is not None:
             check_range("substep", substep, 0.0, dt, low_open=True, unit="s")
@@ -1012,6 +1061,18 @@ class Simulator:
         (the compiled kernels do no bounds checks)."""
         p = self.params
         check_packed_state(y, aux, wind_index, gust, p.wind_tables.shape[0], p.n_segments)
+        k = p.n_segments
+        self._check_state_ranges(y[:, 2 * k], y[:, 2 * k + 2], "packed ")
+
+    def _check_state_ranges(self, length, helium, where: str) -> None:
+        """Raise ValueError unless every deployed length lies on the drum, [min_length_m,
+        drum capacity] m, and every helium mass is >= 0 kg (the kernels would otherwise clamp
+        them silently: a length of -50 m would become the winch's minimum)."""
+        lo, hi = self.cfg.winch.min_length_m, self.cfg.drum_capacity_m
+        if not np.all((length >= lo) & (length <= hi)):
+            check_range(f"{where}cable_length", length, lo, hi, unit="m", array=True)
+        if not np.all(helium >= 0.0):
+            check_range(f"{where}helium_mass", helium, 0.0, unit="kg", array=True)
 
     def kernel_tables(self) -> tuple[np.ndarray, ...]:
         """The compiled kernels' leading arguments: packed parameters, the cable's tables
@@ -1126,10 +1187,14 @@ class Simulator:
             evaluations=diag[:, c.D_NEVAL].astype(np.int64),
             peak_ratio=diag[:, c.D_PEAK].copy(),
         )
-        # The step's own flags: out of lift at any stage of the step (not only at its end), and
-        # never broken when the step failed or went slack.
+        # The step's own peak and flags, tallied over the step's states (not only its end):
+        # out of lift at any of them, broken when a ratio reached 1 before (see _tally).
         return dataclasses.replace(
-            d, slack=diag[:, c.D_SLACK] > 0.5, broken=diag[:, c.D_BROKEN] > 0.5
+            d,
+            tension_ratio_peak=diag[:, c.D_PEAK].copy(),
+            slack=diag[:, c.D_SLACK] > 0.5,
+            broken=diag[:, c.D_BROKEN] > 0.5,
+            cable_grounded=diag[:, c.D_GROUNDED] > 0.5,
         )
 
     # ------------------------------------------------------------------ diagnostics
@@ -1165,7 +1230,6 @@ class Simulator:
         strengths = self.params.cable_strength_per_area * ev.hinge_area
         ratio = tensions / strengths
         ratio_max = ratio.max(axis=1)
-        peak = ratio_max if peak_ratio is None else np.maximum(peak_ratio, ratio_max)
         g = cfg.gravity
         he = ev.helium_held
         weight = (cfg.balloon.structural_mass_kg + he) * g
@@ -1186,7 +1250,16 @@ class Simulator:
         # along the link it must be a pull (a real cable cannot push).
         links = state.psi[:, np.minimum(np.arange(n + 1), n - 1)]
         along = tv[..., 0] * np.cos(links) + tv[..., 1] * np.sin(links)
-        slack = np.any(along > 0.0, axis=1)
+        # Out of lift and the peak as the compiled kernels tally them (_out_of_lift, _tally):
+        # a hinge in compression (not counted) or the balloon at the winch's level (counted);
+        # the cable on the ground at the winch (_cable_grounded) is not out of lift.
+        compressed = np.any(along > 0.0, axis=1)
+        down = ev.balloon_pos[:, 1] <= 0.0
+        prior = zero if peak_ratio is None else np.asarray(peak_ratio, dtype=float)
+        peak = np.where(compressed, prior, np.maximum(prior, ratio_max))
+        broken = peak >= 1.0
+        slack = compressed | down
+        grounded = (tv[:, 0, 1] >= 0.0) & ~slack  # the cable on the ground at the winch
         return Diagnostics(
             time=state.time.copy(),
             balloon_position=ev.balloon_pos,
@@ -1218,7 +1291,8 @@ class Simulator:
             helium_vented_ducts=state.helium_vented_ducts.copy(),
             substeps=np.zeros(bsz, dtype=np.int64) if substeps is None else substeps,
             evaluations=np.zeros(bsz, dtype=np.int64) if evaluations is None else evaluations,
-            slack=slack,
-            broken=(peak >= 1.0) & ~slack,
+            slack=slack & ~broken,
+            broken=broken,
+            cable_grounded=grounded,
             diverged=state.diverged.copy(),
         )

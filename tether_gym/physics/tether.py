@@ -43,8 +43,8 @@ from functools import cached_property
 
 import numpy as np
 
-from tether_gym.physics._validate import check_range
 from tether_gym.physics.atmosphere import temperature_pressure_density
+from tether_gym.physics.validate import check_range
 
 G0 = 9.80665
 """Standard gravity, m/s^2 (the model's constant gravity)."""
@@ -82,7 +82,7 @@ class TetherProfile:
             )
         if not np.all(np.isfinite(s)) or s[0] != 0.0 or np.any(np.diff(s) <= 0):
             raise ValueError("arc_length_m must start at 0 and be strictly increasing (metres)")
-        check_range("area_m2", a, 0.0, low_open=True, unit="m^2")
+        check_range("area_m2", a, 0.0, low_open=True, unit="m^2", array=True)
         check_range("density_kg_m3", self.density_kg_m3, 0.0, low_open=True, unit="kg/m^3")
         check_range("ultimate_stress_pa", self.ultimate_stress_pa, 0.0, low_open=True, unit="Pa")
         check_range("normal_drag_coefficient", self.normal_drag_coefficient, 0.0, 10.0)

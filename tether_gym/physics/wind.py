@@ -72,11 +72,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from tether_gym.physics.validate import check_range
+
 __all__ = [
     "GustModel",
     "WindProfile",
     "available_sites",
     "percentile_profile",
+    "percentile_range",
 ]
 
 FT_TO_M = 0.3048
@@ -219,6 +222,53 @@ def _as_float_tuple(values: object, field: str) -> tuple[float, ...]:
     return tuple(float(v) for v in arr)
 
 
+def _site_table(site: str, month: str = "jul") -> tuple[str, str, _Table]:
+    """("era5" or "zonal", the site's key, its percentile table) of a named site; ValueError
+    for an unknown site or a month the site has no data for."""
+    site_s = str(site).strip().lower()
+    month_s = str(month).strip().lower()
+    era5 = _era5_tables()
+    key: str | None = None
+    if site_s == "spaceport_america":
+        key = site_s
+    elif site_s.startswith("conus_lat_"):
+        try:
+            lat = float(site_s.removeprefix("conus_lat_"))
+        except ValueError:
+            lat = math.nan
+        key = next(
+            (k for k in era5 if k.startswith("conus_lat_") and era5[k].latitude_deg == lat),
+            None,
+        )
+    if key is not None:
+        if month_s not in _ERA5_MONTHS:
+            raise ValueError(
+                f"month for ERA5 site {site!r} must be 'jul' or 'aug' (the data are "
+                f"15 Jul + 15 Aug only), got {month!r}"
+            )
+        return "era5", key, era5[key]
+    m = re.fullmatch(r"zonal_lat_(\d+)", site_s)
+    if m is not None and int(m.group(1)) in _ZONAL_LATS:
+        if month_s not in _MONTHS:
+            raise ValueError(f"month must be one of {', '.join(_MONTHS)}, got {month!r}")
+        lat_i = int(m.group(1))
+        return "zonal", f"zonal_lat_{lat_i}", _gplib_tables()[(month_s, lat_i)]
+    lats = sorted(t.latitude_deg for k, t in era5.items() if k.startswith("conus_lat_"))
+    raise ValueError(
+        f"unknown wind site {site!r}; accepted: 'spaceport_america', "
+        f"'conus_lat_<lat>' for lat in {lats[0]:.1f}..{lats[-1]:.1f} N in 0.25 steps "
+        f"(e.g. 'conus_lat_32.0'), or 'zonal_lat_<n>' for integer n in "
+        f"{_ZONAL_LATS[0]}..{_ZONAL_LATS[-1]}; see available_sites()"
+    )
+
+
+def percentile_range(site: str | None = None, month: str = "jul") -> tuple[float, float]:
+    """The wind percentiles a named site tabulates, (lowest, highest) in percent (None: the
+    Summer I family, [50, 99]; ERA5 sites [50, 99]; zonal_lat_* [70, 99])."""
+    _kind, _key, table = _site_table(_SUMMER_I_SITE if site is None else site, month)
+    return float(table.percentiles[0]), float(table.percentiles[-1])
+
+
 @dataclass(frozen=True)
 class WindProfile:
     """Mean horizontal wind speed (m/s, along +x) versus geometric altitude (m).
@@ -302,55 +352,13 @@ class WindProfile:
         ``zonal_lat_<n>`` (integer n in 20..50): gplibrary month ``month`` (jan..dec),
         ``percentile`` in [70, 99].
         """
-        site_s = str(site).strip().lower()
-        month_s = str(month).strip().lower()
-        era5 = _era5_tables()
-        table: _Table | None = None
-        if site_s == "spaceport_america":
-            key = site_s
-            table = era5[key]
-        elif site_s.startswith("conus_lat_"):
-            try:
-                lat = float(site_s.removeprefix("conus_lat_"))
-            except ValueError:
-                lat = math.nan
-            key = next(
-                (k for k in era5 if k.startswith("conus_lat_") and era5[k].latitude_deg == lat),
-                None,
-            )
-            table = era5[key] if key is not None else None
-        if table is not None:
-            if month_s not in _ERA5_MONTHS:
-                raise ValueError(
-                    f"month for ERA5 site {site!r} must be 'jul' or 'aug' (the data are "
-                    f"15 Jul + 15 Aug only), got {month!r}"
-                )
-            speeds = percentile_profile(
-                percentile, table.altitudes_m, table.percentiles, table.speeds_mps
-            )
-            if key == "spaceport_america":
-                where = "Spaceport America box 32-34N 106-108W, below_terrain==2 rows dropped"
-            else:
-                where = f"CONUS 122W-71W pooled, latitude row {table.latitude_deg:g}N"
-            return cls(
-                tuple(table.altitudes_m),
-                tuple(speeds),
-                name=f"ERA5 {key} p{float(percentile):g} (Jul/Aug)",
-                source=(
-                    f"ERA5 pressure levels, 15 Jul + 15 Aug 1979-2019, {where}; "
-                    f"peterdsharpe/Wind_Analysis@773ac3f; {_ERA5_FILE}"
-                ),
-            )
-
-        m = re.fullmatch(r"zonal_lat_(\d+)", site_s)
-        if m is not None and int(m.group(1)) in _ZONAL_LATS:
-            lat_i = int(m.group(1))
-            if month_s not in _MONTHS:
-                raise ValueError(f"month must be one of {', '.join(_MONTHS)}, got {month!r}")
-            table = _gplib_tables()[(month_s, lat_i)]
-            speeds = percentile_profile(
-                percentile, table.altitudes_m, table.percentiles, table.speeds_mps
-            )
+        kind, key, table = _site_table(site, month)
+        speeds = percentile_profile(
+            percentile, table.altitudes_m, table.percentiles, table.speeds_mps
+        )
+        if kind == "zonal":
+            lat_i = int(key.removeprefix("zonal_lat_"))
+            month_s = str(month).strip().lower()
             return cls(
                 tuple(table.altitudes_m),
                 tuple(speeds),
@@ -361,13 +369,18 @@ class WindProfile:
                     f"convexengineering/gplibrary@f152c51; {_GPLIB_FILE}"
                 ),
             )
-
-        lats = sorted(t.latitude_deg for k, t in era5.items() if k.startswith("conus_lat_"))
-        raise ValueError(
-            f"unknown wind site {site!r}; accepted: 'spaceport_america', "
-            f"'conus_lat_<lat>' for lat in {lats[0]:.1f}..{lats[-1]:.1f} N in 0.25 steps "
-            f"(e.g. 'conus_lat_32.0'), or 'zonal_lat_<n>' for integer n in "
-            f"{_ZONAL_LATS[0]}..{_ZONAL_LATS[-1]}; see available_sites()"
+        if key == "spaceport_america":
+            where = "Spaceport America box 32-34N 106-108W, below_terrain==2 rows dropped"
+        else:
+            where = f"CONUS 122W-71W pooled, latitude row {table.latitude_deg:g}N"
+        return cls(
+            tuple(table.altitudes_m),
+            tuple(speeds),
+            name=f"ERA5 {key} p{float(percentile):g} (Jul/Aug)",
+            source=(
+                f"ERA5 pressure levels, 15 Jul + 15 Aug 1979-2019, {where}; "
+                f"peterdsharpe/Wind_Analysis@773ac3f; {_ERA5_FILE}"
+            ),
         )
 
     @classmethod
@@ -463,10 +476,8 @@ class GustModel:
     time_scale_s: float = 60.0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.intensity) and 0.0 <= self.intensity <= 1.0):
-            raise ValueError(f"intensity must be in [0, 1], got {self.intensity!r}")
-        if not (math.isfinite(self.time_scale_s) and self.time_scale_s > 0.0):
-            raise ValueError(f"time_scale_s must be finite and > 0, got {self.time_scale_s!r}")
+        check_range("GustModel.intensity", self.intensity, 0.0, 1.0)
+        check_range("GustModel.time_scale_s", self.time_scale_s, 0.0, 1e6, low_open=True, unit="s")
 
     def step(self, xi: ArrayLike, dt: float, rng: np.random.Generator) -> np.ndarray:
         """Advance the unit-variance OU state ``xi`` by ``dt`` seconds (exact update).
@@ -505,14 +516,17 @@ class WindDrift:
     come from the episode's generator after the gusts' (same seed, same episode).
 
     Attributes:
-        low, high: the percentile's bounds, in [50, 99] (a named site's own range).
+        low, high: the percentile's bounds, in [50, 99]; None (the default): the wind's own
+            range, which the task fills in (Summer I and the ERA5 sites [50, 99], the
+            ``zonal_lat_*`` sites [70, 99]; see :func:`percentile_range`). The episode's
+            start percentile must lie within them.
         rate_pct_per_h: the drift's typical rate, percentile per sqrt(hour), in [0, 100].
         reversion_h: the mean-reversion time tau, hours, in (0, 1000].
         quantum_pct: the percentile's resolution, in [0.05, 10].
     """
 
-    low: float = 50.0
-    high: float = 99.0
+    low: float | None = None
+    high: float | None = None
     rate_pct_per_h: float = 5.0
     reversion_h: float = 6.0
     quantum_pct: float = 0.5
@@ -526,16 +540,20 @@ class WindDrift:
             ("quantum_pct", 0.05, 10.0),
         ):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-                raise TypeError(f"wind_drift.{name} must be a real number, got {v!r}")
-            ok = lo < v <= hi if name == "reversion_h" else lo <= v <= hi
-            if not (math.isfinite(v) and ok):
-                bracket = "(" if name == "reversion_h" else "["
-                raise ValueError(
-                    f"wind_drift.{name} must be in {bracket}{lo:g}, {hi:g}], got {v!r}"
-                )
-        if self.low > self.high:
-            raise ValueError(f"wind_drift needs low <= high, got {self.low!r} > {self.high!r}")
+            if v is None and name in ("low", "high"):
+                continue
+            check_range(f"wind_drift.{name}", v, lo, hi, low_open=name == "reversion_h")
+        lo, hi = self.bounds
+        if lo > hi:
+            raise ValueError(f"wind_drift needs low <= high, got {lo!r} > {hi!r}")
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """(low, high), the Summer I range [50, 99] where unset."""
+        return (
+            50.0 if self.low is None else float(self.low),
+            99.0 if self.high is None else float(self.high),
+        )
 
     def step(self, p: np.ndarray, p0: np.ndarray, dt: float, z: np.ndarray) -> np.ndarray:
         """The continuous percentiles after ``dt`` seconds, from standard normals ``z``."""
@@ -543,9 +561,11 @@ class WindDrift:
         a = math.exp(-dt / tau)
         spread = self.rate_pct_per_h * math.sqrt(self.reversion_h / 2.0)
         b = spread * math.sqrt(-math.expm1(-2.0 * dt / tau))
-        return np.clip(p0 + (p - p0) * a + b * z, self.low, self.high)
+        lo, hi = self.bounds
+        return np.clip(p0 + (p - p0) * a + b * z, lo, hi)
 
     def quantise(self, p: np.ndarray) -> np.ndarray:
         """The percentile of the wind flown: ``p`` rounded to the quantum (within bounds)."""
         q = self.quantum_pct
-        return np.clip(np.round(np.round(np.asarray(p) / q) * q, 6), self.low, self.high)
+        lo, hi = self.bounds
+        return np.clip(np.round(np.round(np.asarray(p) / q) * q, 6), lo, hi)

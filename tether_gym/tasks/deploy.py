@@ -1,4 +1,4 @@
-"""``tether_gym/Deploy-v1``: launch the balloon from a short cable to station.
+"""``tether_gym/Deploy-v2``: launch the balloon from a short cable to station.
 
 One file of :mod:`tether_gym.tasks`: the task's options (:class:`DeployConfig`), its
 parameters, its potential and goal as compiled functions, its docstring, and the
@@ -10,12 +10,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tether_gym.envs import _kernel as K
-from tether_gym.envs.core import TaskConfig
 from tether_gym.physics import kernels as pc
-from tether_gym.physics._validate import check_range
 from tether_gym.physics.kernels import njit
+from tether_gym.physics.validate import check_range
 from tether_gym.tasks import TaskSpec, col, register_task
+from tether_gym.tasks import kernel as K
+from tether_gym.tasks.base import TaskConfig
 
 DEFAULT_START_M = 200.0
 """Cable deployed at the start, m (without ``initial_cable_length_m``)."""
@@ -125,7 +125,7 @@ DOC = """Launch a 30,000,000 ft^3 tethered balloon from a short cable to station
 SPEC = register_task(
     TaskSpec(
         name="deploy",
-        env_id="tether_gym/Deploy-v1",
+        env_id="tether_gym/Deploy-v2",
         config=DeployConfig,
         potential=potential,
         judge=judge,

@@ -1,4 +1,4 @@
-"""``tether_gym/Retrieve-v1``: bring the balloon on station back down to the winch.
+"""``tether_gym/Retrieve-v2``: bring the balloon on station back down to the winch.
 
 The shortest built-in task, a template for a new one: options (:class:`RetrieveConfig`), one
 parameter, the potential and the goal as compiled functions, the docstring and the
@@ -9,11 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tether_gym.envs import _kernel as K
-from tether_gym.envs.core import TaskConfig
-from tether_gym.physics._validate import check_range
 from tether_gym.physics.kernels import njit
+from tether_gym.physics.validate import check_range
 from tether_gym.tasks import TaskSpec, col, register_task
+from tether_gym.tasks import kernel as K
+from tether_gym.tasks.base import TaskConfig
 
 INITIAL_HELIUM_MIN = 0.86
 """Smallest ``initial_helium``. Retrieval starts with the full 32.7 km cable out: by bisection
@@ -55,7 +55,7 @@ def judge(tp, d, y, k, e, row):
 DOC = """Bring a tethered balloon on station at 100,000 ft back down to the winch.
 
     ## Description
-    The same system as ``Deploy-v1``, starting on station; the agent reels the cable in and
+    The same system as ``Deploy-v2``, starting on station; the agent reels the cable in and
     may vent helium to lower the lift. Reeling in fast drags the balloon down through the
     wind and raises the tension (the paper had to winch an order of magnitude slower than at
     launch and valve 20 % of the helium). The task succeeds when the deployed cable is
@@ -74,7 +74,7 @@ DOC = """Bring a tethered balloon on station at 100,000 ft back down to the winc
 SPEC = register_task(
     TaskSpec(
         name="retrieve",
-        env_id="tether_gym/Retrieve-v1",
+        env_id="tether_gym/Retrieve-v2",
         config=RetrieveConfig,
         potential=potential,
         judge=judge,

@@ -1,4 +1,4 @@
-"""``tether_gym/Station-v1``: keep the balloon on station for hours in a drifting, gusty wind.
+"""``tether_gym/Station-v2``: keep the balloon on station for hours in a drifting, gusty wind.
 
 The operational phase of a tethered aerostat. One file of :mod:`tether_gym.tasks`: options
 (:class:`StationConfig`), parameters, episode and info columns, the compiled potential and
@@ -9,14 +9,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from tether_gym.envs import _kernel as K
-from tether_gym.envs.core import RewardWeights, TaskConfig
 from tether_gym.physics import GustModel
 from tether_gym.physics import kernels as pc
-from tether_gym.physics._validate import check_range
 from tether_gym.physics.kernels import njit
+from tether_gym.physics.validate import check_range
 from tether_gym.physics.wind import WindDrift
 from tether_gym.tasks import TaskSpec, col, register_task
+from tether_gym.tasks import kernel as K
+from tether_gym.tasks.base import RewardWeights, TaskConfig
 
 INITIAL_HELIUM_MIN = 0.86
 """As retrieval's (the balloon must hold up about the whole cable in a 99-percentile wind)."""
@@ -113,7 +113,7 @@ def _goal(task, b: int, wind_index: int, station: float) -> tuple[float, bool]:
 DOC = """Keep a tethered balloon on station at float for hours, riding the gusts with the winch.
 
     ## Description
-    The operational phase of the system of ``Deploy-v1``: the balloon floats on
+    The operational phase of the system of ``Deploy-v2``: the balloon floats on
     ``station_cable_length_m`` (default 31,000 m, leaving about 1.7 km on the drum to pay out)
     under a mean wind that drifts between percentiles (``wind_drift``, default
     ``WindDrift()``: a mean-reverting percentile, +-8.7 percentiles over hours) with gusts
@@ -138,8 +138,8 @@ DOC = """Keep a tethered balloon on station at float for hours, riding the gusts
     of ``reward_break``/``reward_ground``); per step in [-``station_reward``,
     ``station_reward`` / N]. By default ``reward_weights`` has ``progress`` 0 and ``time`` 0
     (no shaping, no time cost), so the penalties' budget is ``tension`` + ``dynamic_pressure``
-    + ``helium`` = 30. Contract: every episode that lasts to the time limit returns at least
-    -30, every episode that breaks the cable or loses the balloon at most -``cable_break`` =
+    + ``helium`` + ``cable_on_ground`` = 40. Contract: every episode that lasts to the time
+    limit returns at least -40, every episode that breaks the cable or loses the balloon at most -``cable_break`` =
     -100 (what it earned on station is forfeited), and an episode on station all the time
     without penalties returns 100.
 
@@ -156,7 +156,7 @@ DOC = """Keep a tethered balloon on station at float for hours, riding the gusts
 SPEC = register_task(
     TaskSpec(
         name="station",
-        env_id="tether_gym/Station-v1",
+        env_id="tether_gym/Station-v2",
         config=StationConfig,
         potential=potential,
         judge=judge,

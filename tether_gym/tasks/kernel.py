@@ -9,7 +9,7 @@ module (:mod:`tether_gym.tasks`) as compiled functions, which :func:`make_kernel
 generic step over: numba compiles one step per task, with the task's functions inlined as if
 written there. No Gymnasium import here.
 
-The rows the kernels read and write are declared once below (:class:`~tether_gym.tasks._layout.
+The rows the kernels read and write are declared once below (:class:`~tether_gym.tasks.layout.
 Block`): the common task parameters ``T_*``, episode rows ``E_*`` and info columns; a task's
 own blocks follow them (see :class:`tether_gym.tasks.TaskSpec`).
 """
@@ -25,7 +25,7 @@ import numpy as np
 
 from tether_gym.physics import kernels as pc
 from tether_gym.physics.kernels import njit, prange
-from tether_gym.tasks._layout import Block, col
+from tether_gym.tasks.layout import Block, col
 
 PARAMS = Block(
     "common task parameters",
@@ -56,6 +56,7 @@ PARAMS = Block(
         col("inv_n", "", "1 / the episode's largest step count N"),
         col("pot_scale", "", "the potential's scale progress / (1 + (1 - gamma) (N - 1))"),
         col("target", "m", "target altitude (the goal where the wind allows it)"),
+        col("w_ground", "", "reward_weights.cable_on_ground"),
     ),
 )
 """The common task parameter vector (floats), built by TetherTask; a task's own follow."""
@@ -85,6 +86,7 @@ PARAMS = Block(
     T_INV_N,
     T_POT_SCALE,
     T_TARGET,
+    T_W_GROUND,
 ) = PARAMS.indices(*PARAMS.names)
 N_TASK_PARAMS = PARAMS.size
 
@@ -148,10 +150,17 @@ INFO = Block(
         col("reward_ground", "", "out-of-lift penalty"),
         col("reward_success", "", "success bonus"),
         col("reward_time", "", "time cost"),
+        col("reward_cable_on_ground", "", "cost of a step with the cable on the ground"),
         col("cost", "", "1 when the step's peak ratio reaches cost_threshold"),
         col("is_success", "", "the task succeeded", kind="bool"),
         col("diverged", "", "the integration failed", kind="bool"),
-        col("ground_contact", "", "out of lift (slack cable or ground)", kind="bool"),
+        col("ground_contact", "", "out of lift: balloon down or cable slack", kind="bool"),
+        col(
+            "cable_on_ground",
+            "",
+            "the cable lay on the ground at the winch in the step",
+            kind="bool",
+        ),
         col("winch_rate_mps", "m/s", "winch rate at the end of the step"),
         col("vent_rate_kgps", "kg/s", "mean valve rate over the step"),
         col("tension_ratio_peak", "", "peak tension/strength over the step"),
@@ -189,6 +198,7 @@ I_PEAK_EP, I_VENTED, I_TIME = (
     INFO.index("time_s"),
 )
 I_DWELL = INFO.index("station_time_s")
+I_CABLE_GROUND = INFO.index("cable_on_ground")
 N_INFO = INFO.size
 
 
@@ -413,11 +423,15 @@ def make_kernels(potential, judge) -> Kernels:
         r_q = -tp[T_W_Q] * q_excess * inv_n
         r_helium = -tp[T_W_HELIUM] * min(max((auxb[pc.A_VALVE] - e[E_VALVE0]) / e[E_HE0], 0.0), 1.0)
         r_time = -tp[T_W_TIME] * inv_n
+        on_ground = d[pc.D_GROUNDED] > 0.5
+        r_cable = -tp[T_W_GROUND] * inv_n if on_ground else 0.0
         broken = d[pc.D_BROKEN] > 0.5
         diverged = auxb[pc.A_DIVERGED] > 0.5
-        # A balloon that has lost its lift comes down: a slack cable (which the rigid-link
-        # model cannot represent) or the balloon at the ground ends the episode.
-        grounded = (d[pc.D_SLACK] > 0.5 or d[pc.D_Z] <= 0.0) and not broken
+        # A balloon that has lost its lift comes down: the balloon at the winch's level or a
+        # slack cable (which the rigid-link model cannot represent) ends the episode as a
+        # failure (physics' _out_of_lift; never with a break, which comes first). The cable on
+        # the ground at the winch is a state with a cost, not an end.
+        grounded = d[pc.D_SLACK] > 0.5 and not broken
         goal, r_task = judge(tp, d, y, k, e, row)
         success = goal and not broken and not diverged and not grounded
         term = broken or diverged or success or grounded
@@ -428,8 +442,10 @@ def make_kernels(potential, judge) -> Kernels:
         r_ground = -tp[T_W_BREAK] if grounded else 0.0
         r_success = tp[T_W_SUCCESS] if success else 0.0
         reward[b] = (
-            r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success + r_time
-        ) + r_task
+            (r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success + r_time)
+            + r_cable
+            + r_task
+        )
         terminated[b] = term
         truncated[b] = (not term) and e[E_ELAPSED] >= tp[T_EPISODE_S] - 1e-9
         _diag_info(tp, d, y, k, n, e[E_PCT], e[E_STATION], e[E_GOAL], row)
@@ -441,10 +457,12 @@ def make_kernels(potential, judge) -> Kernels:
         row[I_REWARD0 + 5] = r_ground
         row[I_REWARD0 + 6] = r_success
         row[I_REWARD0 + 7] = r_time
+        row[I_REWARD0 + 8] = r_cable
         row[I_COST] = 1.0 if ratio >= tp[T_COST_THR] else 0.0
         row[I_SUCCESS] = 1.0 if success else 0.0
         row[I_DIVERGED] = 1.0 if diverged else 0.0
         row[I_GROUND] = 1.0 if grounded else 0.0
+        row[I_CABLE_GROUND] = 1.0 if on_ground else 0.0
         row[I_WINCH] = y[2 * k + 1]
         row[I_VENT] = d[pc.D_VENT_RATE]
         row[I_PEAK_STEP] = ratio
@@ -513,21 +531,3 @@ def make_kernels(potential, judge) -> Kernels:
         return len(fingerprint)
 
     return Kernels(reset_rows, update, step_serial, step_parallel, fingerprint)
-
-
-_ALIASES = {
-    "_step_serial": "step_serial",
-    "_step_parallel": "step_parallel",
-    "update": "update",
-    "reset_rows": "reset_rows",
-}
-
-
-def __getattr__(name: str):
-    # The module-level kernels of before the tasks were plug-ins are the deployment task's
-    # (kept for tools and tests that name them; a task's own: get_task(name).kernels).
-    if name in _ALIASES:
-        from tether_gym.tasks import get_task
-
-        return getattr(get_task("deploy").kernels, _ALIASES[name])
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

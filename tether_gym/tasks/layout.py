@@ -4,7 +4,7 @@ A task's compiled functions read three packed float rows besides the physics' ow
 parameter vector ``tp`` (constants of the episode: weights, thresholds, the goal), the episode
 bookkeeping row ``e`` (what the episode has accumulated) and the info row (what ``info``
 reports). Each is a run of :class:`Column` s in a :class:`Block`: the common block declared by
-:mod:`tether_gym.envs._kernel`, then the task's own, which starts where the common one ends.
+:mod:`tether_gym.tasks.kernel`, then the task's own, which starts where the common one ends.
 The index constants, the info keys and their order, the row lengths and the docs' tables are
 all derived from these declarations (as :mod:`tether_gym.physics.layout` does for the physics).
 """

@@ -4,7 +4,8 @@ One :class:`TetherTask` holds B systems in one batched :class:`~tether_gym.physi
 and implements reset, observation, reward and termination for all of them at once. The
 single-agent ``gymnasium.Env`` is the B = 1 case, the native vector environment and the
 stable-baselines3 adapter use B = num_envs, so an episode is the same whichever face runs it.
-Each system draws its random numbers (wind percentile, gusts) from its own generator.
+Each system draws its random numbers (wind percentile, gusts) from its own generator. No
+Gymnasium import here.
 """
 
 from __future__ import annotations
@@ -12,289 +13,24 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections import OrderedDict
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from tether_gym.envs import _kernel
 from tether_gym.physics import (
-    INTEGRATORS,
     GustModel,
     SimState,
     Simulator,
     SystemConfig,
     WindProfile,
-    available_sites,
     kernels,
 )
-from tether_gym.physics._validate import as_real, check_bool, check_int_range, check_range
-from tether_gym.physics.wind import WindDrift
-from tether_gym.tasks import TaskSpec, get_task, task_names
-
-
-class _HeliumMinimum(Mapping):
-    """Task name -> its smallest ``initial_helium`` (``TaskSpec.initial_helium_min``)."""
-
-    def __getitem__(self, name: str) -> float:
-        return get_task(name).initial_helium_min
-
-    def __iter__(self):
-        return iter(task_names())
-
-    def __len__(self) -> int:
-        return len(task_names())
-
-
-INITIAL_HELIUM_MIN: Mapping[str, float] = _HeliumMinimum()
-"""Smallest ``initial_helium`` of each task (the range's top is 2): 0.5 for deployment's 200 m
-start, 0.86 for retrieval from the full cable (see :mod:`tether_gym.tasks.retrieve`). A longer
-``initial_cable_length_m`` may need more helium."""
-
-
-def __getattr__(name: str):
-    if name == "TASKS":  # the known task names (registered tasks included)
-        return task_names()
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-RESET_OPTIONS = ("wind_percentile", "initial_helium", "initial_cable_length_m")
-"""Keys ``reset(options=...)`` accepts (the vector environment also ``reset_mask``)."""
-
-INFO_KEYS = (
-    "altitude_m",
-    "downrange_m",
-    "cable_length_m",
-    "tension_winch_n",
-    "tension_balloon_n",
-    "tensions_n",
-    "strengths_n",
-    "tension_ratio_max",
-    "dynamic_pressure_pa",
-    "helium_mass_kg",
-    "wind_speed_mps",
-    "broken",
-)
-"""Diagnostics every step's ``info`` carries, under these stable names (SI units)."""
-
-
-@dataclass(frozen=True)
-class RewardWeights:
-    """Weights of the reward terms (see the environments' docstrings, "Reward contract").
-
-    Every shaping and penalty weight is a budget: that term's sum over any episode lies within
-    [-weight, +weight] whatever the episode's length (each penalty per step is at most
-    weight / N, N the episode's largest step count). ``success`` and ``cable_break`` are the
-    terminal rewards; the contract (a) (every success returns more than every failure) holds
-    when :meth:`margin` > 0.
-
-    Attributes:
-        progress: scale of the potential-based progress term gamma Phi(s') - Phi(s): its sum
-            over an episode lies in [-progress, +progress].
-        tension: budget of the overload penalty min((ratio - threshold) / (1 - threshold), 1)^2.
-        dynamic_pressure: budget of the penalty min(q / q_limit - 1, 1) above the limit.
-        helium: cost of venting the whole starting helium (per fraction vented).
-        time: budget of the time cost (the same cost every step), so a faster success counts more.
-        cable_break: penalty when the cable breaks, or when the balloon comes down to the ground
-            (either ends the episode).
-        success: bonus on success.
-    """
-
-    progress: float = 20.0
-    tension: float = 10.0
-    dynamic_pressure: float = 10.0
-    helium: float = 10.0
-    time: float = 10.0
-    cable_break: float = 100.0
-    success: float = 100.0
-
-    def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            check_range(f"reward_weights.{f.name}", getattr(self, f.name), 0.0, 1e6)
-
-    @property
-    def budget(self) -> float:
-        """The most the shaping and penalty terms can take from an episode's return."""
-        return self.progress + self.tension + self.dynamic_pressure + self.helium + self.time
-
-    def margin(self) -> float:
-        """success + cable_break - budget: > 0 means every successful episode returns more
-        than every episode that breaks the cable or loses the balloon (contract (a)); with
-        success - budget > progress also more than every episode cut off by the time limit."""
-        return self.success + self.cable_break - self.budget
-
-
-@dataclass(frozen=True)
-class TaskConfig:
-    """The options every task has (SI units; see the environments' tables).
-
-    A task's own config dataclass subclasses it (``DeployConfig``, ``RetrieveConfig``...:
-    ``tether_gym.tasks.get_task(name).config``) with its own options; :func:`make_config`
-    builds the task's from keyword options.
-    """
-
-    task: str = "deploy"
-    wind_percentile: float | tuple[float, ...] = 75.0
-    wind_percentile_range: tuple[float, float] | None = None
-    wind_profile: str | WindProfile | None = None
-    gusts: bool | GustModel = False
-    n_links: int = 3
-    control_interval_s: float = 10.0
-    initial_helium: float = 1.0
-    max_episode_s: float | None = None
-    reward_weights: RewardWeights = field(default_factory=RewardWeights)
-    tension_threshold: float = 0.7
-    cost_threshold: float = 0.8
-    dynamic_pressure_limit_pa: float = 100.0
-    observe_wind_percentile: bool = False
-    initial_cable_length_m: float | None = None
-    integrator: str = "ros34pw2"
-    gamma: float = 0.99
-    wind_drift: WindDrift | None = None
-
-    def __post_init__(self) -> None:
-        _check_choice("task", self.task, task_names())
-        _check_choice("integrator", self.integrator, INTEGRATORS)
-        fixed = self.wind_profile is not None and not isinstance(self.wind_profile, str)
-        if isinstance(self.wind_percentile, (list, tuple, np.ndarray)):
-            pcts = as_real("wind_percentile", self.wind_percentile).reshape(-1)
-            if pcts.size == 0:
-                raise ValueError("wind_percentile must hold at least one value in [50, 99]")
-        else:
-            pcts = as_real("wind_percentile", self.wind_percentile).reshape(-1)
-        check_range("wind_percentile", pcts if pcts.size > 1 else pcts[0], 50.0, 99.0)
-        if self.wind_percentile_range is not None:
-            rng_ = self.wind_percentile_range
-            if isinstance(rng_, (str, bytes)) or np.shape(rng_) != (2,):
-                raise TypeError(
-                    f"wind_percentile_range must be None or a (low, high) pair in [50, 99], "
-                    f"got {rng_!r}"
-                )
-            lo, hi = (float(v) for v in as_real("wind_percentile_range", rng_))
-            check_range("wind_percentile_range", [lo, hi], 50.0, 99.0)
-            if lo > hi:
-                raise ValueError(f"wind_percentile_range must be (low, high), got {(lo, hi)}")
-        if self.wind_profile is not None and not isinstance(self.wind_profile, (str, WindProfile)):
-            raise TypeError(
-                "wind_profile must be None, a site name (tether_gym.physics.available_sites()) "
-                f"or a WindProfile, got {self.wind_profile!r}"
-            )
-        if isinstance(self.wind_profile, str) and self.wind_profile not in available_sites():
-            raise ValueError(
-                f"wind_profile must be one of {available_sites()} (or a WindProfile), "
-                f"got {self.wind_profile!r}"
-            )
-        if fixed and (pcts.size > 1 or self.wind_percentile_range is not None):
-            raise ValueError(
-                "wind_percentile (a tuple) and wind_percentile_range draw Summer I or a named "
-                "site's percentile; they cannot be used with a WindProfile as wind_profile"
-            )
-        if fixed and self.observe_wind_percentile:
-            raise ValueError(
-                "observe_wind_percentile needs a percentile wind (Summer I or a named site); "
-                "a WindProfile as wind_profile has none"
-            )
-        if isinstance(self.wind_drift, dict):
-            try:
-                object.__setattr__(self, "wind_drift", WindDrift(**self.wind_drift))
-            except TypeError as err:  # an unknown key
-                names = [f.name for f in dataclasses.fields(WindDrift)]
-                raise TypeError(f"wind_drift keys must be among {names}: {err}") from None
-        if self.wind_drift is not None:
-            if not isinstance(self.wind_drift, WindDrift):
-                raise TypeError(f"wind_drift must be None or a WindDrift, got {self.wind_drift!r}")
-            if fixed:
-                raise ValueError(
-                    "wind_drift drifts the wind percentile: it needs a percentile wind (Summer I "
-                    "or a named site), not a WindProfile as wind_profile"
-                )
-        if not isinstance(self.gusts, (bool, np.bool_, GustModel)):
-            raise TypeError(f"gusts must be a bool or a GustModel, got {self.gusts!r}")
-        check_int_range("n_links", self.n_links, 1, 50)
-        check_range("control_interval_s", self.control_interval_s, 0.1, 600.0, unit="s")
-        low_he = get_task(self.task).initial_helium_min
-        check_range("initial_helium", self.initial_helium, low_he, 2.0)
-        if self.max_episode_s is not None:
-            check_range("max_episode_s", self.max_episode_s, 1.0, 1e6, unit="s")
-            steps = self.max_episode_s / self.control_interval_s
-            if round(steps) < 1 or abs(steps - round(steps)) > 1e-9 * max(steps, 1.0):
-                raise ValueError(
-                    "max_episode_s must be a whole multiple of control_interval_s (an episode "
-                    f"is a whole number of steps), got max_episode_s={self.max_episode_s!r} "
-                    f"with control_interval_s={self.control_interval_s!r}"
-                )
-        rw = self.reward_weights
-        if isinstance(rw, dict):
-            try:
-                rw = RewardWeights(**rw)
-            except TypeError as err:  # an unknown key
-                names = [f.name for f in dataclasses.fields(RewardWeights)]
-                raise TypeError(f"reward_weights keys must be among {names}: {err}") from None
-            object.__setattr__(self, "reward_weights", rw)
-        elif not isinstance(rw, RewardWeights):
-            raise TypeError(f"reward_weights must be a RewardWeights or a dict, got {rw!r}")
-        check_range("tension_threshold", self.tension_threshold, 0.0, 1.0, high_open=True)
-        check_range("cost_threshold", self.cost_threshold, 0.0, 1.0, low_open=True)
-        check_range(
-            "dynamic_pressure_limit_pa",
-            self.dynamic_pressure_limit_pa,
-            0.0,
-            1e4,
-            low_open=True,
-            unit="Pa",
-        )
-        check_bool("observe_wind_percentile", self.observe_wind_percentile)
-        if self.initial_cable_length_m is not None:  # the range needs the drum: TetherTask
-            as_real("initial_cable_length_m", self.initial_cable_length_m)
-        check_range("gamma", self.gamma, 0.0, 1.0, low_open=True)
-
-    @property
-    def max_steps(self) -> int:
-        """N, the largest number of steps of an episode (the time limit / the interval,
-        rounded up): the per-step penalties are normalised by it."""
-        return max(1, math.ceil(self.episode_seconds / self.control_interval_s - 1e-9))
-
-    @property
-    def episode_seconds(self) -> float:
-        """The time limit, s: ``max_episode_s`` (a whole number of steps), or by default the
-        task's (``TaskSpec.default_episode_s``: 20,000 s for deployment, long enough for a
-        launch at 2 m/s, and 150,000 s for retrieval, long enough for the paper's slowest
-        retrieval at 0.25 m/s from the full 32.7 km), rounded up to a whole number of control
-        intervals."""
-        return self.max_episode_steps * self.control_interval_s
-
-    @property
-    def max_episode_steps(self) -> int:
-        """Steps in an episode that reaches the time limit."""
-        dt = self.control_interval_s
-        if self.max_episode_s is not None:
-            return round(self.max_episode_s / dt)
-        default = get_task(self.task).default_episode_s
-        return math.ceil(default / dt - 1e-9)
-
-
-def make_config(task: str = "deploy", **options: Any) -> TaskConfig:
-    """The task's config dataclass (``get_task(task).config``) from keyword options; an
-    option the task does not have raises TypeError naming it and the accepted ones."""
-    spec = get_task(task)
-    names = [f.name for f in dataclasses.fields(spec.config) if f.name != "task"]
-    unknown = [key for key in options if key not in names]
-    if unknown:
-        # Python's own wording first: wrappers such as TorchRL's GymEnv retry without an
-        # argument the constructor reports as "unexpected keyword argument '...'".
-        raise TypeError(
-            f"got an unexpected keyword argument {unknown[0]!r}: it is not an option of task "
-            f"{spec.name!r} ({spec.env_id}); its options are {names}"
-        )
-    return spec.config(task=spec.name, **options)
-
-
-def _check_choice(name: str, value, choices: tuple[str, ...]) -> None:
-    if not isinstance(value, str):
-        raise TypeError(f"{name} must be one of {choices} (a str), got {value!r}")
-    if value not in choices:
-        raise ValueError(f"{name} must be one of {choices}, got {value!r}")
+from tether_gym.physics.validate import check_range
+from tether_gym.tasks import kernel as _kernel
+from tether_gym.tasks.base import RESET_OPTIONS, TaskConfig, make_config
+from tether_gym.tasks.observation import observation_dim
+from tether_gym.tasks.registry import TaskSpec, get_task
 
 
 def _percentile_choices(tc: TaskConfig) -> list[float]:
@@ -332,7 +68,7 @@ class TetherTask:
     """B episodes of one task stepped together (the environments' engine).
 
     The systems' state lives in packed arrays (see :meth:`Simulator.step_packed`) and the
-    rewards, flags, observations and info rows come from :mod:`tether_gym.envs._kernel`: a
+    rewards, flags, observations and info rows come from :mod:`tether_gym.tasks.kernel`: a
     step is one compiled call whatever B is. ``state``
     and ``last_diag`` rebuild the full :class:`SimState` and :class:`Diagnostics` on demand
     (rendering, analysis).
@@ -457,6 +193,7 @@ class TetherTask:
         n_max = tc.max_steps
         tp[k.T_GAMMA] = tc.gamma
         tp[k.T_W_TIME] = w.time
+        tp[k.T_W_GROUND] = w.cable_on_ground
         tp[k.T_INV_N] = 1.0 / n_max
         # The progress term's sum over any episode stays within +-progress: the leak
         # (1 - gamma) Phi of each of up to N - 1 steps plus Phi at the start.
@@ -598,6 +335,12 @@ class TetherTask:
                 )
             check_range("wind_percentile", p, 50.0, 99.0)
             self._profile_for(float(p))  # a named site's own percentile range
+            drift = self.config.wind_drift
+            if drift is not None and not drift.low <= float(p) <= drift.high:
+                raise ValueError(
+                    f"wind_percentile must lie within wind_drift's bounds [{drift.low:g}, "
+                    f"{drift.high:g}] (the start of the drifting percentile), got {p!r}"
+                )
         if "initial_helium" in options:
             low = self.spec.initial_helium_min
             check_range("initial_helium", options["initial_helium"], low, 2.0)
@@ -872,80 +615,20 @@ class TetherTask:
         return self._obs.copy()
 
 
-OBS_CLIP = 1e6
-"""The observation's components are clipped to [-OBS_CLIP, OBS_CLIP] (NaN reads 0)."""
-
-
-@dataclass(frozen=True)
-class ObsField:
-    """A run of the observation's components: ``name`` (``name_1`` .. ``name_N`` for a
-    per-link run), its width (1 or "N"), its bounds after scaling (the clip where the quantity
-    has none), its unit and scale (value = quantity / scale)."""
-
-    name: str
-    low: float
-    high: float
-    unit: str = "-"
-    scale: str = "1"
-    per_link: bool = False
-
-
-OBSERVATION = (
-    ObsField("altitude", -OBS_CLIP, OBS_CLIP, "m", "30,480 (the target float altitude)"),
-    ObsField("downrange", -OBS_CLIP, OBS_CLIP, "m", "30,480"),
-    ObsField("velocity_x", -OBS_CLIP, OBS_CLIP, "m/s", "20"),
-    ObsField("velocity_z", -OBS_CLIP, OBS_CLIP, "m/s", "20"),
-    ObsField("sin_phi", -1.0, 1.0, per_link=True),
-    ObsField("cos_phi", -1.0, 1.0, per_link=True),
-    ObsField("phi_rate", -OBS_CLIP, OBS_CLIP, "rad/s", "0.01", per_link=True),
-    ObsField("cable_length", 0.0, 1.0, "m", "drum capacity (32.7 km)"),
-    ObsField("winch_rate", -1.0, 1.0, "m/s", "15"),
-    ObsField("tension_ratio_winch", 0.0, OBS_CLIP),
-    ObsField("tension_ratio_worst", 0.0, OBS_CLIP),
-    ObsField("dynamic_pressure", 0.0, OBS_CLIP, "Pa", "dynamic_pressure_limit_pa"),
-    ObsField("helium_left", 0.0, 1.0),  # the valve only vents
-    ObsField("lift_margin", -OBS_CLIP, 1.0),
-    ObsField("wind_speed", -OBS_CLIP, OBS_CLIP, "m/s", "50"),
-    ObsField("time_left", 0.0, 1.0),
-    ObsField("n_links", 0.0, 5.0, "-", "10"),
-)
-"""The observation's layout, declared once (every task shares it; the compiled
-``_kernel._observe`` writes it): names, bounds and ``obs_dim`` derive from it."""
-OBS_WIND_PERCENTILE = ObsField("wind_percentile", 0.0, 1.0, "-", "(p - 50) / 49")
-"""The optional last component (``observe_wind_percentile``)."""
-
-
-def _obs_fields(observe_wind_percentile: bool) -> tuple[ObsField, ...]:
-    return OBSERVATION + ((OBS_WIND_PERCENTILE,) if observe_wind_percentile else ())
-
-
-def observation_names(n_links: int = 3, observe_wind_percentile: bool = False) -> list[str]:
-    """Names of the observation's components, in order (see the environments' table)."""
-    names: list[str] = []
-    for f in _obs_fields(observe_wind_percentile):
-        names += [f"{f.name}_{i + 1}" for i in range(n_links)] if f.per_link else [f.name]
-    return names
-
-
-def observation_dim(n_links: int = 3, observe_wind_percentile: bool = False) -> int:
-    """The observation's length: 14 + 3 N (+1 with the percentile)."""
-    return len(observation_names(n_links, observe_wind_percentile))
-
-
-def observation_bounds(
-    n_links: int = 3, observe_wind_percentile: bool = False
-) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) float32 bounds of the observation (see the environments' table): the
-    quantity's own bounds where it has them, else the clip +-OBS_CLIP."""
-    bounds: list[tuple[float, float]] = []
-    for f in _obs_fields(observe_wind_percentile):
-        bounds += [(f.low, f.high)] * (n_links if f.per_link else 1)
-    lo, hi = np.array(bounds, dtype=np.float32).T
-    return lo.copy(), hi.copy()
-
-
 def check_actions(actions, batch_size: int) -> np.ndarray:
-    """Validate a batch of actions: shape (B, 2), finite. Raises ValueError saying what's wrong."""
+    """Validate a batch of actions: real numbers of shape (B, 2), finite. Raises TypeError for
+    anything but real numbers (a string, None, a bool, a complex number: its imaginary part
+    would be dropped silently) and ValueError for a wrong shape or a NaN/inf, saying what."""
+    kind = "?"
+    try:
+        kind = np.asarray(actions).dtype.kind
+    except (TypeError, ValueError):  # ragged nesting
+        pass
+    if kind not in "fiu":
+        raise TypeError(
+            "action must hold real numbers: [winch, vent] in [-1, 1] per environment, "
+            f"got {actions!r}"
+        )
     a = np.ascontiguousarray(actions, dtype=np.float64)  # one compiled layout for the kernel
     if a.shape != (batch_size, 2):
         raise ValueError(

@@ -16,13 +16,18 @@ def check_range(
     low_open: bool = False,
     high_open: bool = False,
     unit: str = "",
+    array: bool = False,
 ) -> None:
     """Raise ValueError naming `name` and the accepted interval if `value` falls outside it.
 
-    Works element-wise on arrays. NaN is always rejected; a value that is not a real number
-    (a string, a bool, None, a complex number) raises TypeError naming `name`.
+    `value` must be one real number, or with ``array`` any array of them (checked
+    element-wise). NaN is always rejected; a value that is not a real number (a string, a
+    bool, None, a complex number; a sequence where one number is expected) raises TypeError
+    naming `name`.
     """
     arr = as_real(name, value)
+    if arr.ndim and not array:
+        raise TypeError(f"{name} must be a real number, got {value!r}")
     lo_ok = arr > low if low_open else arr >= low
     hi_ok = arr < high if high_open else arr <= high
     if not np.all(lo_ok & hi_ok):  # NaN fails both comparisons, so it lands here too
