@@ -1,6 +1,6 @@
 """The agent interface every baseline follows, and the observation layout helpers they share.
 
-An agent maps one raw observation of ``Deploy-v1`` or ``Retrieve-v1`` (the environments' table,
+An agent maps one raw observation of ``Deploy-v2`` or ``Retrieve-v2`` (the environments' table,
 ``tether_gym.envs.observation_names``) to an action in [-1, 1]^2: ``[winch, vent]``, where
 winch -1 reels in at 5 m/s and +1 pays out at 15 m/s, and vent 1 opens the valve fully
 (1 kg/s; <= 0 closes it).
@@ -8,7 +8,9 @@ winch -1 reels in at 5 m/s and +1 pays out at 15 m/s, and vent 1 opens the valve
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+import json
+from collections.abc import Iterator, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -113,3 +115,50 @@ class Agent:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, task={self.task!r})"
+
+
+def as_tuples(value):
+    """Lists (and lists in dicts) as tuples: the environments' options are hashable tuples."""
+    if isinstance(value, list):
+        return tuple(as_tuples(v) for v in value)
+    if isinstance(value, dict):
+        return {k: as_tuples(v) for k, v in value.items()}
+    return value
+
+
+def parse_env_kwargs(items: list[str] | None, flag: str = "--env-kwarg") -> dict[str, Any]:
+    """``KEY=VALUE`` pairs (the command lines' ``--env-kwarg``) as environment options, VALUE
+    read as YAML (numbers, lists, booleans, strings; pyyaml, of the train and dev extras) or,
+    without pyyaml, as JSON with a bare word taken as a string. ValueError for an item
+    without ``=`` or with an empty key."""
+    try:
+        import yaml
+
+        def load(text: str):
+            return yaml.safe_load(text)
+    except ImportError:  # pragma: no cover - the extras install pyyaml
+
+        def load(text: str):
+            try:
+                return json.loads(text)
+            except json.JSONDecodeError:
+                return text
+
+    out: dict[str, Any] = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"{flag} expects KEY=VALUE, got {item!r}")
+        out[key.strip()] = as_tuples(load(value))
+    return out
+
+
+def kept_indices(
+    drop: Sequence[str], n_links: int = 3, observe_wind_percentile: bool = False
+) -> np.ndarray:
+    """Indices of the observation components that remain after dropping the named ones."""
+    names = observation_names(n_links, observe_wind_percentile)
+    unknown = sorted(set(drop) - set(names))
+    if unknown:
+        raise ValueError(f"drop_observations: unknown component(s) {unknown}; known: {names}")
+    return np.array([i for i, n in enumerate(names) if n not in set(drop)], dtype=np.intp)

@@ -29,6 +29,11 @@ break rates, and the probability of improvement over a baseline agent. The peak 
 is summarised over the episodes that did not break (a breaking step reads above 1 and says
 only that it broke: the break rate reports those), the time to goal over successful ones.
 
+**Per-episode results** (the JSON's episodes, ``--episodes``) hold for the link count they
+were made at: outcome rates agree between N = 3 and N = 20 (``agents.convergence``), but
+which episodes of a close cell break can differ, and peak T/S at N = 3 reads a median 2.2 %
+above N = 20's in the tension-limited controller's p90 launches (-0.9 to +4.5 % per episode).
+
 **Agents with several training runs**: ``NAME=PATTERN[,PATTERN...]`` (glob patterns of policy
 folders), a quoted glob, or several folders whose agent.json share the name and kind (final,
 best, checkpoint) with different seeds are one entry, reported pooled and per run.
@@ -51,7 +56,7 @@ import numpy as np
 
 import tether_gym  # noqa: F401  (registers the environments)
 from agents import stats
-from agents.base import ENV_IDS, TASKS, Agent, check_task
+from agents.base import ENV_IDS, TASKS, Agent, check_task, parse_env_kwargs
 
 SPLITS = {"train": (0, 2**29), "validation": (2**29, 2**30), "test": (2**30, 2**31 - 1)}
 TRAIN_SEED_BLOCK = 10_000  # train-split seeds per training seed (sub-environments s*1e4 + i)
@@ -65,9 +70,16 @@ DEFAULT_PERCENTILES = {
 FALLBACK_PERCENTILES = (75.0, 90.0, 95.0)  # a task not listed above (e.g. a new one)
 VALIDATION_EPISODES = 8  # per percentile, the training callback's default
 
+OUTCOMES = ("success", "break", "ground", "diverged", "timeout")
+"""An episode's outcome class (its record's ``outcome``): the task done; the cable broken; the
+balloon out of lift (``info["ground_contact"]``: the balloon down at the winch's level, or a
+slack cable); the integration failed; the time limit. (The cable lying on the ground at the
+winch, ``info["cable_on_ground"]``, is a state with a cost, not an outcome.)"""
+
 # Per-episode metrics (keys of each episode's record) and the aggregated ones of a table row.
 EPISODE_KEYS = (
     "seed",
+    "outcome",
     "success",
     "broken",
     "truncated",
@@ -82,6 +94,7 @@ EPISODE_KEYS = (
     "helium_used_pct",
     "cost_steps",
 )
+NUMERIC_KEYS = tuple(k for k in EPISODE_KEYS if k != "outcome")
 METRICS = (
     "success_rate",
     "break_rate",
@@ -200,6 +213,7 @@ def run_episodes(
         "peak_dynamic_pressure_pa": np.asarray(info["dynamic_pressure_pa"], dtype=float).copy(),
         "max_downrange_km": np.abs(np.asarray(info["downrange_m"], dtype=float)) / 1000.0,
         "cost_steps": np.zeros(n),
+        "outcome": np.full(n, "timeout", dtype=object),
         "success": np.zeros(n, dtype=bool),
         "broken": np.zeros(n, dtype=bool),
         "truncated": np.zeros(n, dtype=bool),
@@ -231,6 +245,13 @@ def run_episodes(
             rec["success"][ended] = succ[ended]
             rec["broken"][ended] = np.asarray(info["broken"], dtype=bool)[ended]
             rec["truncated"][ended] = truncated[ended] & ~terminated[ended]
+            for cls, flag in (
+                ("success", succ),
+                ("break", np.asarray(info["broken"], dtype=bool)),
+                ("ground", np.asarray(info["ground_contact"], dtype=bool)),
+                ("diverged", np.asarray(info["diverged"], dtype=bool)),
+            ):
+                rec["outcome"][ended & flag & terminated] = cls
             t = np.asarray(info["time_s"], dtype=float)
             rec["time_to_goal_s"][ended & succ] = t[ended & succ]
             rec["final_altitude_km"][ended] = np.asarray(info["altitude_m"])[ended] / 1000.0
@@ -287,7 +308,7 @@ def summarise(
     episodes = [e for s in strata for e in s]
     if not episodes:
         raise ValueError("summarise: no episodes")
-    col = {k: np.array([e[k] for e in episodes], dtype=float) for k in EPISODE_KEYS}
+    col = {k: np.array([e[k] for e in episodes], dtype=float) for k in NUMERIC_KEYS}
     unbroken = col["peak_tension_ratio"][~col["broken"].astype(bool)]
     n = len(episodes)
     out: dict[str, Any] = {
@@ -352,9 +373,9 @@ class _Policy:
 
 
 def _policy_info(spec: str) -> _Policy:
-    from agents.policy import _policy_path, policy_files
+    from agents.policy import policy_files, policy_path
 
-    files = policy_files(_policy_path(spec))
+    files = policy_files(policy_path(spec))
     if files.agent_json is None:
         raise FileNotFoundError(f"{spec}: no agent.json beside {files.model} or above it")
     meta = json.loads(files.agent_json.read_text())
@@ -460,10 +481,10 @@ def resolve_agents(
             name = names.pop() if len(names) == 1 else spec
             order.append(("entry", _group(name, pols)))
         else:
-            from agents.policy import _policy_path
+            from agents.policy import policy_path
 
             try:
-                _policy_path(spec)
+                policy_path(spec)
             except FileNotFoundError:
                 raise _unknown(spec, task) from None
             (pol,) = policies([spec], spec)
@@ -793,7 +814,17 @@ def _clean(o):
 
 
 def write_json(doc: dict[str, Any], path: Path) -> None:
+    """The document as strict JSON (NaN as null); a path ending in ``.gz`` gets it compact and
+    gzipped with reproducible bytes (the committed results under ``docs/results/``)."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix == ".gz":
+        import gzip
+
+        data = json.dumps(_clean(doc), separators=(",", ":"), default=str, allow_nan=False)
+        with gzip.GzipFile(path, "wb", mtime=0) as fh:
+            fh.write(data.encode())
+        return
     path.write_text(json.dumps(_clean(doc), indent=1, default=str, allow_nan=False) + "\n")
 
 
@@ -949,8 +980,10 @@ def plot(docs: Sequence[dict[str, Any]], path: Path) -> None:
             ax.tick_params(labelsize=8)
         axes[r][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     suites = ", ".join(sorted({f"{d['suite']} suite, seed {d['seed']}" for d in docs}))
+    settings = "".join(sorted({d.get("setting", "") for d in docs}))
     fig.suptitle(
-        f"tether_gym baseline agents ({suites}; Summer I winds with gusts; 95 % intervals)",
+        f"tether_gym baseline agents ({suites}{settings}; Summer I winds with gusts; 95 % "
+        "intervals)",
         fontsize=10,
     )
     fig.tight_layout()
@@ -982,6 +1015,13 @@ def _percentile(text: str) -> float:
     if not 50.0 <= v <= 99.0:
         raise argparse.ArgumentTypeError(f"wind percentile must be in [50, 99], got {v:g}")
     return v
+
+
+def _setting(n_links: int, extra: dict[str, Any]) -> str:
+    """The table title's note of a non-default environment setting ('' for the default)."""
+    parts = [] if n_links == 3 else [f"N = {n_links} links"]
+    parts += [f"{k}={v!r}" for k, v in extra.items()]
+    return "; " + ", ".join(parts) if parts else ""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -1045,6 +1085,20 @@ def main(argv: list[str] | None = None) -> int:
         type=float,
         help="override the time limit (tests only: the benchmark uses the env's default)",
     )
+    ap.add_argument(
+        "--n-links",
+        type=int,
+        default=3,
+        help="links of the chain (default 3; 6 is the documented fidelity setting): the "
+        "environments and the agents' observation layout",
+    )
+    ap.add_argument(
+        "--env-kwarg",
+        action="append",
+        metavar="KEY=VALUE",
+        help="an environment option for every episode, VALUE read as YAML (repeatable; "
+        "e.g. --env-kwarg control_interval_s=5): recorded in the JSON and the table title",
+    )
     ap.add_argument("--json", type=Path, help="write the results (every episode) as JSON")
     ap.add_argument(
         "--csv",
@@ -1066,6 +1120,19 @@ def main(argv: list[str] | None = None) -> int:
     env_kwargs: dict[str, Any] = {"gusts": not args.no_gusts}
     if args.max_episode_s is not None:
         env_kwargs["max_episode_s"] = args.max_episode_s
+    try:
+        extra = parse_env_kwargs(args.env_kwarg)
+    except ValueError as err:
+        ap.error(str(err))
+    for key in ("n_links", "wind_percentile", "gusts", "max_episode_s"):
+        if key in extra:
+            flag = {"n_links": "--n-links", "wind_percentile": "--percentiles"}.get(key)
+            flag = flag or ("--no-gusts" if key == "gusts" else "--max-episode-s")
+            ap.error(f"--env-kwarg {key}=...: use {flag}")
+    if args.n_links < 1 or args.n_links > 50:
+        ap.error(f"--n-links must be in [1, 50], got {args.n_links}")
+    env_kwargs.update(extra)
+    setting = _setting(args.n_links, extra)
     command = "python scripts/evaluate.py " + " ".join(sys.argv[1:] if argv is None else argv)
     log = None if args.quiet else (lambda s: print(s, file=sys.stderr, flush=True))
     plan: dict[str, list[AgentEntry]] = {}
@@ -1109,21 +1176,24 @@ def main(argv: list[str] | None = None) -> int:
                 args.suite,
                 args.seed,
                 env_kwargs,
+                n_links=args.n_links,
                 log=log,
                 baseline=args.baseline,
                 reps=args.reps,
                 episodes=args.episodes,
             )
-        except ValueError as err:  # a policy's layout that does not fit the environment
+        except (TypeError, ValueError) as err:  # a bad option, or a policy's layout
             ap.error(str(err))
         docs[task]["command"] = command
+        docs[task]["setting"] = setting
         print(
-            f"\n{ENV_IDS[task]}, {which}; 95 % intervals: Wilson for rates, stratified bootstrap "
-            f"({args.reps} reps) for means and IQMs:\n"
+            f"\n{ENV_IDS[task]}, {which}{setting}; 95 % intervals: Wilson for rates, stratified "
+            f"bootstrap ({args.reps} reps) for means and IQMs:\n"
         )
         print(format_report(docs[task]))
     out = {
         "command": command,
+        "date": time.strftime("%Y-%m-%d"),
         "suite": args.suite if args.episodes is None else "episodes",
         "seed": args.seed,
         "tasks": docs,
@@ -1135,3 +1205,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.plot:
         plot(list(docs.values()), args.plot)
     return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,7 +1,7 @@
 """A model-predictive planner: the cross-entropy method on the batched simulator itself.
 
 Every decision the planner copies the environment's current state into P rows of its own
-batched :class:`~tether_gym.envs.core.TetherTask` (same task options, so the same physics,
+batched :class:`~tether_gym.tasks.runtime.TetherTask` (same task options, so the same physics,
 wind and reward) and scores P candidate action sequences over the next H control steps by the
 task's own reward (the one the benchmark ranks), with a cable break or ground contact
 penalised a further ``break_penalty``, a planner-only margin cost above ``safe_ratio`` of the
@@ -48,8 +48,8 @@ from gymnasium.utils import seeding
 
 from agents.base import ENV_IDS, Agent
 from agents.rule_based import TensionLimited
-from tether_gym.envs._kernel import E_STATION_GOAL
-from tether_gym.envs.core import TetherTask
+from tether_gym.tasks.kernel import E_STATION_GOAL
+from tether_gym.tasks.runtime import TetherTask
 
 GUST_MODES = ("known", "mean")
 HOLD_ACTION = np.array([0.0, -1.0])  # winch stopped, valve closed ("do nothing")

@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Agent
-from agents.wrappers import kept_indices
+from agents.base import Agent, kept_indices
+from agents.controllers import residual_base
 
 POLICY_DIR = Path(__file__).resolve().parent / "policies"
 
@@ -36,10 +36,19 @@ def algorithm_class(algo: str):
         try:
             from sb3_contrib import TQC
         except ImportError as err:  # pragma: no cover - the train extra installs it
-            raise ImportError("algo 'tqc' needs sb3-contrib: pip install -e '.[train]'") from err
+            raise ImportError(
+                "algo 'tqc' needs sb3-contrib, of the train extra: pip install 'tether_gym[train]' "
+                "(in a checkout: pip install -e '.[train]')"
+            ) from err
         return TQC
-    from stable_baselines3 import PPO, SAC
-
+    try:
+        from stable_baselines3 import PPO, SAC
+    except ImportError as err:
+        raise ImportError(
+            f"a trained {algo.upper()} policy needs stable-baselines3 and torch, the agents "
+            "extra: pip install torch==2.13.0 'tether_gym[agents]' (in a checkout: pip "
+            "install -e '.[agents]'); the rule-based agents need neither"
+        ) from err
     return {"ppo": PPO, "sac": SAC}[algo]
 
 
@@ -136,7 +145,7 @@ def resolve_policy_dir(name_or_path: str | Path) -> Path:
     )
 
 
-def _policy_path(name_or_path: str | Path) -> Path:
+def policy_path(name_or_path: str | Path) -> Path:
     """The folder or zip that :func:`policy_files` reads for a name or path."""
     path = Path(name_or_path)
     if path.is_file() or path.is_dir():
@@ -178,7 +187,7 @@ class PolicyAgent(Agent):
     stateless = True
 
     def __init__(self, path: str | Path, deterministic: bool = True) -> None:
-        files = policy_files(_policy_path(path))
+        files = policy_files(policy_path(path))
         if files.agent_json is None:
             raise FileNotFoundError(
                 f"no agent.json beside {files.model} or in its parent folder (scripts/train.py "
@@ -229,8 +238,6 @@ class PolicyAgent(Agent):
         self.base = None
         residual = meta.get("residual_agent")
         if residual:
-            from agents.training import residual_base
-
             self.base = residual_base(residual, self.task, env_kwargs)
         self.vecnormalize = None if vecnormalize is None else _Normalizer(vecnormalize)
 

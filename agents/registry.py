@@ -2,36 +2,33 @@
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import Any
 
 from agents.base import Agent, check_task
-from agents.policy import load_policy, resolve_policy_dir, shipped_policies
-from agents.rule_based import ConstantRate, RandomAgent, TensionLimited, TunedTensionLimited
-from agents.station import TensionFeedback
-
-RULE_BASED = (
-    "constant-slow",
-    "constant-intermediate",
-    "constant-fast",
-    "tension-limited",
-    "tension-limited-tuned",
-    "random",
+from agents.controllers import (
+    CONSTANT_RATE,
+    RULE_BASED,
+    STATION_AGENTS,
+    is_controller,
+    make_controller,
 )
+from agents.policy import load_policy, resolve_policy_dir, shipped_policies
+
+__all__ = [
+    "CONSTANT_RATE",
+    "PLANNERS",
+    "RULE_BASED",
+    "STATION_AGENTS",
+    "list_agents",
+    "make_agent",
+]
+
 PLANNERS = ("mpc", "mpc-mean")
 """Planners ``make_agent`` builds but ``list_agents`` leaves out: at tenths of a second per
 decision they are too slow for the every-agent sweeps (``scripts/evaluate.py --agent mpc``).
 ``mpc`` knows the episode's future gusts (a clairvoyant upper reference), ``mpc-mean`` predicts
 their mean path from what it observes (``gusts="mean"``)."""
-
-
-CONSTANT_RATE = re.compile(r"constant-[0-9]*\.?[0-9]+mps")
-"""``constant-<rate>mps``: a constant winch rate of that many m/s (``constant-15mps``)."""
-
-
-STATION_AGENTS = ("tension-feedback",)
-"""Rule-based agents for Station-v1 only (listed for that task, or for no task)."""
 
 
 def list_agents(task: str | None = None) -> list[str]:
@@ -65,25 +62,8 @@ def make_agent(
     check_task(task)
     layout = {"n_links": n_links, "observe_wind_percentile": observe_wind_percentile}
     key = str(name)
-    if key.startswith("constant-") and key.endswith("mps"):  # constant-15mps: any rate
-        text = key.removeprefix("constant-").removesuffix("mps")
-        try:
-            rate = float(text)
-        except ValueError:
-            raise ValueError(
-                f"unknown agent {key!r}: constant-<rate>mps needs a number of m/s, got {text!r}"
-            ) from None
-        return ConstantRate(task, rate_mps=rate, **layout, **kwargs)
-    if key.startswith("constant-"):
-        return ConstantRate(task, speed=key.removeprefix("constant-"), **layout, **kwargs)
-    if key == "tension-limited":
-        return TensionLimited(task, **layout, **kwargs)
-    if key == "tension-limited-tuned":
-        return TunedTensionLimited(task, **layout, **kwargs)
-    if key == "random":
-        return RandomAgent(task, **layout, **kwargs)
-    if key == "tension-feedback":
-        return TensionFeedback(task, **layout, **kwargs)
+    if is_controller(key) or key.startswith("constant-"):
+        return make_controller(key, task, **layout, **kwargs)
     if key in PLANNERS:
         from agents.mpc import MPCPlanner  # imports the planner's task machinery on demand
 

@@ -1,4 +1,4 @@
-"""A rule-based station keeper for ``tether_gym/Station-v1``: tension feedback on the winch.
+"""A rule-based station keeper for ``tether_gym/Station-v2``: tension feedback on the winch.
 
 :class:`TensionFeedback` pays cable out when the worst hinge's tension/strength rises above a
 set point (a gust: more cable lets the balloon give way and relieves the tension) and

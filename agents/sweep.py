@@ -7,24 +7,68 @@ checkpointing after each chunk (so a failed trial is retried from its last check
 are done, each trained model is evaluated at every wind percentile (and site) as one Ray task,
 and everything is gathered into ``results.json``, ``results.csv`` and ``results.png``.
 
+Ctrl-C stops Tune, which keeps every trial's last checkpoint and returns; a trial that has not
+reached its ``timesteps`` is then unfinished, and ``run`` raises :class:`SweepInterrupted`
+without evaluating anything or writing any results (no table is ever made of half-trained
+models); ``resume=True`` continues the unfinished trials. Ctrl-C during the evaluation raises it
+too, and a resume evaluates again.
+
 It runs on an embedded local Ray by default, or on an existing cluster with ``address``
 (``ray start --head`` on one machine, ``ray start --address HEAD:6379`` on the others, then
-``--address auto`` on the head). Ray is not a dependency of the package: install ``ray[tune]``
-in its own environment (its RLlib extra pins Gymnasium 1.2.2; tether_gym works under it).
+``--address auto`` on the head). A ``host:port`` (or ``ray://host:port``) address is probed
+first and refused with a ``ConnectionError`` naming it when nothing answers within
+``ADDRESS_TIMEOUT_S`` (``ray.init`` itself would retry forever). Ray is not a dependency of the
+package: install ``ray[tune]`` (``pip install -e ".[sweep]"``) in its own environment (its
+RLlib extra pins Gymnasium 1.2.2; tether_gym works under it).
 """
 
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
 import os
+import signal
+import socket
 import tempfile
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 ALGOS = ("ppo", "sac")
 TASKS = ("deploy", "retrieve")
+# How long a cluster address is retried (a head that is starting) before it is refused.
+ADDRESS_TIMEOUT_S = 10.0
+INSTALL_HINT = 'pip install -e ".[sweep]"'
+
+
+class RayNotInstalledError(ModuleNotFoundError):
+    """Ray Tune (the ``sweep`` extra) is missing: the message says how to install it."""
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """The sweep was stopped (Ctrl-C) before its results were complete; nothing was written.
+
+    A ``KeyboardInterrupt``, so that code which does not know it still stops as on Ctrl-C.
+
+    Attributes:
+        unfinished: trials that had not reached their timesteps (0 when the evaluation was
+            interrupted: every trial had finished training).
+        total: trials in the grid.
+        evaluating: the interruption came during the evaluation of the trained models.
+    """
+
+    def __init__(self, unfinished: int, total: int, evaluating: bool = False) -> None:
+        self.unfinished, self.total, self.evaluating = unfinished, total, evaluating
+        if evaluating:
+            msg = f"interrupted while evaluating ({total} trials trained)"
+        else:
+            msg = f"interrupted with {unfinished} of {total} trials unfinished"
+        super().__init__(f"{msg}; no results written (resume=True continues)")
 
 
 @dataclass(frozen=True)
@@ -172,8 +216,9 @@ def evaluate_model(
 
     cls = PPO if algo == "ppo" else SAC
     model = cls.load(model_zip, device="cpu")
-    env_id = "tether_gym/Deploy-v1" if task == "deploy" else "tether_gym/Retrieve-v1"
-    env = gym.make(env_id, **env_options, **wind)
+    from agents.base import ENV_IDS
+
+    env = gym.make(ENV_IDS[task], **env_options, **wind)
     returns, success, broken = [], 0, 0
     # A sweep selects hyperparameters: it reads the protocol's validation seeds, never test ones.
     for ep_seed in validation_seeds(episodes):
@@ -197,19 +242,134 @@ def evaluate_model(
     }
 
 
+def _import_ray() -> tuple[Any, Any]:
+    """``ray`` and ``ray.tune``, or :class:`RayNotInstalledError` naming the extra (Ray is not a
+    dependency of the package)."""
+    try:
+        import ray
+        from ray import tune
+    except ModuleNotFoundError as exc:
+        raise _not_installed(exc.name) from exc
+    return ray, tune
+
+
+def _require_ray() -> None:
+    """Raise :class:`RayNotInstalledError` at once, before anything slow, when there is no Ray
+    to import (it is only located, not imported)."""
+    try:
+        found = importlib.util.find_spec("ray") is not None
+    except (ImportError, ValueError):
+        found = False
+    if not found:
+        raise _not_installed("ray")
+
+
+def _not_installed(name: str | None) -> RayNotInstalledError:
+    """The error for a missing module of Ray Tune, with the command that installs it."""
+    return RayNotInstalledError(
+        f"the sweep needs Ray Tune (no module named {name!r}): {INSTALL_HINT}", name=name
+    )
+
+
+def _host_port(address: str) -> tuple[str, int] | None:
+    """``(host, port)`` of ``host:port``, ``[v6]:port`` or ``ray://host:port``; None for
+    anything else (``auto``, ``local``, a port-less ``ray://host``), which is left to Ray."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not host or not port.isdigit():
+        return None
+    return host.strip("[]"), int(port)
+
+
+def probe_address(
+    address: str, timeout_s: float = ADDRESS_TIMEOUT_S, target: str | None = None
+) -> None:
+    """Raise ``ConnectionError`` naming ``address`` unless a TCP connection to it (or to
+    ``target``, the ``host:port`` it resolves to) opens within ``timeout_s``, retried every half
+    second; an address that is not ``host:port`` is not probed.
+
+    ``ray.init`` retries an address with nothing behind it forever and silently; this bounds it.
+    """
+    hp = _host_port(target or address)
+    if hp is None:
+        return
+    deadline = time.monotonic() + timeout_s
+    while True:
+        remaining = deadline - time.monotonic()
+        try:
+            with socket.create_connection(hp, timeout=max(0.1, min(2.0, remaining))):
+                return
+        except OSError as exc:
+            error = exc
+        if time.monotonic() + 0.5 >= deadline:
+            break
+        time.sleep(0.5)
+    where = address if target is None else f"{address} ({target})"
+    raise ConnectionError(
+        f"no Ray cluster answers at {where} (tried for {timeout_s:g} s: {error}); start one "
+        "with `ray start --head`, or leave the address out for a local Ray"
+    )
+
+
+def _connect(ray: Any, cfg: SweepConfig) -> None:
+    """Start the embedded Ray, or join ``cfg.address`` (``auto`` is first resolved as Ray would
+    and probed; ``run`` probes a ``host:port`` one before importing Ray)."""
+    if ray.is_initialized():
+        return
+    if not cfg.address:
+        ray.init(num_cpus=cfg.num_cpus, include_dashboard=False, log_to_driver=False)
+        return
+    if cfg.address == "auto":  # the address Ray would pick (RAY_ADDRESS, the last `ray start`)
+        try:
+            from ray._private.services import canonicalize_bootstrap_address
+        except ImportError:  # a private helper: without it Ray is left to find the cluster
+            canonicalize_bootstrap_address = None
+        if canonicalize_bootstrap_address is not None:
+            try:
+                target = canonicalize_bootstrap_address("auto")
+            except ConnectionError as exc:
+                raise ConnectionError(f"address 'auto': {exc}") from exc
+            probe_address(cfg.address, target=target)
+    ray.init(address=cfg.address, log_to_driver=False)
+
+
+@contextmanager
+def _keep_sigint() -> Iterator[None]:
+    """Put back the SIGINT handler after the block: ``tuner.fit()`` installs its own and leaves
+    it in place, so a Ctrl-C in the evaluation after it would be logged and ignored."""
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.getsignal(signal.SIGINT) if main else None
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+
+
+def unfinished_trials(results: list[Any]) -> list[Any]:
+    """The Tune results that neither reached their configured timesteps nor failed: the trials
+    that an interruption stopped (or that never started)."""
+    return [
+        r
+        for r in results
+        if r.error is None and (r.metrics or {}).get("timesteps", 0) < r.config["timesteps"]
+    ]
+
+
 def run(cfg: SweepConfig) -> list[dict[str, Any]]:
     """Run the sweep (or resume it) and write results.json / results.csv / results.png under
-    ``cfg.out``; returns the result rows (one per trial and evaluation wind)."""
-    import ray
-    from ray import tune
+    ``cfg.out``; returns the result rows (one per trial and evaluation wind).
 
+    Raises :class:`SweepInterrupted` (writing nothing) when Ctrl-C stopped the training or the
+    evaluation, ``ConnectionError`` when ``cfg.address`` does not answer and
+    :class:`RayNotInstalledError` without Ray Tune.
+    """
+    _require_ray()
+    if cfg.address:
+        probe_address(cfg.address)  # a host:port one; at once, as importing Ray takes seconds
+    ray, tune = _import_ray()
+    _connect(ray, cfg)
     out = Path(cfg.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    if not ray.is_initialized():
-        if cfg.address:
-            ray.init(address=cfg.address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=cfg.num_cpus, include_dashboard=False, log_to_driver=False)
     space = {
         "algo": tune.grid_search(list(cfg.algos)),
         "seed": tune.grid_search(list(cfg.seeds)),
@@ -238,12 +398,28 @@ def run(cfg: SweepConfig) -> list[dict[str, Any]]:
                 verbose=1,
             ),
         )
-    grid = tuner.fit()
+    with _keep_sigint():
+        results = list(tuner.fit())
+    unfinished = unfinished_trials(results)
+    if unfinished:
+        raise SweepInterrupted(len(unfinished), len(results))
+    try:
+        rows = _evaluate(ray, results, cfg, out)
+        errors = [str(r.error) for r in results if r.error is not None]
+        _write(out, {"config": asdict(cfg), "rows": rows, "failed_trials": errors})
+    except KeyboardInterrupt:
+        raise SweepInterrupted(0, len(results), evaluating=True) from None
+    return rows
+
+
+def _evaluate(ray: Any, results: list[Any], cfg: SweepConfig, out: Path) -> list[dict[str, Any]]:
+    """Keep each trained model under ``out/models`` and evaluate it in every wind (Ray tasks);
+    one row per (trial, wind)."""
     winds = [{"wind_percentile": p} for p in cfg.percentiles]
     winds += [{"wind_profile": s} for s in cfg.sites]
     remote_eval = ray.remote(num_cpus=1)(evaluate_model)
     pending = []
-    for result in grid:
+    for result in results:
         if result.error is not None or result.checkpoint is None:
             continue
         c = result.config
@@ -278,16 +454,25 @@ def run(cfg: SweepConfig) -> list[dict[str, Any]]:
                 **metrics,
             }
         )
-    errors = [str(r.error) for r in grid if r.error is not None]
-    doc = {"config": asdict(cfg), "rows": rows, "failed_trials": errors}
-    (out / "results.json").write_text(json.dumps(doc, indent=2), encoding="utf-8")
+    return rows
+
+
+def _write(out: Path, doc: dict[str, Any]) -> None:
+    """results.csv and results.png, then results.json, each written whole (a temporary file
+    renamed): an interruption never leaves a truncated one, nor a results.json without them."""
+    rows = doc["rows"]
     if rows:
-        with open(out / "results.csv", "w", newline="", encoding="utf-8") as fh:
+        tmp = out / "results.csv.part"
+        with open(tmp, "w", newline="", encoding="utf-8") as fh:
             w = csv.DictWriter(fh, fieldnames=list(rows[0]))
             w.writeheader()
             w.writerows(rows)
-        _plot(rows, out / "results.png")
-    return rows
+        os.replace(tmp, out / "results.csv")
+        _plot(rows, out / "results.png.part")
+        os.replace(out / "results.png.part", out / "results.png")
+    tmp = out / "results.json.part"
+    tmp.write_text(json.dumps(doc, indent=2), encoding="utf-8")
+    os.replace(tmp, out / "results.json")
 
 
 def _plot(rows: list[dict[str, Any]], path: Path) -> None:
@@ -316,5 +501,5 @@ def _plot(rows: list[dict[str, Any]], path: Path) -> None:
     ax.set_ylabel("mean return")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, format="png")
     plt.close(fig)

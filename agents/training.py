@@ -1,4 +1,4 @@
-"""Train PPO, SAC or TQC on ``Deploy-v1`` / ``Retrieve-v1`` (the engine of ``scripts/train.py``).
+"""Train PPO, SAC or TQC on ``Deploy-v2`` / ``Retrieve-v2`` (the engine of ``scripts/train.py``).
 
 Hyperparameters come from YAML files in RL Baselines3 Zoo's layout (``agents/hyperparams/
 ppo.yml``, ``sac.yml``): one block per environment id with ``n_envs``, ``n_timesteps``,
@@ -57,8 +57,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.base import ENV_IDS, TASKS, check_task
+from agents.base import ENV_IDS, TASKS, as_tuples, check_task, parse_env_kwargs
 from agents.constrained import LagrangeCallback, LagrangeConfig, LagrangianReward, find_lagrangian
+from agents.controllers import residual_base
 from agents.evaluation import (
     SUITES,
     VALIDATION_EPISODES,
@@ -92,14 +93,6 @@ def _linear_schedule(initial: float):
         return progress_remaining * initial
 
     return schedule
-
-
-def _tuples(value):
-    if isinstance(value, list):
-        return tuple(_tuples(v) for v in value)
-    if isinstance(value, dict):
-        return {k: _tuples(v) for k, v in value.items()}
-    return value
 
 
 def load_hyperparams(algo: str, task: str, config: str | Path | None = None) -> dict[str, Any]:
@@ -274,21 +267,6 @@ def residual_spec(value) -> dict[str, Any] | None:
     if isinstance(value, str):
         return {"name": value, "kwargs": {}}
     return {"name": value["name"], "kwargs": dict(value.get("kwargs") or {})}
-
-
-def residual_base(spec: dict[str, Any], task: str, env_kwargs: dict[str, Any]):
-    """The base agent of a residual policy (rule-based, on the env's observation layout)."""
-    from agents.registry import RULE_BASED, make_agent
-
-    if spec["name"] not in RULE_BASED:
-        raise ValueError(f"residual_agent must be one of {RULE_BASED}, got {spec['name']!r}")
-    return make_agent(
-        spec["name"],
-        task,
-        n_links=int(env_kwargs.get("n_links", 3)),
-        observe_wind_percentile=bool(env_kwargs.get("observe_wind_percentile", False)),
-        **spec["kwargs"],
-    )
 
 
 def agent_params(agent) -> dict[str, Any]:
@@ -603,9 +581,9 @@ def train(
     hp = load_hyperparams(algo, task, config)
     n_envs = int(n_envs or hp.get("n_envs", 1))
     total = int(float(timesteps if timesteps is not None else hp.get("n_timesteps", 100_000)))
-    env_kwargs = _tuples(dict(hp.get("env_kwargs") or {}))
+    env_kwargs = as_tuples(dict(hp.get("env_kwargs") or {}))
     env_kwargs.update(env_overrides or {})
-    eval_kwargs = {**env_kwargs, **_tuples(dict(hp.get("eval_env_kwargs") or {}))}
+    eval_kwargs = {**env_kwargs, **as_tuples(dict(hp.get("eval_env_kwargs") or {}))}
     eval_kwargs.update(env_overrides or {})
     residual, drop = block_wrappers(hp)
     lagrangian = (
@@ -941,17 +919,6 @@ def _plain(v):
 
 
 # ---------------------------------------------------------------------------- CLI
-def parse_env_overrides(items: list[str] | None) -> dict[str, Any]:
-    """``KEY=VALUE`` pairs (VALUE parsed as YAML: numbers, lists, booleans)."""
-    out: dict[str, Any] = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ValueError(f"--env-kwarg expects KEY=VALUE, got {item!r}")
-        key, value = item.split("=", 1)
-        out[key.strip()] = _tuples(yaml.safe_load(value))
-    return out
-
-
 def _nonnegative_int(text: str) -> int:
     from agents.evaluation import _nonnegative_int as parse
 
@@ -972,7 +939,7 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
 
     ap = argparse.ArgumentParser(
-        description="Train PPO, SAC or TQC on tether_gym's Deploy-v1 / Retrieve-v1."
+        description="Train PPO, SAC or TQC on tether_gym's Deploy-v2 / Retrieve-v2."
     )
     ap.add_argument(
         "--algo",
@@ -1029,7 +996,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.resume is not None and not args.resume.exists():
         ap.error(f"--resume: no checkpoint zip or training folder at {args.resume}")
     try:
-        overrides = parse_env_overrides(args.env_kwarg)
+        overrides = parse_env_kwargs(args.env_kwarg)
     except ValueError as err:
         ap.error(str(err))
     s = train(
@@ -1061,3 +1028,7 @@ def main(argv: list[str] | None = None) -> int:
 
         print(format_table(s["card_eval"]))
     return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -22,18 +22,9 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
+from agents.base import kept_indices
+from agents.controllers import residual_base
 from tether_gym.envs import observation_names
-
-
-def kept_indices(
-    drop: Sequence[str], n_links: int = 3, observe_wind_percentile: bool = False
-) -> np.ndarray:
-    """Indices of the observation components that remain after dropping the named ones."""
-    names = observation_names(n_links, observe_wind_percentile)
-    unknown = sorted(set(drop) - set(names))
-    if unknown:
-        raise ValueError(f"drop_observations: unknown component(s) {unknown}; known: {names}")
-    return np.array([i for i, n in enumerate(names) if n not in set(drop)], dtype=np.intp)
 
 
 class DropObservations(VecEnvWrapper):
@@ -129,7 +120,7 @@ class ResidualActionsWrapper(gym.Wrapper):
 
     The Gymnasium counterpart of :class:`ResidualActions` for one environment: with a zero
     action the environment acts as the controller ``base`` does. ``base`` is a stateless
-    rule-based agent's name (``agents.registry.RULE_BASED``) with ``base_kwargs`` for its
+    rule-based agent's name (``agents.controllers.RULE_BASED``) with ``base_kwargs`` for its
     constructor; it reads the raw observations this wrapper sees, so the wrapper must sit below
     observation filters (:class:`DropObservationsWrapper`) and normalisation. In a
     hyperparameter file (RL Zoo's ``env_wrapper``)::
@@ -145,8 +136,6 @@ class ResidualActionsWrapper(gym.Wrapper):
         base: str = "tension-limited",
         base_kwargs: dict[str, Any] | None = None,
     ) -> None:
-        from agents.training import residual_base
-
         super().__init__(env)
         n_links, observe_pct = observation_layout(env.observation_space)
         self.base = residual_base(

@@ -7,12 +7,12 @@ Measures (see issue "Speed"):
      CartPole-v1's single-env steps/s: the first 150 steps of launches at random rates (the
      stiff short-cable phase), whole episodes of both tasks as in 1, and launches under a
      command that changes every step;
-  3. SB3 PPO training frames/s on Deploy-v1 against CartPole-v1 with the same settings;
+  3. SB3 PPO training frames/s on Deploy-v2 against CartPole-v1 with the same settings;
   4. the default integration against a reference (scipy solve_ivp, DOP853, rtol 1e-10) over a
      full launch, a full retrieval and a random-command episode: peak winch tension, final
      altitude, every 10 s tension sample, the speed-up; evaluations per step by phase;
   5. ``import tether_gym`` time and the first step's latency (compilation included);
-  6. the median time of an ``rgb_array`` frame (``env.render()``) of Deploy-v1.
+  6. the median time of an ``rgb_array`` frame (``env.render()``) of Deploy-v2.
 
     python scripts/benchmark.py [--quick] [--json PATH] [--cpu-time] [--n-links N]
 
@@ -89,9 +89,9 @@ def _tether_single_steps_per_s(episodes: int, max_retrieve_s: float | None, seed
 
     out = {}
     for task, kwargs in (
-        ("tether_gym/Deploy-v1", {}),
+        ("tether_gym/Deploy-v2", {}),
         (
-            "tether_gym/Retrieve-v1",
+            "tether_gym/Retrieve-v2",
             {} if max_retrieve_s is None else {"max_episode_s": max_retrieve_s},
         ),
     ):
@@ -102,7 +102,7 @@ def _tether_single_steps_per_s(episodes: int, max_retrieve_s: float | None, seed
             he0 = None
             t0 = _now()
             while True:
-                if task.endswith("Deploy-v1"):
+                if task.endswith("Deploy-v2"):
                     a = np.array([10.0 / 15.0, -1.0], np.float32)
                 else:
                     he = obs[-5]
@@ -133,7 +133,7 @@ def _vector_steps_per_s(num_envs: int, steps: int) -> float:
     import tether_gym  # noqa: F401
 
     env = gym.make_vec(
-        "tether_gym/Deploy-v1",
+        "tether_gym/Deploy-v2",
         num_envs=num_envs,
         vectorization_mode="vector_entry_point",
         **_ENV_KW,
@@ -158,9 +158,9 @@ def _vector_episodes_steps_per_s(num_envs: int, max_retrieve_s: float | None) ->
 
     out = {}
     for task, steps, kwargs in (
-        ("tether_gym/Deploy-v1", 330, {}),
+        ("tether_gym/Deploy-v2", 330, {}),
         (
-            "tether_gym/Retrieve-v1",
+            "tether_gym/Retrieve-v2",
             3250 if max_retrieve_s is None else round(max_retrieve_s / 10.0),
             {} if max_retrieve_s is None else {"max_episode_s": max_retrieve_s},
         ),
@@ -172,7 +172,7 @@ def _vector_episodes_steps_per_s(num_envs: int, max_retrieve_s: float | None) ->
         act = np.empty((num_envs, 2), np.float32)
         t0 = _now()
         for _ in range(steps):
-            if task.endswith("Deploy-v1"):
+            if task.endswith("Deploy-v2"):
                 act[:] = (10.0 / 15.0, -1.0)
             else:
                 act[:, 0] = -1.0 / 5.0
@@ -288,7 +288,7 @@ def _vector_noisy_steps_per_s(num_envs: int, steps: int) -> float:
     import tether_gym  # noqa: F401
 
     env = gym.make_vec(
-        "tether_gym/Deploy-v1",
+        "tether_gym/Deploy-v2",
         num_envs=num_envs,
         vectorization_mode="vector_entry_point",
         **_ENV_KW,
@@ -313,7 +313,7 @@ def _import_time() -> float:
 def _first_step_latency() -> float:
     code = (
         "import time; t=time.perf_counter(); import gymnasium as gym; import numpy as np; "
-        "import tether_gym; e=gym.make('tether_gym/Deploy-v1'); e.reset(seed=0); "
+        "import tether_gym; e=gym.make('tether_gym/Deploy-v2'); e.reset(seed=0); "
         "e.step(np.array([0.5,-1],np.float32)); print(time.perf_counter()-t)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -327,7 +327,7 @@ def _render_frame_ms(frames: int) -> float:
 
     import tether_gym  # noqa: F401
 
-    env = gym.make("tether_gym/Deploy-v1", render_mode="rgb_array")
+    env = gym.make("tether_gym/Deploy-v2", render_mode="rgb_array")
     env.reset(seed=0)
     action = np.array([1.0, -1.0], np.float32)
     for _ in range(5):
@@ -397,7 +397,7 @@ def main(argv: list[str] | None = None) -> int:
     res["vector_episodes_vs_cartpole"] = vep["both"]["env_steps_per_s"] / cart
     ts = 512 if q else 4096
     cp_fps = _ppo_fps("CartPole-v1", ts)
-    tg_fps = _ppo_fps("tether_gym/Deploy-v1", ts)
+    tg_fps = _ppo_fps("tether_gym/Deploy-v2", ts)
     res["ppo_fps_cartpole"] = cp_fps
     res["ppo_fps_deploy"] = tg_fps
     res["ppo_fps_vs_cartpole"] = tg_fps / cp_fps
@@ -432,7 +432,7 @@ def main(argv: list[str] | None = None) -> int:
         ("final altitude vs DOP853", "reference_final_altitude_rel_err", "<=", "{:.1e}"),
         ("worst 10 s tension sample vs DOP853", "reference_worst_sample_rel_err", "<=", "{:.1e}"),
         ("import tether_gym", "import_s", "<=", "{:.2f} s"),
-        ("rgb_array frame, Deploy-v1 (median)", "render_frame_ms", "<=", "{:.1f} ms"),
+        ("rgb_array frame, Deploy-v2 (median)", "render_frame_ms", "<=", "{:.1f} ms"),
     ]
     print(
         f"tether_gym benchmark, {res['date']}, {res['machine']}{' (quick)' if q else ''}, "

@@ -17,8 +17,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from agents.base import parse_env_kwargs
 from agents.policy import ALGOS
-from agents.training import parse_env_overrides
 from agents.tuning import parse_grid, tune
 
 
@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as err:
         ap.error(str(err))
     try:
-        overrides = parse_env_overrides(args.env_kwarg)
+        overrides = parse_env_kwargs(args.env_kwarg)
     except ValueError as err:
         ap.error(str(err))
     if args.seed < 0:

@@ -7,7 +7,7 @@
 # the result was the residual policy's). For scripts/train.py only
 # (`--algo ppo --config agents/hyperparams/ppo-lagrangian.yml`): RL Zoo does not know the
 # `lagrangian` key.
-tether_gym/Deploy-v1:
+tether_gym/Deploy-v2:
   n_envs: 16
   n_timesteps: 1000000.0
   policy: MlpPolicy
@@ -42,7 +42,7 @@ tether_gym/Deploy-v1:
     lr: 0.05
     initial: 0.0
     max_multiplier: 5.0
-tether_gym/Retrieve-v1:
+tether_gym/Retrieve-v2:
   n_envs: 16
   n_timesteps: 2000000.0
   policy: MlpPolicy

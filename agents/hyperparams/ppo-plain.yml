@@ -1,12 +1,12 @@
 # Plain PPO for tether_gym (issue 14 item 2: the baseline without a controller underneath): the
-# Deploy-v1 block of ppo.yml without the residual wrapper, so the policy's action is the winch
+# Deploy-v2 block of ppo.yml without the residual wrapper, so the policy's action is the winch
 # and valve command itself. Same budget (1M steps), winds, gusts, episode limit, network and
 # optimiser settings as the residual policy, so the two compare like for like. An RL Baselines3
-# Zoo file (`python -m rl_zoo3.train --algo ppo --env tether_gym/Deploy-v1 --gym-packages
+# Zoo file (`python -m rl_zoo3.train --algo ppo --env tether_gym/Deploy-v2 --gym-packages
 # tether_gym --conf-file agents/hyperparams/ppo-plain.yml`), also read by scripts/train.py
 # (`--algo ppo --config agents/hyperparams/ppo-plain.yml`). No retrieval block: plain PPO never
 # found the venting a 90-percentile retrieval needs (ppo.yml's note).
-tether_gym/Deploy-v1:
+tether_gym/Deploy-v2:
   n_envs: 16
   n_timesteps: !!float 1e6
   policy: MlpPolicy

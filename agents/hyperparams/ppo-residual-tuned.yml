@@ -1,5 +1,5 @@
 # Residual PPO on the *tuned* tension-limited controller (agents/tuned_controllers.json) for
-# Retrieve-v1, with v1's default reward weights. The residual on the default controller
+# Retrieve-v2, with v1's default reward weights. The residual on the default controller
 # (ppo.yml's block) collapsed to holding the balloon at float on v1's rewards (0 % success over
 # two 1M-step runs): that base breaks in 18 % of 90th-percentile retrievals and takes ~28,000 s,
 # so early departures from it mostly break and cancelling its reel-in pays. The tuned base
@@ -7,7 +7,7 @@
 # limit (twice the base's time) cuts idle tails; time_left is dropped so the policy reads the
 # same at the default limit. For scripts/train.py (`--algo ppo --config
 # agents/hyperparams/ppo-residual-tuned.yml`) and RL Zoo alike.
-tether_gym/Retrieve-v1:
+tether_gym/Retrieve-v2:
   n_envs: 16
   n_timesteps: !!float 1e6
   policy: MlpPolicy

@@ -1,4 +1,4 @@
-# PPO for tether_gym/Station-v1 (issue 14 item 4: a learned station keeper). Plain PPO: the
+# PPO for tether_gym/Station-v2 (issue 14 item 4: a learned station keeper). Plain PPO: the
 # rule-based station keeper (agents.station.TensionFeedback) remembers the station altitude of
 # its first observation, so it cannot sit under a residual policy (a residual base must be
 # stateless). The untrained policy's mean action is "winch stopped, valve closed"
@@ -8,7 +8,7 @@
 # Summer I wind with gust bursts) at the 75th and 90th percentiles. initial_action is a key only
 # scripts/train.py reads, so this is not an RL Zoo file (`--algo ppo --config
 # agents/hyperparams/ppo-station.yml --task station`).
-tether_gym/Station-v1:
+tether_gym/Station-v2:
   n_envs: 16
   n_timesteps: !!float 1e6
   policy: MlpPolicy

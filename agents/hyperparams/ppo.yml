@@ -1,11 +1,11 @@
 # PPO hyperparameters for tether_gym: an RL Baselines3 Zoo file (one block per environment id;
-# `python -m rl_zoo3.train --algo ppo --env tether_gym/Deploy-v1 --gym-packages tether_gym
+# `python -m rl_zoo3.train --algo ppo --env tether_gym/Deploy-v2 --gym-packages tether_gym
 # --conf-file agents/hyperparams/ppo.yml`), also read by scripts/train.py (agents/training.py).
 # Keys besides the algorithm's own: n_envs, n_timesteps, policy, normalize, env_kwargs and
 # env_wrapper (innermost first: the residual on a rule-based controller, then the dropped
 # observation components; see agents/wrappers.py). The shipped policies
 # agents/policies/ppo-deploy and ppo-retrieve were trained with these blocks (seed 0).
-tether_gym/Deploy-v1:
+tether_gym/Deploy-v2:
   n_envs: 16
   n_timesteps: !!float 1e6
   policy: MlpPolicy
@@ -35,7 +35,7 @@ tether_gym/Deploy-v1:
   max_grad_norm: 0.5
   policy_kwargs: "dict(log_std_init=-1.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
-tether_gym/Retrieve-v1:
+tether_gym/Retrieve-v2:
   n_envs: 16
   n_timesteps: !!float 2e6
   policy: MlpPolicy

@@ -1,7 +1,7 @@
 # SAC hyperparameters for tether_gym: an RL Baselines3 Zoo file (one block per environment id;
 # keys as in ppo.yml), also read by scripts/train.py.
 # Smoke-tested only: no SAC policy is shipped, and these settings have not been tuned.
-tether_gym/Deploy-v1:
+tether_gym/Deploy-v2:
   n_envs: 8
   n_timesteps: !!float 3e5
   policy: MlpPolicy
@@ -23,7 +23,7 @@ tether_gym/Deploy-v1:
   ent_coef: auto
   policy_kwargs: "dict(net_arch=[128, 128])"
 
-tether_gym/Retrieve-v1:
+tether_gym/Retrieve-v2:
   n_envs: 8
   n_timesteps: !!float 3e5
   policy: MlpPolicy

@@ -4,7 +4,7 @@
 # starting at 0.01, 300k steps, 8 envs, one gradient step per vector step) with TQC's
 # distributional critics: 2 critics of 25 quantiles, the top 2 per critic dropped from the
 # target (sb3-contrib's defaults), to curb the over-estimation that a rare break hides behind.
-tether_gym/Deploy-v1:
+tether_gym/Deploy-v2:
   n_envs: 8
   n_timesteps: !!float 3e5
   policy: MlpPolicy
@@ -28,7 +28,7 @@ tether_gym/Deploy-v1:
   top_quantiles_to_drop_per_net: 2
   policy_kwargs: "dict(net_arch=[128, 128], n_quantiles=25, n_critics=2)"
 
-tether_gym/Retrieve-v1:
+tether_gym/Retrieve-v2:
   n_envs: 8
   n_timesteps: !!float 3e5
   policy: MlpPolicy

@@ -165,7 +165,7 @@ def test_batched_episodes_equal_single_env_episodes():
         {"gusts": True, "max_episode_s": 3000.0},
     )  # fmt: skip
     for seed, ep in zip(seeds, eps, strict=True):
-        env = gym.make("tether_gym/Deploy-v1", wind_percentile=90, gusts=True, max_episode_s=3000.0)
+        env = gym.make("tether_gym/Deploy-v2", wind_percentile=90, gusts=True, max_episode_s=3000.0)
         agent = agents.make_agent("tension-limited", "deploy")
         obs, _ = env.reset(seed=seed)
         total, peak, steps = 0.0, 0.0, 0
@@ -281,7 +281,7 @@ def test_a_policy_for_another_task_is_an_error_or_skipped(capsys):
     assert main(["--agent", "ppo-deploy", "--task", "deploy", "retrieve", *args]) == 0
     out = capsys.readouterr()
     assert "retrieve: skipping ppo-deploy" in out.err and "retrieve: no agent" in out.err
-    assert "| ppo-deploy | 75 |" in out.out and "Retrieve-v1" not in out.out
+    assert "| ppo-deploy | 75 |" in out.out and "Retrieve-v2" not in out.out
 
 
 @given(
@@ -355,7 +355,7 @@ def test_chosen_episodes_replay_those_of_the_suite(capsys, tmp_path):
 
 
 def test_the_station_keeper_is_evaluated_by_name(capsys):
-    """``--agent tension-feedback --task station`` (the Station-v1 baseline) is an agent of the
+    """``--agent tension-feedback --task station`` (the Station-v2 baseline) is an agent of the
     evaluator, listed for that task only."""
     assert "tension-feedback" in agents.list_agents("station")
     assert "tension-feedback" not in agents.list_agents("deploy")

@@ -10,10 +10,10 @@ import pytest
 import agents
 from agents.evaluation import run_episodes
 from agents.mpc import HOLD_ACTION, MPCPlanner
-from tether_gym.envs.core import TetherTask
+from tether_gym.tasks.runtime import TetherTask
 
 SMALL = {"horizon": 6, "block": 2, "population": 8, "iterations": 2, "elites": 3}
-ENV_IDS = {"deploy": "tether_gym/Deploy-v1", "retrieve": "tether_gym/Retrieve-v1"}
+ENV_IDS = {"deploy": "tether_gym/Deploy-v2", "retrieve": "tether_gym/Retrieve-v2"}
 
 
 def _episode(task, options, seed, agent=None, fixed=None):

@@ -74,8 +74,8 @@ def test_constant_rate_retrieval_valves_until_twenty_percent_is_gone():
 
 
 def test_constant_rate_valving_in_the_environment():
-    """In Retrieve-v1 the agent vents 20 % (+ at most one step's 10 kg) at 1 kg/s, then stops."""
-    env = gym.make("tether_gym/Retrieve-v1", wind_percentile=75)
+    """In Retrieve-v2 the agent vents 20 % (+ at most one step's 10 kg) at 1 kg/s, then stops."""
+    env = gym.make("tether_gym/Retrieve-v2", wind_percentile=75)
     obs, info = env.reset(seed=0)
     helium0 = info["helium_mass_kg"]
     agent = agents.make_agent("constant-fast", "retrieve")
@@ -133,7 +133,7 @@ def test_tension_limited_launch_renders_as_the_ratio_rises():
 
 def test_tension_limited_keeps_a_retrieval_within_strength():
     """A 90-percentile retrieval (steady wind, 30 s steps to keep it short) ends intact."""
-    env = gym.make("tether_gym/Retrieve-v1", wind_percentile=90, control_interval_s=30.0)
+    env = gym.make("tether_gym/Retrieve-v2", wind_percentile=90, control_interval_s=30.0)
     obs, info = env.reset(seed=0)
     agent = agents.make_agent("tension-limited", "retrieve")
     while True:

@@ -135,7 +135,7 @@ def test_cli_writes_a_model_card_with_an_evaluation(tmp_path, small_config):
     )  # fmt: skip
     assert rc == 0
     card = (out / "MODEL_CARD.md").read_text()
-    for text in ("PPO", "tether_gym/Deploy-v1", "| seed | 3 (", "wall time", "## Evaluation",
+    for text in ("PPO", "tether_gym/Deploy-v2", "| seed | 3 (", "wall time", "## Evaluation",
                  "python scripts/train.py --algo ppo", "success"):  # fmt: skip
         assert text in card, text
     assert json.loads((out / "agent.json").read_text())["seed"] == 3
@@ -146,7 +146,7 @@ def test_initial_action_sets_the_untrained_mean(tmp_path, small_config):
     policy) makes the untrained PPO policy act near it."""
     path = small_config("ppo")
     doc = yaml.safe_load(path.read_text())
-    block = doc["tether_gym/Deploy-v1"]
+    block = doc["tether_gym/Deploy-v2"]
     block["env_wrapper"] = [w for w in block["env_wrapper"] if "Residual" not in str(w)]
     block["initial_action"] = [0.667, -1.0]
     path.write_text(yaml.safe_dump(doc))
@@ -321,7 +321,7 @@ def test_lagrangian_block_trains_with_a_multiplier_and_loads(tmp_path):
     """ppo-lagrangian.yml: the multiplier layer sits inside VecNormalize, moves once per
     rollout from the episodes' cost, and its path is recorded; the policy evaluates as usual."""
     doc = yaml.safe_load((ROOT / "agents" / "hyperparams" / "ppo-lagrangian.yml").read_text())
-    block = doc["tether_gym/Deploy-v1"]
+    block = doc["tether_gym/Deploy-v2"]
     block.update({"n_steps": 32, "batch_size": 32, "n_epochs": 1})
     # A zero cost limit and a threshold every state reaches: lambda must rise.
     block["lagrangian"] = {"cost_limit": 0.0, "lr": 0.1, "max_multiplier": 5.0}

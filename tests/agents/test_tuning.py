@@ -23,7 +23,7 @@ def test_the_grid_is_parsed_and_checked():
 def test_trial_blocks_replace_only_the_grid_keys():
     grid = {"learning_rate": [1e-4, 1e-3], "policy_kwargs.log_std_init": [-2.5]}
     trials = trial_blocks("ppo", "deploy", None, grid)
-    base = yaml.safe_load(open("agents/hyperparams/ppo.yml").read())["tether_gym/Deploy-v1"]
+    base = yaml.safe_load(open("agents/hyperparams/ppo.yml").read())["tether_gym/Deploy-v2"]
     assert [s for s, _ in trials] == [
         {"learning_rate": 1e-4, "policy_kwargs.log_std_init": -2.5},
         {"learning_rate": 1e-3, "policy_kwargs.log_std_init": -2.5},
@@ -60,6 +60,6 @@ def test_a_tiny_tuning_run_ranks_its_trials_on_validation(tmp_path, small_config
     assert scores == sorted(scores, reverse=True) and doc["best"] == doc["trials"][0]["settings"]
     assert doc["budget"]["timesteps"] == sum(t["timesteps"] for t in doc["trials"]) >= 256
     for t in doc["trials"]:
-        block = yaml.safe_load(open(t["hyperparams"]).read())["tether_gym/Deploy-v1"]
+        block = yaml.safe_load(open(t["hyperparams"]).read())["tether_gym/Deploy-v2"]
         assert block["learning_rate"] == t["settings"]["learning_rate"]
         assert (tmp_path / "tune" / f"trial-{t['trial']}" / "model.zip").is_file()

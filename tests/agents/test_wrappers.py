@@ -32,8 +32,8 @@ def test_observation_layout_from_the_size():
         observation_layout(gym.spaces.Box(-1, 1, (19,)))
 
 
-@pytest.mark.parametrize("task, env_id", [("deploy", "tether_gym/Deploy-v1"),
-                                          ("retrieve", "tether_gym/Retrieve-v1")])  # fmt: skip
+@pytest.mark.parametrize("task, env_id", [("deploy", "tether_gym/Deploy-v2"),
+                                          ("retrieve", "tether_gym/Retrieve-v2")])  # fmt: skip
 def test_gymnasium_wrappers_act_as_the_vec_wrappers(task, env_id):
     single = DropObservationsWrapper(
         ResidualActionsWrapper(gym.make(env_id, **FAST)), ["time_left"]
@@ -62,7 +62,7 @@ def test_gymnasium_wrappers_act_as_the_vec_wrappers(task, env_id):
 
 
 def test_zero_residual_is_the_base_controller():
-    env = ResidualActionsWrapper(gym.make("tether_gym/Retrieve-v1", **FAST), base="constant-fast")
+    env = ResidualActionsWrapper(gym.make("tether_gym/Retrieve-v2", **FAST), base="constant-fast")
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.zeros(2, np.float32))
     assert info["vent_rate_kgps"] == pytest.approx(1.0)  # the 20 % valving has started

@@ -63,8 +63,8 @@ print(json.dumps({"obs_shape": list(obs.shape), "finite": finite, "max_abs_obs":
 """
 
 
-@pytest.mark.parametrize("env_id", ["tether_gym:tether_gym/Deploy-v1",
-                                    "tether_gym:tether_gym/Retrieve-v1"])  # fmt: skip
+@pytest.mark.parametrize("env_id", ["tether_gym:tether_gym/Deploy-v2",
+                                    "tether_gym:tether_gym/Retrieve-v2"])  # fmt: skip
 def test_ppo_continuous_action_env_chain(run_python, tmp_path, fast, env_id):
     (tmp_path / "cleanrl_env.py").write_text(SCRIPT)
     out = run_python(["cleanrl_env.py", env_id, json.dumps(fast)], cwd=tmp_path).stdout

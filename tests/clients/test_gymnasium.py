@@ -12,7 +12,7 @@ pytestmark = pytest.mark.clients
 
 
 def test_record_video_writes_an_episode(tmp_path, fast):
-    env = gym.make("tether_gym/Deploy-v1", render_mode="rgb_array", **fast)
+    env = gym.make("tether_gym/Deploy-v2", render_mode="rgb_array", **fast)
     folder = tmp_path / "videos"
     env = gym.wrappers.RecordVideo(env, str(folder), episode_trigger=lambda e: True)
     env.reset(seed=0)
@@ -27,7 +27,7 @@ def test_record_video_writes_an_episode(tmp_path, fast):
 
 
 def test_time_aware_observation(fast):
-    env = gym.wrappers.TimeAwareObservation(gym.make("tether_gym/Deploy-v1", **fast))
+    env = gym.wrappers.TimeAwareObservation(gym.make("tether_gym/Deploy-v2", **fast))
     obs, _ = env.reset(seed=0)
     assert obs.shape == (24,)
     obs, *_ = env.step(np.zeros(2, np.float32))

@@ -40,8 +40,8 @@ def zoo_train(tmp_path_factory):
 
 @pytest.mark.parametrize(
     "algo, env_id",
-    [("ppo", "tether_gym/Deploy-v1"), ("ppo", "tether_gym/Retrieve-v1"),
-     ("sac", "tether_gym/Deploy-v1")],
+    [("ppo", "tether_gym/Deploy-v2"), ("ppo", "tether_gym/Retrieve-v2"),
+     ("sac", "tether_gym/Deploy-v2")],
 )  # fmt: skip
 def test_train_with_the_committed_file(zoo_train, run_python, root, algo, env_id):
     from stable_baselines3 import PPO, SAC
@@ -63,9 +63,9 @@ def test_train_with_the_committed_file(zoo_train, run_python, root, algo, env_id
 
 
 def test_enjoy_replays_the_trained_agent(zoo_train, run_python, root, tmp_path):
-    logs, _ = zoo_train(run_python, root, "ppo", "tether_gym/Deploy-v1")
+    logs, _ = zoo_train(run_python, root, "ppo", "tether_gym/Deploy-v2")
     out = run_python(
-        ["-m", "rl_zoo3.enjoy", "--algo", "ppo", "--env", "tether_gym/Deploy-v1",
+        ["-m", "rl_zoo3.enjoy", "--algo", "ppo", "--env", "tether_gym/Deploy-v2",
          "--gym-packages", "tether_gym", "-f", str(logs), "--exp-id", "1", "-n", "70",
          "--no-render", "--deterministic", "--device", "cpu", "--env-kwargs",
          "max_episode_s:300"],
@@ -78,13 +78,13 @@ def test_enjoy_replays_the_trained_agent(zoo_train, run_python, root, tmp_path):
 
 def test_record_video_after_importing_tether_gym(zoo_train, run_python, root, tmp_path):
     """rl_zoo3.record_video has no --gym-packages: import tether_gym, then run the module."""
-    logs, _ = zoo_train(run_python, root, "ppo", "tether_gym/Deploy-v1")
+    logs, _ = zoo_train(run_python, root, "ppo", "tether_gym/Deploy-v2")
     launcher = (
         "import runpy, sys, tether_gym; sys.argv[0] = 'record_video'; "
         "runpy.run_module('rl_zoo3.record_video', run_name='__main__')"
     )
     run_python(
-        ["-c", launcher, "--algo", "ppo", "--env", "tether_gym/Deploy-v1", "-f", str(logs),
+        ["-c", launcher, "--algo", "ppo", "--env", "tether_gym/Deploy-v2", "-f", str(logs),
          "--exp-id", "1", "-n", "20", "--deterministic", "-o", str(tmp_path / "videos")],
         cwd=tmp_path,
     )  # fmt: skip

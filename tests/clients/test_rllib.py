@@ -24,7 +24,7 @@ def test_ppo_one_iteration_with_one_env_runner(fast):
     try:
         config = (
             PPOConfig()
-            .environment("tether_gym:tether_gym/Deploy-v1", env_config=fast)
+            .environment("tether_gym:tether_gym/Deploy-v2", env_config=fast)
             .env_runners(num_env_runners=1, rollout_fragment_length=32)
             .training(train_batch_size=64, minibatch_size=32, num_epochs=1)
         )

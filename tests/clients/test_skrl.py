@@ -16,7 +16,7 @@ def test_wrap_env_detects_the_single_env(fast):
     from skrl.envs.wrappers.torch import wrap_env
     from skrl.envs.wrappers.torch.gymnasium_envs import GymnasiumWrapper
 
-    env = wrap_env(gym.make("tether_gym/Deploy-v1", **fast))
+    env = wrap_env(gym.make("tether_gym/Deploy-v2", **fast))
     assert isinstance(env, GymnasiumWrapper) and env.num_envs == 1
     assert env.observation_space.shape == (23,) and env.action_space.shape == (2,)
     obs, _ = env.reset()
@@ -33,7 +33,7 @@ def test_wrap_env_detects_the_native_vector_env(fast, task):
     from skrl.envs.wrappers.torch import wrap_env
     from skrl.envs.wrappers.torch.gymnasium_envs import GymnasiumWrapper
 
-    vec = gym.make_vec(f"tether_gym/{task}-v1", num_envs=3,
+    vec = gym.make_vec(f"tether_gym/{task}-v2", num_envs=3,
                        vectorization_mode="vector_entry_point", autoreset_mode="SameStep",
                        **fast)  # fmt: skip
     env = wrap_env(vec)  # auto-detection ("Unknown wrapper type" before the fix)

@@ -13,7 +13,7 @@ pytestmark = pytest.mark.clients
 torch = pytest.importorskip("torch")
 
 
-@pytest.mark.parametrize("env_id", ["tether_gym/Deploy-v1", "tether_gym/Retrieve-v1"])
+@pytest.mark.parametrize("env_id", ["tether_gym/Deploy-v2", "tether_gym/Retrieve-v2"])
 def test_gym_env_passes_check_env_specs(env_id, fast):
     from torchrl.envs import GymEnv
     from torchrl.envs.utils import check_env_specs
@@ -37,7 +37,7 @@ def test_gym_wrapper_on_the_native_vector_env_same_step(fast):
     from torchrl.envs.utils import check_env_specs
 
     n = 3
-    vec = gym.make_vec("tether_gym/Deploy-v1", num_envs=n, vectorization_mode="vector_entry_point",
+    vec = gym.make_vec("tether_gym/Deploy-v2", num_envs=n, vectorization_mode="vector_entry_point",
                        autoreset_mode="SameStep", **fast)  # fmt: skip
     env = GymWrapper(vec)
     assert env.batch_size == (n,)
@@ -52,7 +52,7 @@ def test_gym_wrapper_on_the_native_vector_env_same_step(fast):
     td = env.rollout(15, policy=zero_policy, break_when_any_done=False)
     assert td.batch_size == (n, 15)
 
-    single = gym.make("tether_gym/Deploy-v1", **fast)
+    single = gym.make("tether_gym/Deploy-v2", **fast)
     obs = [single.reset(seed=5)[0]]
     for _ in range(10):
         o, *_, info = single.step(np.zeros(2, np.float32))

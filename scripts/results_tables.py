@@ -1,0 +1,108 @@
+"""The README's result tables, generated from the committed result files (never typed by hand).
+
+    python scripts/results_tables.py            # print every table
+    python scripts/results_tables.py --write    # rewrite the README's marked blocks
+
+Each block of README.md between ``<!-- results:NAME -->`` and ``<!-- /results -->`` is the
+table of ``docs/results/NAME.json.gz`` (see :data:`TABLES`), with the command and the date that
+made the file. ``tests/test_results_tables.py`` fails when a block differs from its file, so a
+table cannot drift from the measurements behind it. The files are written by the commands they
+record (``scripts/evaluate.py --json docs/results/NAME.json.gz``, ``scripts/
+outcome_convergence.py --json ...``: a ``.gz`` path is stored compact and gzipped).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import json
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+RESULTS = ROOT / "docs" / "results"
+README = ROOT / "README.md"
+BLOCK = re.compile(r"(<!-- results:(?P<name>[\w.-]+) -->\n)(?P<body>.*?)(<!-- /results -->)", re.S)
+
+
+def load(name: str) -> dict[str, Any]:
+    """A committed result file's document."""
+    with gzip.open(RESULTS / f"{name}.json.gz", "rt", encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def _provenance(doc: dict[str, Any]) -> str:
+    date = doc.get("date", "")
+    return f"Made with `{doc['command']}`" + (f" ({date})." if date else ".")
+
+
+def _evaluation(task: str) -> Callable[[dict[str, Any]], str]:
+    def table(doc: dict[str, Any]) -> str:
+        from agents.base import ENV_IDS
+        from agents.evaluation import SUITES, format_report
+
+        t = doc["tasks"][task]
+        which = f"suite {t['suite']} ({SUITES[t['suite']]} paired test episodes per percentile)"
+        head = (
+            f"{ENV_IDS[task]}, {which}, seed {t['seed']}{t.get('setting', '')}; 95 % intervals: "
+            f"Wilson for rates, stratified bootstrap ({t['bootstrap']['reps']} reps) for means "
+            "and IQMs:"
+        )
+        return f"{head}\n\n{format_report(t)}\n\n{_provenance(doc)}"
+
+    return table
+
+
+def _convergence(doc: dict[str, Any]) -> str:
+    from agents.convergence import format_agreement
+
+    return f"{format_agreement(doc['tasks'])}\n\n{_provenance(doc)}"
+
+
+TABLES: dict[str, tuple[str, Callable[[dict[str, Any]], str]]] = {
+    "baselines-deploy": ("baselines", _evaluation("deploy")),
+    "baselines-retrieve": ("baselines", _evaluation("retrieve")),
+    "baselines-station": ("station", _evaluation("station")),
+    "outcome-convergence": ("outcome_convergence", _convergence),
+}
+"""README block name -> (result file, its formatter)."""
+
+
+def render(name: str) -> str:
+    """The markdown of the README block ``name``."""
+    source, fmt = TABLES[name]
+    return fmt(load(source)) + "\n"
+
+
+def rewrite(text: str) -> str:
+    """``text`` with every marked block regenerated (an unknown block name is an error)."""
+
+    def sub(m: re.Match) -> str:
+        name = m.group("name")
+        if name not in TABLES:
+            raise KeyError(f"README block {name!r} has no table (known: {sorted(TABLES)})")
+        return m.group(1) + render(name) + m.group(4)
+
+    return BLOCK.sub(sub, text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write", action="store_true", help="rewrite README.md's marked blocks")
+    args = ap.parse_args(argv)
+    if args.write:
+        README.write_text(rewrite(README.read_text(encoding="utf-8")), encoding="utf-8")
+        print(f"rewrote the result blocks of {README}")
+        return 0
+    for name in TABLES:
+        print(f"<!-- results:{name} -->\n{render(name)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
