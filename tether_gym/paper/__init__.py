@@ -5,7 +5,9 @@
 * :mod:`.metrics`: summary numbers of one run (paper units);
 * :mod:`.convergence`: static N-link equilibria against the continuous cable;
 * :mod:`.branches`: every branch of static equilibria against deployed length;
-* :mod:`.findings`: one function per finding of the paper, each with a computed verdict;
+* :mod:`.study`: what the findings are computed from, seen through either chain model;
+* :mod:`.findings`: one function per finding of the paper, each with a computed verdict (from
+  the converged model, N = 20; the paper's N = 3 model beside it);
 * :mod:`.figures`: the figures (matplotlib imported only when one is drawn);
 * :mod:`.report`: report.json and REPORT.md (:func:`.report.reproduce`).
 

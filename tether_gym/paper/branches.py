@@ -20,46 +20,28 @@ import math
 
 import numpy as np
 
-from tether_gym.physics import Simulator, SystemConfig, WindProfile
-
-from .convergence import reference_module
+from tether_gym.physics import Simulator, SystemConfig, WindProfile, statics
 
 FULL_TOL_M = 5.0  # a branch that ends this close to the full length reaches it, m
 BRANCH_TOL = 0.10  # an N-link solution belongs to a branch within 10 % of its altitude
 
 
-def _point(ref_mod, cfg: SystemConfig, cab, z_top: float) -> dict | None:
+def _point(cfg: SystemConfig, cab: statics.ContinuousCable, z_top: float) -> dict | None:
     """The continuous cable whose top is at z_top: the deployed length at which it reaches the
     ground, the winch tension and strength there, the profile (s, x, z); ``{"beyond": True}``
     where the whole tether does not reach the ground; None where the cable collapses."""
     tether = cfg.tether
     harness = cfg.balloon.harness_length_m
-    he = cfg.balloon.helium_mass_kg
-    drag, buoyancy, weight = ref_mod._balloon_forces(cfg, z_top + harness, he)
-    lift = buoyancy - weight
-    tension, phi = math.hypot(drag, lift), math.atan2(lift, drag)
+    tension, phi = statics.balloon_top_state(cfg, z_top, cfg.balloon.helium_mass_kg)
     if not (tension > 0.0 and 0.0 < phi < math.pi):
         return None
-    h, rhs = cab.h, cab._rhs
-    y = (tension, phi, 0.0, float(z_top))
-    rows = [y]
-    for k in range(cab.n):
-        j = 2 * k
-        t0, p0, _x0, z0 = y
-        a = rhs(j, t0, p0, z0)
-        b = rhs(j + 1, t0 + 0.5 * h * a[0], p0 + 0.5 * h * a[1], z0 + 0.5 * h * a[3])
-        c = rhs(j + 1, t0 + 0.5 * h * b[0], p0 + 0.5 * h * b[1], z0 + 0.5 * h * b[3])
-        e = rhs(j + 2, t0 + h * c[0], p0 + h * c[1], z0 + h * c[3])
-        y = tuple(y[m] + h / 6.0 * (a[m] + 2.0 * b[m] + 2.0 * c[m] + e[m]) for m in range(4))
-        if not (y[0] > 0.0 and 0.0 < y[1] < math.pi):
-            return None
-        rows.append(y)
-        if y[3] <= 0.0:
-            break
-    else:
+    arr = cab.integrate_to_ground(tension, phi, z_top)
+    if arr is None:
+        return None
+    if isinstance(arr, str):
         return {"z_top": float(z_top), "beyond": True}
-    arr = np.array(rows)
-    s = h * np.arange(len(rows))
+    h = cab.h
+    s = h * np.arange(len(arr))
     w = arr[-2, 3] / (arr[-2, 3] - arr[-1, 3])  # interpolate to z = 0
     length = s[-2] + w * h
     t_w = arr[-2, 0] + w * (arr[-1, 0] - arr[-2, 0])
@@ -75,14 +57,14 @@ def _point(ref_mod, cfg: SystemConfig, cab, z_top: float) -> dict | None:
     }
 
 
-def _at_length(ref_mod, cfg, cab, inside: dict, beyond: dict, cap: float) -> dict | None:
+def _at_length(cfg, cab, inside: dict, beyond: dict, cap: float) -> dict | None:
     """Bisect z_top between a point whose cable reaches the ground within ``cap`` and one whose
     tether does not reach it, for the equilibrium at the deployed length ``cap``."""
     a, b = inside["z_top"], beyond["z_top"]
     best = None
     for _ in range(40):
         mid = 0.5 * (a + b)
-        p = _point(ref_mod, cfg, cab, mid)
+        p = _point(cfg, cab, mid)
         if p is None:
             return best
         if p.get("beyond") or p["length_m"] > cap:
@@ -94,13 +76,11 @@ def _at_length(ref_mod, cfg, cab, inside: dict, beyond: dict, cap: float) -> dic
     return best
 
 
-def _scan_top(
-    ref_mod, cfg: SystemConfig, z_tops: np.ndarray, step: float, cap: float
-) -> list[list[dict]]:
+def _scan_top(cfg: SystemConfig, z_tops: np.ndarray, step: float, cap: float) -> list[list[dict]]:
     """The scan in runs of consecutive equilibria with at most ``cap`` of cable; a run that
     meets a stretch needing more cable ends (or starts) with the equilibrium at ``cap``."""
-    cab = ref_mod._CableRef.of(cfg, cfg.tether.length_m, step)
-    seq = [p for p in (_point(ref_mod, cfg, cab, z) for z in z_tops) if p is not None]
+    cab = statics.ContinuousCable.of(cfg, cfg.tether.length_m, step)
+    seq = [p for p in (_point(cfg, cab, z) for z in z_tops) if p is not None]
     seq = [
         {"z_top": p["z_top"], "beyond": True} if not p.get("beyond") and p["length_m"] > cap else p
         for p in seq
@@ -109,14 +89,14 @@ def _scan_top(
     for prev, p in zip([None, *seq[:-1]], seq, strict=True):
         if p.get("beyond"):
             if prev is not None and not prev.get("beyond"):
-                q = _at_length(ref_mod, cfg, cab, prev, p, cap)
+                q = _at_length(cfg, cab, prev, p, cap)
                 if q is not None:
                     runs[-1].append(q)
             if runs[-1]:
                 runs.append([])
             continue
         if prev is not None and prev.get("beyond"):
-            q = _at_length(ref_mod, cfg, cab, p, prev, cap)
+            q = _at_length(cfg, cab, p, prev, cap)
             if q is not None:
                 runs[-1].append(q)
         runs[-1].append(p)
@@ -145,7 +125,7 @@ def _segments(runs: list[list[dict]]) -> list[dict]:
     return segs
 
 
-def _extend_to_full_length(ref_mod, cfg: SystemConfig, segs: list[dict], cap: float) -> None:
+def _extend_to_full_length(cfg: SystemConfig, segs: list[dict], cap: float) -> None:
     """The scan's last point on the top branch can fall short of the full length (the next
     altitude needs more cable than there is): add the equilibrium at the full length itself,
     root-found from the last point."""
@@ -154,8 +134,8 @@ def _extend_to_full_length(ref_mod, cfg: SystemConfig, segs: list[dict], cap: fl
     last = segs[-1]["points"][-1]
     harness = cfg.balloon.harness_length_m
     try:
-        cont = ref_mod._continuous_equilibrium(cfg, cap, last["balloon_altitude_m"] - harness)
-    except AssertionError:
+        cont = statics.continuous_equilibrium(cfg, cap, last["balloon_altitude_m"] - harness)
+    except ValueError:
         return
     z = float(cont.balloon[1])
     if abs(z / last["balloon_altitude_m"] - 1.0) > BRANCH_TOL:
@@ -243,14 +223,13 @@ def equilibrium_branches(
 ) -> dict:
     """Every branch of static equilibria against deployed length in each wind: the continuous
     cable's (all branches) and the N-link models' (started on each branch)."""
-    ref_mod = reference_module()
     out: dict = {}
     for pct in percentiles:
         base = SystemConfig.paper(wind_percentile=pct)
         cap = base.drum_capacity_m
         z_tops = np.linspace(50.0, min(0.999 * base.tether.length_m, 40_000.0), n_top)
-        segs = _segments(_scan_top(ref_mod, base, z_tops, step, cap))
-        _extend_to_full_length(ref_mod, base, segs, cap)
+        segs = _segments(_scan_top(base, z_tops, step, cap))
+        _extend_to_full_length(base, segs, cap)
         lengths = np.linspace(200.0, cap, n_lengths)
         wind = WindProfile.summer_i(pct)
         nl: dict = {}

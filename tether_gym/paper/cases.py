@@ -32,6 +32,10 @@ PAPER_LOAD_RULE = "centre"
 # convergence table puts its static equilibria within 0.1 % of the continuous cable).
 CONVERGED_RULE = "gauss"
 CONVERGED_N = 20
+# The two models every finding is computed with: the verdicts rest on the converged one; the
+# paper's own (N = 3, loads at the link centres) is reported beside it.
+MODELS = {"converged": (CONVERGED_N, CONVERGED_RULE), "paper": (3, PAPER_LOAD_RULE)}
+MODEL_LABELS = {"converged": f"N = {CONVERGED_N}", "paper": "N = 3, paper's model"}
 LINK_COUNTS = (3, 5, 20)  # finding 1 under the current defaults
 VENT_FRACTION = 0.20  # helium valved off during a retrieval (the paper's 20 percent)
 SLOW, INTERMEDIATE, FAST = 2.5, 5.0, 10.0  # launch winching rates, m/s
@@ -101,6 +105,12 @@ class Trace:
     hinges: np.ndarray  # (n, N+1, 2)
     broken: np.ndarray
     diverged: bool
+    # Out of lift within each step (Diagnostics.slack: a hinge in compression or the balloon
+    # down at the winch's level; the model ends there, so a run stops at the first one) and
+    # the cable lying on the ground at the winch (Diagnostics.cable_grounded: a flagged state
+    # that ends nothing).
+    slack: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    grounded: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     helium0: float = 0.0
     i_break: int | None = field(default=None)
 
@@ -163,9 +173,14 @@ def converged(c: Case) -> Case:
     return retrieval(c.wind, c.rate, c.vent_fraction, c.extra, c.note, CONVERGED_N, CONVERGED_RULE)
 
 
+def in_model(c: Case, model: str) -> Case:
+    """A paper-model case (N = 3, centre) in one of MODELS: itself, or :func:`converged`."""
+    return converged(c) if model == "converged" else c
+
+
 def build_cases(quick: bool) -> list[Case]:
     """Every case of the study: the paper's model (loads at the link centres, N = 3; N = 5
-    for Figs. 5-6), the same launches and retrievals with the converged model, the link
+    for Figs. 5-6), every one of them again with the converged model, the link
     comparison under the current defaults and the finding-7 retrieval under every model."""
     rates = QUICK_SWEEP_RATES if quick else SWEEP_RATES
     cases: dict[str, Case] = {}
@@ -188,9 +203,8 @@ def build_cases(quick: bool) -> list[Case]:
             add(retrieval(p, r, vent=0.0, extra=True, note="no valving"))
         for r in (INTERMEDIATE,) if quick else (SLOW, INTERMEDIATE):
             add(retrieval(p, r, extra=True, note="launch-rate retrieval"))
-    # The same cases with the converged model (the rate sweep's extra rates excepted).
-    paper = [c for c in cases.values() if c.note != "rate sweep" or c.rate == EXTRA_FAST]
-    for c in paper:
+    # The same cases with the converged model (the verdicts' basis), the rate sweep included.
+    for c in list(cases.values()):
         add(converged(c))
     # Finding 1: N = 3/5/20 under both rules at the standard rate in the 75 and 90 % winds.
     for p in (75.0, 90.0):

@@ -1,8 +1,8 @@
 """Static N-link equilibria against the continuous cable (the convergence table).
 
-For each Summer I wind percentile and deployed length, the continuous cable (the independent
-RK4 reference of ``tests/physics/test_equilibrium.py``, loaded from that file so that both use
-one validated solver: this module needs a checkout with the tests) is compared with
+For each Summer I wind percentile and deployed length, the continuous cable
+(:mod:`tether_gym.physics.statics`, validated in ``tests/physics/test_equilibrium.py`` against
+the closed-form weightless cable) is compared with
 ``Simulator.equilibrium`` for several N under each load rule (``SystemConfig.load_rule``). The
 system is the paper's (designed tether, C_f = 0.01).
 
@@ -19,34 +19,13 @@ a second row gives the N-link equilibrium started from the continuous cable's ch
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 
-from tether_gym.physics import Simulator, SystemConfig
+from tether_gym.physics import Simulator, SystemConfig, statics
 
-ROOT = Path(__file__).resolve().parents[2]
-REFERENCE = ROOT / "tests" / "physics" / "test_equilibrium.py"
 OTHER_BRANCH_PCT = 20.0  # an altitude error above this is another equilibrium branch, %
-
-
-def reference_module():
-    """The continuous-cable reference solver of the equilibrium tests (loaded once)."""
-    name = "_equilibrium_reference"
-    if name in sys.modules:
-        return sys.modules[name]
-    if not REFERENCE.is_file():
-        raise FileNotFoundError(
-            f"the continuous-cable reference {REFERENCE} is missing (a checkout with tests/)"
-        )
-    spec = importlib.util.spec_from_file_location(name, REFERENCE)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod  # dataclasses resolve their module by name
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def n_link_solution(cfg: SystemConfig, length: float, initial_psi=None) -> dict[str, float]:
@@ -61,8 +40,8 @@ def n_link_solution(cfg: SystemConfig, length: float, initial_psi=None) -> dict[
     }
 
 
-def continuous_solution(ref, cfg: SystemConfig, length: float, z_guess: float) -> dict:
-    cont = ref._continuous_equilibrium(cfg, length, z_guess - cfg.balloon.harness_length_m)
+def continuous_solution(cfg: SystemConfig, length: float, z_guess: float) -> dict:
+    cont = statics.continuous_equilibrium(cfg, length, z_guess - cfg.balloon.harness_length_m)
     prof = cont.profile
     return {
         "z": float(cont.balloon[1]),
@@ -99,7 +78,6 @@ def convergence_rows(
 ) -> list[dict]:
     """One dict per (wind, length, rule, N): the N-link solution, the continuous cable and the
     errors (see the module's docstring). A length of 0 is the full cable."""
-    ref = reference_module()
     rows: list[dict] = []
     for pct in percentiles:
         base = SystemConfig.paper(wind_percentile=pct)
@@ -116,7 +94,7 @@ def convergence_rows(
                         cfg = dataclasses.replace(base, n_links=n, **over)
                         sol = n_link_solution(cfg, length)
                         if cont is None:
-                            cont = continuous_solution(ref, cfg, length, sol["z"])
+                            cont = continuous_solution(cfg, length, sol["z"])
                             rows.append(
                                 {
                                     "wind": pct,

@@ -29,6 +29,7 @@ from .cases import (
     VENT_FRACTION,
     Case,
     Trace,
+    converged,
     ft_per_min,
     launch,
     retrieval,
@@ -70,29 +71,48 @@ def _thousands(ax, y: bool = True) -> None:
 
 @dataclass
 class Series:
-    """One curve of a figure: a run, its label, colour and line style."""
+    """One curve of a figure: a run, its label, colour and line style; ``thin`` draws the
+    paper's model beside the converged one (thin dashed, same colour, no label of its own)."""
 
     tr: Trace
     label: str
     color: str
     style: str = "-"
+    thin: bool = False
+
+
+PAPER_BESIDE = "thin dashed: N = 3, paper's model (same colour)"
+MODEL = f"N = {CONVERGED_N}; thin dashed: N = 3, paper's model"
+
+
+def beside(traces: dict[str, Trace], case: Case, label: str, color: str, style="-") -> list:
+    """The case with the converged model (the verdicts' basis) and the paper's model beside."""
+    return [
+        Series(traces[converged(case).key], label, color, style),
+        Series(traces[case.key], "_" + label, color, "--", thin=True),
+    ]
 
 
 def _split_plot(ax, s: Series, xv: np.ndarray, yv: np.ndarray) -> None:
     """Solid up to the break (marked x), dotted after it (the model keeps the cable intact)."""
     k = s.tr.i_break
+    lw, alpha, ms = (0.8, 0.7, 6) if s.thin else (1.6, 1.0, 9)
+    kw = {"color": s.color, "lw": lw, "alpha": alpha}
     if k is None:
-        ax.plot(xv, yv, s.style, color=s.color, lw=1.6, label=s.label)
+        ax.plot(xv, yv, s.style, label=s.label, **kw)
         return
-    ax.plot(xv[: k + 1], yv[: k + 1], s.style, color=s.color, lw=1.6, label=s.label)
-    ax.plot(xv[k:], yv[k:], ":", color=s.color, lw=1.0, alpha=0.8)
-    ax.plot(xv[k], yv[k], "x", color=s.color, ms=9, mew=2.2)
+    ax.plot(xv[: k + 1], yv[: k + 1], s.style, label=s.label, **kw)
+    ax.plot(xv[k:], yv[k:], ":", color=s.color, lw=lw * 0.6, alpha=0.8 * alpha)
+    ax.plot(xv[k], yv[k], "x", color=s.color, ms=ms, mew=2.2 * lw / 1.6, alpha=alpha)
 
 
 def _break_legend(ax, series: list[Series]) -> None:
     from matplotlib.lines import Line2D
 
     handles, labels = ax.get_legend_handles_labels()
+    if any(s.thin for s in series):
+        handles.append(Line2D([], [], color="grey", ls="--", lw=0.8))
+        labels.append(PAPER_BESIDE)
     if any(s.tr.i_break is not None for s in series):
         handles += [
             Line2D([], [], color="k", ls="none", marker="x", ms=8, mew=2),
@@ -138,7 +158,7 @@ def fig_tension(path, title, series, end: str, docs=(), note=""):
     for s in series:
         _split_plot(ax, s, s.tr.z / FT, s.tr.tensions[:, col] / LBF)
     if end == "winch":
-        for s in series:
+        for s in (s for s in series if not s.thin):
             k = len(s.tr.t) if s.tr.i_break is None else s.tr.i_break + 1
             ax.plot(
                 s.tr.z[:k] / FT,
@@ -272,27 +292,23 @@ def fig_links_profiles(path, tr3: Trace, tr5: Trace, times):
     _finish(fig, path, [])
 
 
-def fig_rate_sweep(path, sweep: dict[float, dict[float, dict]]):
+def fig_rate_sweep(path, sweep: dict[str, dict[float, dict[float, dict]]]):
+    """Peak T/S and q max against the launch rate; ``sweep[model][wind][rate]`` holds the
+    metrics, model "converged" (solid) or "paper" (thin dashed)."""
     plt = _plt()
     fig, axs = plt.subplots(1, 2, figsize=(10, 4.2))
-    for (p, rows), c in zip(sweep.items(), COLORS, strict=False):
-        rates = sorted(rows)
-        axs[0].plot(
-            rates,
-            [rows[r]["peak_tension_ratio_if_cable_held"] for r in rates],
-            "-o",
-            color=c,
-            ms=4,
-            label=f"{p:g} % wind",
-        )
-        axs[1].plot(
-            rates,
-            [rows[r]["q_max_to_40000_ft_psf"] for r in rates],
-            "-o",
-            color=c,
-            ms=4,
-            label=f"{p:g} % wind",
-        )
+    for model, by_wind in sorted(sweep.items(), key=lambda kv: kv[0] == "paper"):
+        thin = model == "paper"
+        for (p, rows), c in zip(sorted(by_wind.items()), COLORS, strict=False):
+            rates = sorted(rows)
+            label = f"{p:g} % wind, " + (
+                "N = 3, paper's model" if thin else f"N = {CONVERGED_N}, {CONVERGED_RULE!r}"
+            )
+            kw = {"color": c, "ms": 3 if thin else 4, "lw": 0.9 if thin else 1.5, "label": label}
+            for ax, key in zip(
+                axs, ("peak_tension_ratio_if_cable_held", "q_max_to_40000_ft_psf"), strict=True
+            ):
+                ax.plot(rates, [rows[r][key] for r in rates], "--o" if thin else "-o", **kw)
     axs[0].axhline(1.0, color="k", ls="--", lw=1.0, label="ultimate strength")
     axs[0].set_ylabel("peak tension / local strength\n(any hinge, as if the cable held)")
     axs[1].set_ylabel("max dynamic pressure (lb/ft$^2$)\nup to 40,000 ft or the break")
@@ -313,17 +329,26 @@ def fig_retrieval_rates(path, rows: list[dict]):
     fig, ax = plt.subplots(figsize=(8, 5))
     groups: dict[tuple, list] = {}
     for r in rows:
-        groups.setdefault((r["wind"], r["vent_fraction"]), []).append(r)
-    for (p, vf), rs in sorted(groups.items()):
+        groups.setdefault((r["model"] == "paper", r["wind"], r["vent_fraction"]), []).append(r)
+    for (thin, p, vf), rs in sorted(groups.items()):
         rs = sorted(rs, key=lambda r: r["rate"])
         c = COLORS[[75.0, 90.0, 95.0].index(p)]
-        ls = "-o" if vf > 0 else "-.s"
+        ls = ("--" if thin else "-") + ("o" if vf > 0 else "s")
         lab = (
             f"{p:g} % wind, {vf * 100:.0f} % helium valved"
             if vf > 0
             else f"{p:g} % wind, no valving"
+        ) + (", N = 3, paper's model" if thin else f", N = {CONVERGED_N}")
+        ax.plot(
+            [r["rate"] for r in rs],
+            [r["peak"] for r in rs],
+            ls,
+            color=c,
+            ms=3 if thin else 5,
+            lw=0.9 if thin else 1.5,
+            mfc="none" if vf == 0 else c,
+            label=lab,
         )
-        ax.plot([r["rate"] for r in rs], [r["peak"] for r in rs], ls, color=c, ms=5, label=lab)
     ax.axhline(1.0, color="k", ls="--", lw=1.0, label="ultimate strength")
     from matplotlib.ticker import NullFormatter
 
@@ -336,7 +361,8 @@ def fig_retrieval_rates(path, rows: list[dict]):
     ax.set_title(
         "Extra: retrieval from full length - peak tension vs reel-in rate, with and without valving"
     )
-    ax.legend(loc="best")
+    ax.set_ylim(top=ax.get_ylim()[1] + 0.3)  # room for the legend above the curves
+    ax.legend(loc="upper center", fontsize=6.5, ncol=2)
     _finish(fig, path, [])
 
 
@@ -441,10 +467,11 @@ def make_figures(out: Path, docs: Path | None, traces: dict[str, Trace], quick: 
 
     # 9-12: wind profile at the standard rate
     ws = [
-        Series(T(launch(p, sr)), f"Summer I {p:g} percentile", c)
+        s
         for p, c in zip((75.0, 90.0, 95.0), COLORS, strict=False)
+        for s in beside(traces, launch(p, sr), f"Summer I {p:g} percentile", c)
     ]
-    sub = f"(launch at {sr:g} m/s = {ft_per_min(sr):,.0f} ft/min, N = 3)"
+    sub = f"(launch at {sr:g} m/s = {ft_per_min(sr):,.0f} ft/min, {MODEL})"
     fig_trajectory(
         reg("fig09_wind_trajectory.png", "effect of wind profile on the launch trajectory"),
         f"Fig. 9 Effect of wind profile on balloon launch trajectory\n{sub}",
@@ -474,18 +501,20 @@ def make_figures(out: Path, docs: Path | None, traces: dict[str, Trace], quick: 
     p = RATE_STUDY_WIND
     names = {SLOW: "slow", INTERMEDIATE: "intermediate", FAST: "fast"}
     rs = [
-        Series(T(launch(p, r)), f"{names[r]}: {r:g} m/s ({ft_per_min(r):,.0f} ft/min)", c)
+        s
         for r, c in zip((SLOW, INTERMEDIATE, FAST), COLORS, strict=False)
-    ]
-    rs.append(
-        Series(
-            T(launch(p, EXTRA_FAST)),
-            f"extra: {EXTRA_FAST:g} m/s ({ft_per_min(EXTRA_FAST):,.0f} ft/min, winch max)",
-            "tab:orange",
-            "-.",
+        for s in beside(
+            traces, launch(p, r), f"{names[r]}: {r:g} m/s ({ft_per_min(r):,.0f} ft/min)", c
         )
+    ]
+    rs += beside(
+        traces,
+        launch(p, EXTRA_FAST),
+        f"extra: {EXTRA_FAST:g} m/s ({ft_per_min(EXTRA_FAST):,.0f} ft/min, winch max)",
+        "tab:orange",
+        "-.",
     )
-    sub = f"(Summer I {p:g}-percentile wind, N = 3)"
+    sub = f"(Summer I {p:g}-percentile wind, {MODEL})"
     fig_trajectory(
         reg("fig13_rate_trajectory.png", "effect of winching rate on the launch trajectory"),
         f"Fig. 13 Effect of winching rate on balloon launch trajectory\n{sub}",
@@ -512,14 +541,15 @@ def make_figures(out: Path, docs: Path | None, traces: dict[str, Trace], quick: 
 
     # 17-20: excess helium
     hs = [
-        Series(T(launch(90.0, sr)), "normal helium (ratio 1.0)", COLORS[0]),
-        Series(
-            T(launch(90.0, sr, EXCESS_HELIUM)),
+        *beside(traces, launch(90.0, sr), "normal helium (ratio 1.0)", COLORS[0]),
+        *beside(
+            traces,
+            launch(90.0, sr, EXCESS_HELIUM),
             f"50 % excess helium (ratio {EXCESS_HELIUM:g})",
             COLORS[1],
         ),
     ]
-    sub = f"(Summer I 90-percentile wind, launch at {sr:g} m/s, N = 3)"
+    sub = f"(Summer I 90-percentile wind, launch at {sr:g} m/s, {MODEL})"
     fig_trajectory(
         reg("fig17_helium_trajectory.png", "effect of excess buoyancy on the launch trajectory"),
         f"Fig. 17 Effect of excess buoyancy on balloon launch trajectory\n{sub}",
@@ -550,18 +580,13 @@ def make_figures(out: Path, docs: Path | None, traces: dict[str, Trace], quick: 
     rr = 1.0 if quick else RETRIEVAL_STANDARD
     ret = []
     for p, c in zip((75.0, 90.0), COLORS, strict=False):
-        ret.append(
-            Series(
-                T(retrieval(p, rr)),
-                f"Summer I {p:g} %, {100 * VENT_FRACTION:.0f} % helium valved",
-                c,
-            )
-        )
+        label = f"Summer I {p:g} %, {100 * VENT_FRACTION:.0f} % helium valved"
+        ret += beside(traces, retrieval(p, rr), label, c)
     for p, c in zip((75.0, 90.0), COLORS, strict=False):
-        ret.append(Series(T(retrieval(p, rr, 0.0)), f"extra: {p:g} %, no valving", c, "-."))
+        ret += beside(traces, retrieval(p, rr, 0.0), f"extra: {p:g} %, no valving", c, "-.")
     sub = (
         f"(reel-in at {rr:g} m/s = {ft_per_min(rr):,.0f} ft/min from full length to "
-        f"{RETRIEVAL_END_M:g} m, N = 3)"
+        f"{RETRIEVAL_END_M:g} m, {MODEL})"
     )
     fig_trajectory(
         reg("fig21_retrieval_trajectory.png", "effect of wind profile on the retrieval trajectory"),

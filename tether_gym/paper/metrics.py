@@ -91,6 +91,7 @@ def metrics(tr: Trace) -> dict:
         "helium_start_kg": _r(tr.helium0, 1),
         "helium_vented_valve_kg": _r(tr.vented_valve[-1], 1),
         "helium_lost_ducts_kg": _r(tr.vented_ducts[-1], 1),
+        **ground_metrics(tr),
     }
     if tr.i_break is not None:
         kb = tr.i_break
@@ -118,6 +119,30 @@ def metrics(tr: Trace) -> dict:
         out["passes_jet_intact"] = bool((tr.z[:k] / FT >= JET_TOP_FT).any() and not tr.diverged)
         out["passes_jet_if_cable_held"] = bool((tr.z / FT >= JET_TOP_FT).any())
         out.update(q_profile_metrics(tr))
+    return out
+
+
+def ground_metrics(tr: Trace) -> dict:
+    """Out of lift (the run's end, if it came) and the time the cable lay on the ground at the
+    winch (``Diagnostics.cable_grounded``: the cable leaves the winch at or below the horizontal;
+    a flagged state that ends nothing: the model has no ground, the cable hangs free)."""
+    dt = np.diff(tr.t, prepend=tr.t[0])  # a step's flags cover the interval that ends there
+    g = np.flatnonzero(tr.grounded)
+    s = np.flatnonzero(tr.slack)
+    out: dict = {
+        "out_of_lift": bool(s.size),
+        "out_of_lift_time_s": _r(tr.t[s[0]], 0) if s.size else None,
+        "cable_grounded_s": _r(float(dt[g].sum()), 0),
+    }
+    if g.size:
+        lowest = tr.hinges[g, 1:, 1].min()
+        out.update(
+            cable_grounded_from_s=_r(tr.t[g[0]] - dt[g[0]], 0),
+            cable_grounded_until_s=_r(tr.t[g[-1]], 0),
+            cable_grounded_length_range_m=[_r(tr.length[g].min(), 0), _r(tr.length[g].max(), 0)],
+            cable_grounded_at_break=None if tr.i_break is None else bool(tr.grounded[tr.i_break]),
+            lowest_hinge_while_grounded_ft=_r(lowest / FT, 0),
+        )
     return out
 
 

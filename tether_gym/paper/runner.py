@@ -9,9 +9,12 @@ import numpy as np
 from tether_gym.physics import Simulator, SystemConfig, WindProfile
 
 from .cases import (
+    CONVERGED_N,
+    CONVERGED_RULE,
     LAUNCH_HOLD_S,
     LAUNCH_START_M,
     MAX_HOLD_S,
+    MODELS,
     RETRIEVAL_END_M,
     SETTLE_TOL_M,
     SETTLE_WINDOW_S,
@@ -20,6 +23,7 @@ from .cases import (
     Trace,
     build_cases,
     check_batching_equivalence,
+    in_model,
     launch,
     model_config,
     paper_config,
@@ -83,6 +87,8 @@ class Runner:
                         diag.hinge_positions[j].copy(),
                         bool(diag.broken[j]),
                         bool(diag.diverged[j]),
+                        bool(diag.slack[j]),
+                        bool(diag.cable_grounded[j]),
                     )
                 )
 
@@ -127,7 +133,9 @@ class Runner:
                 at_full & (held >= LAUNCH_HOLD_S - 1e-9) & (settled | (held >= MAX_HOLD_S - 1e-9)),
                 diag.cable_length <= RETRIEVAL_END_M + 0.5,
             )
-            done |= diag.diverged | (t >= t_max[active])
+            # Out of lift (a slack cable or the balloon down) ends the model's validity: the run
+            # stops there. The cable on the ground at the winch does not end anything (v2).
+            done |= diag.diverged | diag.slack | (t >= t_max[active])
             if np.any(done):
                 keep = ~done
                 active = active[keep]
@@ -160,6 +168,8 @@ class Runner:
                 hinges=arr[11],
                 broken=arr[12],
                 diverged=bool(arr[13].any()),
+                slack=arr[14],
+                grounded=arr[15],
                 helium0=float(helium0[i]),
             )
         return out
@@ -188,15 +198,20 @@ def run_study(quick: bool, progress: bool) -> tuple[dict[str, Trace], dict]:
                 traces.update(runner.run(sel, f"{kind}s, {rule}, N = {n}"))
                 wall.update(runner.wall_s)
     traces = {c.key: traces[c.key] for c in cases}
-    # Numerical check: the wind-profile launches again with half the control interval.
-    half = Runner(cfg3, dt / 2, progress)
-    check = half.run([launch(p, STANDARD_RATE) for p in (75.0, 90.0, 95.0)], "dt check")
-    wall.update(half.wall_s)
+    # Numerical check: the wind-profile launches again with half the control interval, with
+    # the converged model (the verdicts' basis) and the paper's.
+    check: dict[str, Trace] = {}
+    for model, (n, rule) in MODELS.items():
+        half = Runner(model_config(n, rule), dt / 2, progress)
+        sel = [in_model(launch(p, STANDARD_RATE), model) for p in (75.0, 90.0, 95.0)]
+        check.update(half.run(sel, f"dt check, {rule}, N = {n}"))
+        wall.update(half.wall_s)
     info = {
         "dt_s": dt,
         "wall_s": wall,
         "cfg3": cfg3,
         "cfg5": paper_config(5),
+        "cfg_converged": model_config(CONVERGED_N, CONVERGED_RULE),
         "configs": configs,
         "dt_check": check,
     }
