@@ -17,7 +17,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from tether_gym.physics import Simulator, WindProfile, _compiled
+from tether_gym.physics import Simulator, WindProfile, diagnostics
 from tether_gym.tasks import kernel as _kernel
 from tether_gym.tasks.base import INFO_KEYS
 from tether_gym.tasks.runtime import TetherTask
@@ -342,7 +342,7 @@ def test_kernel_matches_reference(case):
     if case.endswith("-diverged"):
         # A system flagged diverged (its integration failed) in the packed state: the reference
         # starts from the same flagged state through task.state.
-        task._aux[1, _compiled.A_DIVERGED] = 1.0
+        task._aux[1, diagnostics.A_DIVERGED] = 1.0
         assert np.array_equal(task.state.diverged, [False, True, False])
     ref = ReferenceTask(task)
     ref.start(task)

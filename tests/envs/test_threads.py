@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pytest
 
-from tether_gym.physics import _compiled
+from tether_gym.physics import advance
 
-pytestmark = pytest.mark.skipif(not _compiled.AVAILABLE, reason="numba not installed")
+pytestmark = pytest.mark.skipif(not advance.AVAILABLE, reason="numba not installed")
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -29,10 +29,11 @@ import numpy as np
 import gymnasium as gym
 import tether_gym
 from tether_gym.envs.vector import TetherVectorEnv
-from tether_gym.physics import Simulator, SystemConfig, _compiled
+from tether_gym.physics import Simulator, SystemConfig
+from tether_gym.physics import advance
 
 B = 32
-assert B >= _compiled.PARALLEL_MIN_BATCH
+assert B >= advance.PARALLEL_MIN_BATCH
 FAST = {{"max_episode_s": 100.0, "initial_cable_length_m": 5000.0}}
 STEPS = 6
 
@@ -169,13 +170,13 @@ def test_forked_children_step_threaded_batches_while_a_parent_thread_does():
 
 def test_every_parallel_kernel_is_one_whose_callers_take_the_lock():
     """A new ``parallel=True`` kernel needs its call wrapped in ``with PARALLEL_LOCK:`` (as
-    ``_compiled.advance_batch`` and ``TetherTask.step`` do); then add it here."""
+    ``advance.advance_batch`` and ``TetherTask.step`` do); then add it here."""
     from tether_gym.tasks import get_task, task_names
     from tether_gym.tasks import kernel as _kernel
 
     found = {
         f"{module.__name__}.{name}"
-        for module in (_compiled, _kernel)
+        for module in (advance, _kernel)
         for name, obj in vars(module).items()
         if getattr(obj, "targetoptions", {}).get("parallel")
     }
@@ -185,6 +186,6 @@ def test_every_parallel_kernel_is_one_whose_callers_take_the_lock():
             if getattr(obj, "targetoptions", {}).get("parallel"):
                 found.add(f"{name}.{attr}")
     assert found == {
-        "tether_gym.physics._compiled._advance_parallel",
+        "tether_gym.physics.advance._advance_parallel",
         *(f"{name}.step_parallel" for name in task_names()),
     }

@@ -1,4 +1,4 @@
-"""The winch-acceleration shift of a full evaluation (``_compiled._shift_accel``) against a
+"""The winch-acceleration shift of a full evaluation (``equations._shift_accel``) against a
 direct evaluation at the new acceleration.
 
 ROS34PW2 reuses an evaluation where the winch's acceleration jumps at a known state (the end
@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from tether_gym.physics import Simulator, SystemConfig
-from tether_gym.physics import _compiled as C
+from tether_gym.physics import equations as C
 
 _SIMS: dict = {}
 
@@ -69,7 +69,7 @@ def test_shift_equals_a_direct_evaluation(n_links, pitch, length, kick, spin, ra
     y[k : 2 * k] = spin * np.sin(np.arange(1, k + 1))
     y[2 * k + 1] = rate
     shifted = _full(sim, y, a_from)
-    C._shift_accel(sim.kernel_tables()[0], y, k, shifted, a_to - a_from, C.workspace(k))
+    C.shift_accel(sim.kernel_tables()[0], y, k, shifted, a_to - a_from, C.workspace(k))
     direct = _full(sim, y, a_to)
     n_forces = k + 2 * (n_links + 1)  # psi_ddot and the hinge forces move; the rest must not
     # psi_ddot's scale: g / link length (near zero at equilibrium, where relative errors mean

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from reference.numpy_oracle import make_simulator
 
-from tether_gym.physics import Simulator, SystemConfig, _compiled
+from tether_gym.physics import Simulator, SystemConfig, advance
 
-pytestmark = pytest.mark.skipif(not _compiled.AVAILABLE, reason="numba not installed")
+pytestmark = pytest.mark.skipif(not advance.AVAILABLE, reason="numba not installed")
 
 
 def _run(backend: str, n_steps: int, n_links: int = 3):

@@ -23,13 +23,13 @@ import pytest
 
 import tether_gym  # noqa: F401  (registers the environments)
 from agents.registry import make_agent
-from tether_gym.physics import Simulator, SystemConfig, _compiled
+from tether_gym.physics import Simulator, SystemConfig, equations, params
 
 
 def _winch_elevation_deg(sim: Simulator, y: np.ndarray, widx, gustf) -> float:
     """The cable's angle above the horizontal at the winch (the winch hinge force's)."""
     prm, nodes, area, cum, wt = sim.kernel_tables()
-    outs, _rates, _statics = _compiled.evaluate_full(
+    outs, _rates, _statics = equations.evaluate_full(
         prm, nodes, area, cum, wt, widx, gustf, y, np.zeros(y.shape[0])
     )
     k = sim.params.n_segments
@@ -90,7 +90,7 @@ def _drum_episode(limit: float | None):
     env = gym.make("tether_gym/Deploy-v2", wind_percentile=95.0, n_links=6, gusts=True)
     task = env.unwrapped.task
     if limit is not None:
-        task.sim.kernel_tables()[0][_compiled.P_ETOL] = limit  # the array the kernels read
+        task.sim.kernel_tables()[0][params.P_ETOL] = limit  # the array the kernels read
     agent = make_agent("tension-limited-tuned", "deploy", n_links=6)
     agent.reset(seed=DRUM_SEED)
     obs, _info = env.reset(seed=DRUM_SEED)

@@ -6,7 +6,7 @@ import dataclasses
 
 import pytest
 
-from tether_gym.physics import _compiled
+from tether_gym.physics import diagnostics
 from tether_gym.physics.layout import AUX, DIAG, Field, Layout
 
 
@@ -14,16 +14,16 @@ from tether_gym.physics.layout import AUX, DIAG, Field, Layout
 def test_kernel_constants_follow_the_declaration(layout):
     for n in (1, 3, 20):
         for f in layout.fields:
-            const = getattr(_compiled, layout.prefix + f.name.upper(), None)
+            const = getattr(diagnostics, layout.prefix + f.name.upper(), None)
             if f.width == "1":
                 assert const == layout.offset(f.name, n), f.name
             elif const is not None:  # the first hinge field's start does not depend on N
                 assert const == layout.offset(f.name, n), f.name
-    assert _compiled.D_HINGE == DIAG.offset("hinge", 3)
-    assert _compiled.D_HINGE + 3 + 1 == DIAG.offset("strength", 3)
+    assert diagnostics.D_HINGE == DIAG.offset("hinge", 3)
+    assert diagnostics.D_HINGE + 3 + 1 == DIAG.offset("strength", 3)
     for n in (1, 3, 20):
-        assert _compiled.diag_size(n) == DIAG.size(n) == 17 + 2 * (n + 1)
-    assert AUX.size(0) == _compiled.N_AUX == 4
+        assert diagnostics.diag_size(n) == DIAG.size(n) == 17 + 2 * (n + 1)
+    assert AUX.size(0) == diagnostics.N_AUX == 4
 
 
 def test_every_diagnostic_column_names_a_diagnostics_field():

@@ -110,7 +110,7 @@ def test_tabulated_density_for_the_cable_loads_is_within_its_stated_error() -> N
     """The cable's loads read US76 density from a 25 m table (the oracle's density_at, and the
     kernel's copy of it in the parameter vector): within 1.5e-4 of the full formulas from 0 to
     59 km, and the kernel's interpolation equals the numpy one."""
-    from tether_gym.physics import _compiled
+    from tether_gym.physics import equations
     from tether_gym.physics.atmosphere import temperature_pressure_density
 
     sim = Simulator(SystemConfig.paper(wind_percentile=75))
@@ -119,5 +119,5 @@ def test_tabulated_density_for_the_cable_loads_is_within_its_stated_error() -> N
     table = numpy_oracle.density_at(sim.params, z)
     assert np.max(np.abs(table / exact - 1.0)) < 1.5e-4  # the worst next to the layer kinks
     prm = sim.kernel_tables()[0]
-    kernel = np.array([_compiled._density(prm, sim.params.wind_dz, float(v)) for v in z[::97]])
+    kernel = np.array([equations._density(prm, sim.params.wind_dz, float(v)) for v in z[::97]])
     np.testing.assert_allclose(kernel, table[::97], rtol=1e-14, atol=0.0)

@@ -20,9 +20,10 @@ from pathlib import Path
 import pytest
 
 from tether_gym import _numba_cache
-from tether_gym.physics import _compiled
+from tether_gym.physics import advance
+from tether_gym.physics.integrate import rk4
 
-pytestmark = pytest.mark.skipif(not _compiled.AVAILABLE, reason="numba not installed")
+pytestmark = pytest.mark.skipif(not advance.AVAILABLE, reason="numba not installed")
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -32,10 +33,10 @@ def test_every_kernel_uses_the_package_locator():
 
     deploy = get_task("deploy").kernels
     kernels = [
-        _compiled.step_one,
-        _compiled.advance_one,
-        _compiled._advance_serial,
-        _compiled._advance_parallel,
+        rk4.step_one,
+        advance.advance_one,
+        advance._advance_serial,
+        advance._advance_parallel,
         deploy.step_serial,
         deploy.step_parallel,
         deploy.update,
@@ -229,7 +230,9 @@ _PACKAGE_CHILD = textwrap.dedent(
         warnings.simplefilter("always")
         import tether_gym
         from tether_gym import _numba_cache
-        from tether_gym.physics import Simulator, SystemConfig, _compiled
+        from tether_gym.physics import Simulator, SystemConfig
+        from tether_gym.physics import advance
+        from tether_gym.physics.integrate import rk4
         assert tether_gym.__file__.startswith({root!r}), tether_gym.__file__
         sim = Simulator(SystemConfig.paper(wind_percentile=75.0), backend="numba")
         state = sim.equilibrium(1000.0)
@@ -237,7 +240,7 @@ _PACKAGE_CHILD = textwrap.dedent(
     print(json.dumps({{
         "length": state.cable_length.tolist(),
         "psi": state.psi.tolist(),
-        "cache": _compiled.advance_one.stats.cache_path,
+        "cache": advance.advance_one.stats.cache_path,
         "warnings": [str(w.message) for w in caught if w.category is _numba_cache.CacheWarning],
     }}))
     """
@@ -267,11 +270,12 @@ def test_read_only_package_imports_with_no_cache_location_at_all(tmp_path):
             warnings.simplefilter("always")
             import tether_gym.tasks.kernel as kernel
             from tether_gym import _numba_cache
-            from tether_gym.physics import _compiled
+            from tether_gym.physics import advance
+            from tether_gym.physics.integrate import rk4
         assert kernel.__file__.startswith({str(root)!r}), kernel.__file__
         found = [str(w.message) for w in caught if w.category is _numba_cache.CacheWarning]
         assert len(found) == 1 and "compiled in every process" in found[0], found
-        for f in (_compiled.advance_one, _compiled._advance_parallel, kernel._step_parallel):
+        for f in (advance.advance_one, advance._advance_parallel, kernel._step_parallel):
             assert f._cache.cache_path is None, f._cache  # numba's NullCache
         print("ok")
         """
@@ -342,7 +346,7 @@ def test_the_stamp_is_frozen_at_first_use_in_a_process(tmp_path, monkeypatch):
 
 def _cache_file(path: Path):
     """A fresh view of the package's index + data files for one function, under ``path``."""
-    cls = type(_compiled.step_one._cache._cache_file)
+    cls = type(rk4.step_one._cache._cache_file)
     return cls(cache_path=str(path), filename_base="f-1.py311", source_stamp=b"stamp")
 
 
@@ -407,5 +411,6 @@ def test_the_stamped_files_are_derived_from_the_source():
                     mod = target.with_suffix(".py")
                     init = target / "__init__.py"
                     assert str(mod) in files or str(init) in files, (path, node.module)
-    for name in ("atmosphere.py", "balloon.py", "layout.py", "winch.py", "_compiled.py"):
+    kernels = ("equations.py", "advance.py", "diagnostics.py", "integrate/ros34pw2.py")
+    for name in ("atmosphere.py", "balloon.py", "layout.py", "winch.py", *kernels):
         assert os.path.join(str(root), "physics", name) in files, name

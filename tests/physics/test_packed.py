@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 from reference.numpy_oracle import make_simulator
 
-from tether_gym.physics import GustModel, Simulator, SystemConfig, _compiled
+from tether_gym.physics import GustModel, Simulator, SystemConfig, advance, diagnostics
 
 BACKENDS = [
     pytest.param(
         "numba",
-        marks=pytest.mark.skipif(not _compiled.AVAILABLE, reason="numba not installed"),
+        marks=pytest.mark.skipif(not advance.AVAILABLE, reason="numba not installed"),
     ),
     "numpy",
 ]
@@ -116,8 +116,8 @@ def test_diverged_system_stays_frozen(base_cfg, backend, integrator):
     state = sim.equilibrium(LENGTHS)
     state = dataclasses.replace(state, diverged=np.array([False, True, False]))
     y, aux = sim.pack(state)
-    assert aux[1, _compiled.A_DIVERGED] == 1.0
-    assert np.array_equal(aux[:, _compiled.A_DIVERGED], [0.0, 1.0, 0.0])
+    assert aux[1, diagnostics.A_DIVERGED] == 1.0
+    assert np.array_equal(aux[:, diagnostics.A_DIVERGED], [0.0, 1.0, 0.0])
     y0, aux0 = y.copy(), aux.copy()
     widx = np.ascontiguousarray(state.wind_index, dtype=np.int64)
     diag = np.zeros((3, sim.diag_size()))
@@ -134,11 +134,11 @@ def test_diverged_system_stays_frozen(base_cfg, backend, integrator):
         # The flagged row is frozen and reports no sub-steps, the others advance.
         assert np.array_equal(y[1], y0[1]), f"{where}: the diverged row's y changed"
         assert np.array_equal(aux[1], aux0[1]), f"{where}: the diverged row's aux changed"
-        assert diag[1, _compiled.D_NSUB] == 0.0
-        assert diag[1, _compiled.D_ACCEL] == 0.0 and diag[1, _compiled.D_VENT_RATE] == 0.0
+        assert diag[1, diagnostics.D_NSUB] == 0.0
+        assert diag[1, diagnostics.D_ACCEL] == 0.0 and diag[1, diagnostics.D_VENT_RATE] == 0.0
         assert d.substeps[1] == 0 and bool(d.diverged[1])
-        assert np.all(diag[[0, 2], _compiled.D_NSUB] >= 1.0)
-        assert np.array_equal(aux[[0, 2], _compiled.A_TIME], [DT * (i + 1)] * 2)
+        assert np.all(diag[[0, 2], diagnostics.D_NSUB] >= 1.0)
+        assert np.array_equal(aux[[0, 2], diagnostics.A_TIME], [DT * (i + 1)] * 2)
         assert not np.any(d.diverged[[0, 2]])
         assert not np.array_equal(y[[0, 2]], y0[[0, 2]])
 
@@ -151,7 +151,7 @@ def _state_at(sim, length, rate):
 @pytest.fixture(scope="module")
 def substep_sims(base_cfg):
     sims = {"numpy": make_simulator(base_cfg, batch_size=1, backend="numpy")}
-    if _compiled.AVAILABLE:
+    if advance.AVAILABLE:
         sims["numba"] = Simulator(base_cfg, batch_size=1, backend="numba")
     return sims
 
@@ -167,7 +167,7 @@ def _n_sub(substep_sims, state, cmd):
         diag = np.zeros((1, sim.diag_size()))
         widx = np.ascontiguousarray(state.wind_index, dtype=np.int64)
         sim.step_packed(y, aux, widx, state.gust, np.array([cmd]), np.zeros(1), DT, diag)
-        assert int(diag[0, _compiled.D_NSUB]) == counts[name]
+        assert int(diag[0, diagnostics.D_NSUB]) == counts[name]
         # substep_size predicts the planned count (a ramp ending inside a sub-step adds one).
         h = float(sim.substep_size(state, winch_rate=cmd, dt=DT)[0])
         planned = max(int(np.ceil(DT / h - 1e-9)), 1)

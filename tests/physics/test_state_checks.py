@@ -13,12 +13,20 @@ import numpy as np
 import pytest
 from reference.numpy_oracle import make_simulator
 
-from tether_gym.physics import SimState, Simulator, SystemConfig, WindProfile, _compiled, validate
+from tether_gym.physics import (
+    SimState,
+    Simulator,
+    SystemConfig,
+    WindProfile,
+    advance,
+    diagnostics,
+    validate,
+)
 
 BACKENDS = [
     pytest.param(
         "numba",
-        marks=pytest.mark.skipif(not _compiled.AVAILABLE, reason="numba not installed"),
+        marks=pytest.mark.skipif(not advance.AVAILABLE, reason="numba not installed"),
     ),
     "numpy",
 ]
@@ -113,7 +121,7 @@ def test_packed_check_names_the_field_for_every_column(cfg, state):
     y, aux = sim.pack(state)
     with pytest.raises(ValueError, match=r"^gust\[0\] must be finite, got inf"):
         sim.check_packed(y, aux, state.wind_index, np.array([np.inf, 0.0]))
-    assert validate.N_AUX == _compiled.N_AUX == aux.shape[1]
+    assert validate.N_AUX == diagnostics.N_AUX == aux.shape[1]
     # (solver is the integrator's memory: one of another shape or not finite is ignored)
     checked = {name for name, _ in FLOAT_FIELDS} | {"wind_index", "diverged", "solver"}
     assert checked == {f.name for f in dataclasses.fields(SimState)}
@@ -146,7 +154,7 @@ def test_step_packed_checks_its_inputs(cfg, state, other, backend):
     with pytest.raises(ValueError, match=r"y\[1, 3\] \(state\.psi_dot\[1, 0\]\) must be finite"):
         step(y=bad_y)
     bad_aux = aux.copy()
-    bad_aux[0, _compiled.A_TIME] = np.inf
+    bad_aux[0, diagnostics.A_TIME] = np.inf
     with pytest.raises(ValueError, match=r"aux\[0, 0\] \(state\.time\[0\]\) must be finite \(s\)"):
         step(aux=bad_aux)
     with pytest.raises(ValueError, match=r"wind_index must be in \[0, 0\].*got 3 for system 1"):

@@ -1,7 +1,7 @@
 """The plain numpy implementation of the chain's equations: the test suite's independent oracle.
 
 Written from :mod:`tether_gym.physics.chain`'s statement of the model, separately from the
-compiled implementation (:mod:`tether_gym.physics._compiled`), whole-array numpy over a
+compiled implementation (:mod:`tether_gym.physics.equations`), whole-array numpy over a
 batch, with RK4 sub-steps. The package does not ship it (the compiled equations are its only
 implementation); tests compare the compiled path with it (``tests/physics/test_backends.py``,
 ``test_packed.py``, ``test_loads.py``, ``tests/envs/test_fused.py``).
@@ -20,7 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from tether_gym.physics import _compiled
+from tether_gym.physics import diagnostics
 from tether_gym.physics.atmosphere import temperature_pressure_density
 from tether_gym.physics.balloon import (
     _LOG_SPHERE_RE,
@@ -410,13 +410,13 @@ class NumpySimulator(Simulator):
         diag[:] = self.diag_rows(d)
 
     def diagnose_packed(self, y, wind_index, gust, accel, diag) -> None:
-        aux = np.zeros((y.shape[0], _compiled.N_AUX))
+        aux = np.zeros((y.shape[0], diagnostics.N_AUX))
         d = self.diagnostics(self.unpack(y, aux, wind_index, gust), accel=accel)
         diag[:] = self.diag_rows(d)
 
     def _advance_numpy(self, y, cmd, vent, dt, substep, wind_index, gust, alive):
         """The readable reference: RK4 sub-steps over the batch with numpy (see ``step``); the
-        compiled path is ``_compiled.advance_one``, the same algorithm per system."""
+        compiled path is ``advance.advance_one``, the same algorithm per system."""
         cfg = self.cfg
         w = cfg.winch
         k = self.params.n_segments

@@ -1,7 +1,7 @@
 """One parallel (``numba.prange``) kernel call at a time in a process, and fork-safe.
 
 The compiled kernels run large batches on numba's threads under the workqueue threading
-layer (see :mod:`tether_gym.physics._compiled`): the one layer installed with numba that
+layer (see :mod:`tether_gym.physics.advance`): the one layer installed with numba that
 survives ``fork()`` (GNU OpenMP kills a forked child that starts threads again, and TBB is a
 separate package). The workqueue is not thread-safe: two Python threads in parallel kernels
 at once make numba abort the whole process ("Concurrent access has been detected",

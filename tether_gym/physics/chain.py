@@ -62,7 +62,7 @@ of the cable the same sum covers only the balloon (and harness): the balloon's f
 
 This module holds the model's statement (above), its parameters (:class:`ChainParams`), the
 load rules and the evaluation's record (:class:`ChainEval`); the equations are implemented
-once, compiled, in :mod:`tether_gym.physics._compiled` (``_evaluate``). A plain numpy
+once, compiled, in :mod:`tether_gym.physics.equations` (``evaluate_at``). A plain numpy
 implementation written from this text is the test suite's independent oracle
 (``tests/reference/numpy_oracle.py``), against which the compiled one is tested.
 """

@@ -15,13 +15,19 @@ physics internals.
 from __future__ import annotations
 
 from tether_gym._numba import njit, prange
-from tether_gym.physics._compiled import (
+from tether_gym.physics._threads import PARALLEL_LOCK
+from tether_gym.physics.advance import (
+    BLOCK,
+    PARALLEL_MIN_BATCH,
+    advance_into,
+    advance_one,
+    advance_scratch_size,
+)
+from tether_gym.physics.diagnostics import (
     A_DIVERGED,
     A_DUCTS,
     A_TIME,
     A_VALVE,
-    BLOCK,
-    C_VALID,
     D_ACCEL,
     D_BROKEN,
     D_CABLE_MASS,
@@ -41,13 +47,9 @@ from tether_gym.physics._compiled import (
     D_X,
     D_Z,
     N_AUX,
-    PARALLEL_MIN_BATCH,
-    advance_into,
-    advance_one,
-    advance_scratch_size,
     diag_size,
 )
-from tether_gym.physics._threads import PARALLEL_LOCK
+from tether_gym.physics.integrate.carry import C_VALID
 
 __all__ = [
     "A_DIVERGED",

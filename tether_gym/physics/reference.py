@@ -17,16 +17,16 @@ from collections.abc import Sequence
 import numpy as np
 
 from tether_gym._numba import njit
-from tether_gym.physics import _compiled, winch
+from tether_gym.physics import equations, params, winch
 from tether_gym.physics.system import Diagnostics, SimState, Simulator
 
 
 @njit(cache=True)
 def _psi_ddot(prm, nodes, area, cum, wrow, psi, psid, length, rate, accel, helium):
-    n = int(prm[_compiled.P_N])
-    k = n + (1 if prm[_compiled.P_PITCH] > 0.5 else 0)
-    out = np.empty(_compiled.full_size(n, k))
-    _compiled.evaluate_one(
+    n = int(prm[params.P_N])
+    k = n + (1 if prm[params.P_PITCH] > 0.5 else 0)
+    out = np.empty(equations.full_size(n, k))
+    equations.evaluate_one(
         prm,
         nodes,
         area,
@@ -41,7 +41,7 @@ def _psi_ddot(prm, nodes, area, cum, wrow, psi, psid, length, rate, accel, heliu
         helium,
         False,
         out,
-        _compiled.workspace(k),
+        equations.workspace(k),
     )
     return out[:k].copy()
 

@@ -11,7 +11,7 @@ commands always give the same result, whatever else is in the batch.
 
 Integration (``SystemConfig.integrator``): by default ROS34PW2 (Rang & Angermann 2005), a
 linearly implicit, L-stable, stiffly accurate Rosenbrock-W method of order 3
-(:func:`tether_gym.physics._compiled.ros_step_one`). The winch follows exact
+(:func:`tether_gym.physics.integrate.ros34pw2.ros_step_one`). The winch follows exact
 constant-acceleration segments (:mod:`tether_gym.physics.winch`); each segment is integrated in
 equal steps of at most ``max_step_s`` (``max_ramp_step_s`` while the winch accelerates, and a
 1 / ``steps_per_swing`` of the balloon's swing period 2 pi sqrt(L / g) on a short cable). The
@@ -51,7 +51,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tether_gym.physics import _compiled, chain
+from tether_gym.physics import advance, chain, diagnostics, equations, params
 from tether_gym.physics.atmosphere import (
     R_AIR,
     sutherland_viscosity,
@@ -63,6 +63,7 @@ from tether_gym.physics.balloon import (
     nominal_helium_mass_kg,
     sphere_radius,
 )
+from tether_gym.physics.integrate import carry
 from tether_gym.physics.layout import DIAG
 from tether_gym.physics.tether import G0, TetherProfile, design_tapered_tether
 from tether_gym.physics.validate import (
@@ -81,7 +82,7 @@ from tether_gym.units import FT
 PAPER_FLOAT_ALTITUDE_M = 100_000 * FT
 """The paper's float altitude: 100,000 ft (30,480 m)."""
 
-INTEGRATORS = _compiled.INTEGRATORS
+INTEGRATORS = params.INTEGRATORS
 """The time integrators of SystemConfig.integrator: "rk4" and "ros34pw2" (the default)."""
 
 _WIND_GRID_DZ = 25.0
@@ -415,7 +416,7 @@ class SimState(_BatchOps):
         helium_vented_ducts: helium lost through the ducts at full volume so far, kg.
         diverged: the integration failed for this system; its state is frozen.
         solver: the integrator's memory between steps (B, Simulator.carry_size()): the last
-            evaluation and the Jacobian (see ``_compiled.C_*``), or None for none. It never
+            evaluation and the Jacobian (see ``carry.C_*``), or None for none. It never
             changes the physics beyond the integrator's accuracy; it makes a step a pure
             function of the state, so the same states give the same results bit for bit. A
             memory of another shape or with non-finite entries is ignored.
@@ -574,7 +575,7 @@ class Simulator:
             load_max_points=most,
             weight_at_cm=weight_at_cm,
         )
-        self._packed = _compiled.pack_params(self.params, cfg)
+        self._packed = params.pack_params(self.params, cfg)
         self._ones = np.ones(batch_size)
         self.register_wind(cfg.wind)
 
@@ -636,7 +637,7 @@ class Simulator:
         p = self.params
         n, k = p.n_links, p.n_segments
         y = np.concatenate((psi, psi_dot, np.stack((length, rate, helium), axis=1)), axis=1)
-        o, drag_rate, statics = _compiled.evaluate_full(
+        o, drag_rate, statics = equations.evaluate_full(
             self._packed,
             p.cable_nodes,
             p.cable_area,
@@ -998,7 +999,7 @@ class Simulator:
         memory = state.solver
         if memory is not None and memory.shape == carry.shape and np.isfinite(memory).all():
             carry[:] = memory  # (another shape or a non-finite memory is ignored)
-        _compiled.advance_batch(
+        advance.advance_batch(
             *self.kernel_tables(),
             widx,
             self._gust_factor(gust),
@@ -1047,12 +1048,12 @@ class Simulator:
             cable_length=y[:, 2 * k].copy(),
             winch_rate=y[:, 2 * k + 1].copy(),
             helium_mass=y[:, 2 * k + 2].copy(),
-            time=aux[:, _compiled.A_TIME].copy(),
+            time=aux[:, diagnostics.A_TIME].copy(),
             gust=np.asarray(gust, dtype=float).copy(),
             wind_index=np.asarray(wind_index, dtype=np.intp).copy(),
-            helium_vented_valve=aux[:, _compiled.A_VALVE].copy(),
-            helium_vented_ducts=aux[:, _compiled.A_DUCTS].copy(),
-            diverged=aux[:, _compiled.A_DIVERGED] > 0.5,
+            helium_vented_valve=aux[:, diagnostics.A_VALVE].copy(),
+            helium_vented_ducts=aux[:, diagnostics.A_DUCTS].copy(),
+            diverged=aux[:, diagnostics.A_DIVERGED] > 0.5,
         )
 
     def check_packed(self, y, aux, wind_index, gust) -> None:
@@ -1082,11 +1083,11 @@ class Simulator:
 
     def carry_size(self) -> int:
         """Length of a carry row of :meth:`step_packed`."""
-        return _compiled.carry_size(self.cfg.n_links, self.params.n_segments)
+        return carry.carry_size(self.cfg.n_links, self.params.n_segments)
 
     def diag_size(self) -> int:
-        """Length of a packed diagnostic row (see ``_compiled.D_*``)."""
-        return _compiled.diag_size(self.cfg.n_links)
+        """Length of a packed diagnostic row (see ``diagnostics.D_*``)."""
+        return diagnostics.diag_size(self.cfg.n_links)
 
     def step_packed(
         self, y, aux, wind_index, gust, winch_rate, vent_rate, dt, diag, carry=None
@@ -1118,7 +1119,7 @@ class Simulator:
 
     def _advance_packed(self, y, aux, wind_index, gust, winch_rate, vent_rate, dt, diag, carry):
         """step_packed after its checks (the test suite's numpy oracle overrides it)."""
-        _compiled.advance_batch(
+        advance.advance_batch(
             *self.kernel_tables(),
             wind_index,
             self._gust_factor(gust),
@@ -1133,7 +1134,7 @@ class Simulator:
 
     def diagnose_packed(self, y, wind_index, gust, accel, diag) -> None:
         """Diagnostic rows of packed states with winch acceleration ``accel`` (after a reset)."""
-        _compiled.diagnose_batch(
+        advance.diagnose_batch(
             *self.kernel_tables(),
             wind_index,
             self._gust_factor(gust),
@@ -1178,7 +1179,7 @@ class Simulator:
     def diagnostics_packed(self, y, aux, wind_index, gust, diag) -> Diagnostics:
         """The full :class:`Diagnostics` that :meth:`step` would have returned for packed
         arrays and their diagnostic rows (for rendering and analysis; not the hot loop)."""
-        c = _compiled
+        c = diagnostics
         d = self.diagnostics(
             self.unpack(y, aux, wind_index, gust),
             accel=diag[:, c.D_ACCEL].copy(),
