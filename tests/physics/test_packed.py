@@ -14,6 +14,7 @@ import dataclasses
 import numpy as np
 import pytest
 from reference.numpy_oracle import make_simulator
+from reference.substeps import substep_size
 
 from tether_gym.physics import GustModel, Simulator, SystemConfig, advance, diagnostics
 
@@ -169,7 +170,7 @@ def _n_sub(substep_sims, state, cmd):
         sim.step_packed(y, aux, widx, state.gust, np.array([cmd]), np.zeros(1), DT, diag)
         assert int(diag[0, diagnostics.D_NSUB]) == counts[name]
         # substep_size predicts the planned count (a ramp ending inside a sub-step adds one).
-        h = float(sim.substep_size(state, winch_rate=cmd, dt=DT)[0])
+        h = float(substep_size(sim, state, winch_rate=cmd, dt=DT)[0])
         planned = max(int(np.ceil(DT / h - 1e-9)), 1)
         assert counts[name] in (planned, planned + 1), (counts[name], planned)
     assert len(set(counts.values())) == 1, f"backends chose different sub-steps: {counts}"
@@ -178,7 +179,7 @@ def _n_sub(substep_sims, state, cmd):
 
 def _planned_h(substep_sims, state, cmd):
     hs = {
-        n: float(s.substep_size(state, winch_rate=cmd, dt=DT)[0]) for n, s in substep_sims.items()
+        n: float(substep_size(s, state, winch_rate=cmd, dt=DT)[0]) for n, s in substep_sims.items()
     }
     assert max(hs.values()) - min(hs.values()) <= 1e-12 * max(hs.values()), hs
     return hs["numpy"]
@@ -238,8 +239,8 @@ def test_substep_size_clips_the_command_as_step_does(base_cfg, substep_sims):
     """A command beyond the winch's rate limit predicts the sub-step of the clipped command."""
     for sim in substep_sims.values():
         state = _state_at(sim, base_cfg.drum_capacity_m - 5000.0, 15.0)
-        h_over = sim.substep_size(state, winch_rate=1000.0, dt=DT)
-        h_max = sim.substep_size(state, winch_rate=base_cfg.winch.max_payout_rate_mps, dt=DT)
+        h_over = substep_size(sim, state, winch_rate=1000.0, dt=DT)
+        h_max = substep_size(sim, state, winch_rate=base_cfg.winch.max_payout_rate_mps, dt=DT)
         np.testing.assert_array_equal(h_over, h_max)
 
 

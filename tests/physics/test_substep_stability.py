@@ -1,7 +1,7 @@
 """The sub-step rule's premise: the chain's fastest mode is about 2 c / l at the actual tension.
 
 The automatic sub-step is h = courant * l / c with c = sqrt(T_max / m') from the tension at the
-start of the step (module doc of ``tether_gym.physics.system``). If the chain's fastest mode
+start of the step (module doc of ``tether_gym.physics.simulator``). If the chain's fastest mode
 were not ~2 c / l, either the default (courant 0.5) would be unstable or a step well past
 RK4's limit (h ~ 1.4 l / c for omega = 2 c / l) would not be: both are checked here with
 forced sub-steps from a slightly disturbed equilibrium at fixed length in the 75 % wind.

@@ -8,7 +8,7 @@ implementation); tests compare the compiled path with it (``tests/physics/test_b
 
 * :func:`evaluate`: one evaluation of the equations of motion (psi_ddot, and with ``full``
   the hinge forces, energies and the balloon's state), as ``chain.ChainEval``;
-* :class:`NumpySimulator`: a :class:`~tether_gym.physics.system.Simulator` whose evaluations,
+* :class:`NumpySimulator`: a :class:`~tether_gym.physics.simulator.Simulator` whose evaluations,
   steps (RK4 only) and packed steps run here; :func:`numpy_twin` makes one that shares a
   simulator's wind bank (for a task built with the compiled one).
 """
@@ -20,6 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from reference.substeps import braking_within_reach, substep_from
 from tether_gym.physics import diagnostics
 from tether_gym.physics.atmosphere import temperature_pressure_density
 from tether_gym.physics.balloon import (
@@ -29,7 +30,9 @@ from tether_gym.physics.balloon import (
     helium_capacity_kg,
 )
 from tether_gym.physics.chain import ChainEval, ChainParams, load_quadrature
-from tether_gym.physics.system import Diagnostics, SimState, Simulator, SystemConfig
+from tether_gym.physics.simulator import Simulator
+from tether_gym.physics.state import Diagnostics, SimState
+from tether_gym.physics.system import SystemConfig
 
 Derivative = Callable[[np.ndarray], np.ndarray]
 """y (B, n) -> dy/dt (B, n) for the rows being integrated."""
@@ -428,9 +431,9 @@ class NumpySimulator(Simulator):
         zero = np.zeros(y.shape[0])
 
         ev0 = self._evaluate(psi, psi_dot, length, rate, zero, helium, wind_index, gust, full=True)
-        braking = self._braking_within_reach(length, rate, cmd, dt)
+        braking = braking_within_reach(self, length, rate, cmd, dt)
         if substep is None:
-            h_auto = self._substep_from(length, ev0, rate, cmd, dt)
+            h_auto = substep_from(self, length, ev0, rate, cmd, dt)
             h_fallback = np.where(
                 braking, min(cfg.max_substep_s, cfg.max_substep_winch_s), cfg.max_substep_s
             )

@@ -10,16 +10,14 @@ Public surface::
 """
 
 from tether_gym.physics.atmosphere import AtmosphereState, atmosphere
-from tether_gym.physics.balloon import BalloonConfig
+from tether_gym.physics.balloon import BalloonConfig, balloon_static_force
+from tether_gym.physics.simulator import Simulator
+from tether_gym.physics.state import Diagnostics, SimState
 from tether_gym.physics.system import (
     INTEGRATORS,
     PAPER_FLOAT_ALTITUDE_M,
-    Diagnostics,
-    SimState,
-    Simulator,
     SystemConfig,
     WinchConfig,
-    balloon_static_force,
     designed_tether,
 )
 from tether_gym.physics.tether import StaticCableSolution, TetherProfile, design_tapered_tether

@@ -29,13 +29,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from tether_gym._numba import njit
-from tether_gym.physics.atmosphere import temperature_pressure_density
+from tether_gym.physics.atmosphere import G0, sutherland_viscosity, temperature_pressure_density
 from tether_gym.physics.validate import check_range
 from tether_gym.units import FT3
+
+if TYPE_CHECKING:
+    from tether_gym.physics.wind import WindProfile
 
 R_HELIUM = 8.31432 / 0.0040026
 """Specific gas constant of helium, J/(kg K) (US76 gas constant / molar mass 4.0026 g/mol)."""
@@ -127,3 +131,23 @@ def drag_coefficient(cfg: BalloonConfig, reynolds):
         return np.full_like(np.asarray(reynolds, dtype=float), cfg.drag_coefficient)
     log_re = np.log(np.maximum(reynolds, 1.0))
     return np.interp(log_re, _LOG_SPHERE_RE, _SPHERE_CD)
+
+
+def balloon_static_force(
+    balloon: BalloonConfig, wind: WindProfile, altitude_m: float, gravity: float = G0
+) -> tuple[float, float]:
+    """(drag, net lift) in N of a balloon at rest at ``altitude_m`` (its centre) in ``wind``."""
+    t, p, rho = (float(v) for v in temperature_pressure_density(np.asarray(altitude_m)))
+    cap = p * balloon.design_volume_m3 / (R_HELIUM * t)
+    he = min(balloon.helium_mass_kg, cap)
+    vol = he * R_HELIUM * t / p
+    radius = float(sphere_radius(vol))
+    v = float(wind.speed(altitude_m))
+    if balloon.drag_model == "constant":
+        cd = balloon.drag_coefficient
+    else:
+        mu = float(sutherland_viscosity(t))
+        cd = float(drag_coefficient(balloon, rho * v * 2 * radius / mu))
+    drag = 0.5 * rho * cd * math.pi * radius**2 * v * v
+    lift = rho * gravity * vol - (balloon.structural_mass_kg + he) * gravity
+    return drag, lift

@@ -3,7 +3,7 @@
 The compiled kernels keep each system's state and results in flat float rows. Their columns
 are declared here, with names, units and widths; the index constants of
 :mod:`tether_gym.physics.diagnostics` (``A_*``, ``D_*``), the row lengths, the conversion of a
-diagnostic row to and from :class:`~tether_gym.physics.system.Diagnostics` and the tables in
+diagnostic row to and from :class:`~tether_gym.physics.state.Diagnostics` and the tables in
 the docs are all derived from these declarations.
 
 * ``AUX``: the bookkeeping beside the state y = (psi, psi_dot, L, L_dot, helium).

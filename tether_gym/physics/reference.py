@@ -18,7 +18,8 @@ import numpy as np
 
 from tether_gym._numba import njit
 from tether_gym.physics import equations, params, winch
-from tether_gym.physics.system import Diagnostics, SimState, Simulator
+from tether_gym.physics.simulator import Simulator
+from tether_gym.physics.state import Diagnostics, SimState
 
 
 @njit(cache=True)

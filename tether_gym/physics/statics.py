@@ -10,7 +10,7 @@ downward here):
 with w = m'(s) g the cable's weight per length, D_n = 0.5 rho Cd_n d V^2 sin^2(phi) the
 cross-flow drag and D_t = 0.5 rho C_f pi d |V cos phi| V cos phi the skin friction (the
 cross-flow principle of the chain's loads). It starts from the balloon's static force
-(T cos phi = drag, T sin phi = net lift, :func:`tether_gym.physics.system.balloon_static_force`)
+(T cos phi = drag, T sin phi = net lift, :func:`tether_gym.physics.balloon.balloon_static_force`)
 and the top altitude is root-found so that the cable ends at the winch (z = 0). The air's
 density and the wind are tabulated on a 1 m grid (linear interpolation), the cable's weight
 and diameter at every RK4 stage point, so the integration is plain float arithmetic.
@@ -29,7 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from tether_gym.physics.atmosphere import atmosphere
-from tether_gym.physics.system import SystemConfig, balloon_static_force
+from tether_gym.physics.balloon import balloon_static_force
+from tether_gym.physics.system import SystemConfig
 from tether_gym.physics.wind import WindProfile
 
 Z_LO, Z_HI, DZ = -2000.0, 45_000.0, 1.0

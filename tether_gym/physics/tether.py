@@ -43,11 +43,8 @@ from functools import cached_property
 
 import numpy as np
 
-from tether_gym.physics.atmosphere import temperature_pressure_density
+from tether_gym.physics.atmosphere import G0, temperature_pressure_density
 from tether_gym.physics.validate import check_range
-
-G0 = 9.80665
-"""Standard gravity, m/s^2 (the model's constant gravity)."""
 
 
 @dataclass(frozen=True)

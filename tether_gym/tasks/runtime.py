@@ -76,7 +76,7 @@ class TetherTask:
     Args:
         batch_size: number of systems B.
         backend: the simulator's backend ("auto" or "numba": the compiled physics; see
-            :class:`~tether_gym.physics.system.Simulator`).
+            :class:`~tether_gym.physics.simulator.Simulator`).
         **options: ``task`` (a name of ``tether_gym.tasks.task_names()``, default
             ``"deploy"``) and the fields of its config (:func:`make_config`).
     """

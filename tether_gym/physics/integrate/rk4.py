@@ -1,4 +1,4 @@
-"""Classic RK4 with the sub-step rule (see :mod:`tether_gym.physics.system`)."""
+"""Classic RK4 with the sub-step rule (see :mod:`tether_gym.physics.simulator`)."""
 
 from __future__ import annotations
 
