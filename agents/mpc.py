@@ -48,8 +48,7 @@ from gymnasium.utils import seeding
 
 from agents.base import ENV_IDS, Agent
 from agents.rule_based import TensionLimited
-from tether_gym.tasks.kernel import E_STATION_GOAL
-from tether_gym.tasks.runtime import TetherTask
+from tether_gym.tasks.runtime import RowSnapshot, TetherTask
 
 GUST_MODES = ("known", "mean")
 HOLD_ACTION = np.array([0.0, -1.0])  # winch stopped, valve closed ("do nothing")
@@ -58,32 +57,14 @@ HOLD_ACTION = np.array([0.0, -1.0])  # winch stopped, valve closed ("do nothing"
 class _TaskAdapter:
     """Everything the planner needs from a :class:`TetherTask` beyond its public methods.
 
-    State of a row: the packed arrays ``_y, _aux, _gust, _diag, _carry`` (physics), ``_ep``
-    (episode bookkeeping), ``_info, _obs, _cmd, _vent`` (last step's outputs); ``_widx`` (the
-    wind-bank row) is the model's own row of the same percentile. Re-point these few functions
-    when the environments are refactored.
+    The state of a row is the task's own snapshot (:meth:`TetherTask.snapshot`).
     """
-
-    ROW_ARRAYS = ("_y", "_aux", "_gust", "_diag", "_carry", "_ep", "_info", "_obs", "_cmd", "_vent")
 
     @staticmethod
     def options(task: TetherTask) -> dict[str, Any]:
         """The keyword arguments that rebuild ``task``'s configuration (shallow)."""
         cfg = task.config
         return {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)}
-
-    @staticmethod
-    def snapshot(task: TetherTask, row: int) -> dict[str, Any]:
-        """Copies of one row's state arrays, and its wind percentile."""
-        snap: dict[str, Any] = {k: getattr(task, k)[row].copy() for k in _TaskAdapter.ROW_ARRAYS}
-        snap["percentile"] = float(task.percentile[row])
-        return snap
-
-    @staticmethod
-    def restore(model: TetherTask, snap: dict[str, Any]) -> None:
-        """Put the snapshot into every row of ``model`` (already reset in that wind)."""
-        for k in _TaskAdapter.ROW_ARRAYS:
-            getattr(model, k)[:] = snap[k]
 
     @staticmethod
     def script_gusts(model: TetherTask) -> None:
@@ -127,7 +108,7 @@ class _TaskAdapter:
             # then the mean of the altitude's and the cable's fractions (else a balloon held at
             # the station altitude short of the full cable scores as done, and the planner
             # held it there; a difference, clipped at 0, would give no credit early on).
-            station = model._ep[:, E_STATION_GOAL] > 0.5
+            station = model.station_goal
             cable = info["cable_length_m"] / model.full_length
             phi = np.where(station, 0.5 * (phi + cable), phi)
         else:
@@ -372,14 +353,14 @@ class MPCPlanner(Agent):
     def _rollout(
         self,
         model: TetherTask,
-        snap: dict[str, Any],
+        snap: RowSnapshot,
         actions: np.ndarray,
         normals: np.ndarray,
         prior_row: int | None = None,
     ) -> np.ndarray:
         """Scores (P,) of action sequences (P, H, 2) from the snapshot; with ``prior_row``
         that row flies the tension-limited controller instead (its actions written back)."""
-        _TaskAdapter.restore(model, snap)
+        model.restore(snap)
         p, h = actions.shape[:2]
         score = np.zeros(p)
         alive = np.ones(p, dtype=bool)
@@ -424,8 +405,8 @@ class MPCPlanner(Agent):
             action = self._plan[self._plan_age].copy()
             self._plan_age += 1
             return action
-        snap = _TaskAdapter.snapshot(source, row)
-        model = self._model(source, snap["percentile"])
+        snap = source.snapshot(row)
+        model = self._model(source, snap.percentile)
         normals = (
             _TaskAdapter.gust_normals(source, rng, h + self.tail)
             if self.gusts == "known"

@@ -151,8 +151,6 @@ def test_launch_credit_counts_the_cable_left_on_the_drum_where_the_goal_is_the_s
     altitude's and the cable's fractions (without the cable three of ten p95 launches held
     station 1-2 km short of the full cable until the time limit). At p75 the goal is the
     target altitude: no cable term."""
-    from agents.mpc import _TaskAdapter
-
     task = TetherTask(
         1, task="deploy", wind_percentile=pct, gusts=False, initial_cable_length_m=31_500.0
     )
@@ -173,8 +171,6 @@ def test_paying_out_the_last_cable_scores_above_holding_near_the_station():
     it saw only the altitude, after the 800 s tension-limited tail (where every plan has paid
     out alike), the two scored within noise and three of ten p95 test launches held station
     1-2 km short of the full cable until the time limit."""
-    from agents.mpc import _TaskAdapter
-
     opts = {
         "wind_percentile": 95.0,
         "gusts": False,
@@ -184,8 +180,8 @@ def test_paying_out_the_last_cable_scores_above_holding_near_the_station():
     source = TetherTask(1, task="deploy", **opts)
     source.reset([0], [np.random.default_rng(0)], None)
     planner = MPCPlanner("deploy", env_options=opts)
-    snap = _TaskAdapter.snapshot(source, 0)
-    model = planner._model(source, snap["percentile"])
+    snap = source.snapshot(0)
+    model = planner._model(source, snap.percentile)
     cand = np.tile(HOLD_ACTION, (planner.population, planner.horizon, 1))
     cand[1, :, 0] = 1.0  # pay out at the winch's largest rate
     score = planner._rollout(model, snap, cand, np.zeros(planner.horizon + planner.tail))

@@ -32,6 +32,22 @@ from tether_gym.tasks.base import RESET_OPTIONS, TaskConfig, make_config
 from tether_gym.tasks.observation import observation_dim
 from tether_gym.tasks.registry import TaskSpec, get_task
 
+ROW_STATE = ("_y", "_aux", "_gust", "_diag", "_carry", "_ep", "_info", "_obs", "_cmd", "_vent")
+"""The per-row arrays a step reads and writes: the packed physics (state y, aux row, gust,
+diagnostic row, the integrator's carry), the episode's bookkeeping (``ep``: percentile, start,
+goals, peak, dwell) and the last step's outputs (info, observation, the clipped command and
+vent). A row's wind-bank index and its drifting mean-wind percentiles are not in it: a row
+restored from a snapshot keeps its own wind (reset it in the snapshot's percentile first)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class RowSnapshot:
+    """One row's :data:`ROW_STATE` arrays, copied (``arrays`` by name without the underscore),
+    and the row's wind percentile: what :meth:`TetherTask.restore` puts back."""
+
+    arrays: dict[str, np.ndarray]
+    percentile: float
+
 
 def _percentile_choices(tc: TaskConfig) -> list[float]:
     """The percentiles a task's episodes can draw without reset options (its range's ends)."""
@@ -243,6 +259,22 @@ class TetherTask:
     def peak_ratio(self) -> np.ndarray:
         """Each episode's peak tension/strength ratio so far."""
         return self._ep[:, _kernel.E_PEAK]
+
+    @property
+    def station_goal(self) -> np.ndarray:
+        """Whether each episode's goal is the station altitude (bool per row)."""
+        return self._ep[:, _kernel.E_STATION_GOAL] > 0.5
+
+    def snapshot(self, row: int) -> RowSnapshot:
+        """Copies of row ``row``'s state (see :data:`ROW_STATE`) and its wind percentile."""
+        arrays = {name[1:]: getattr(self, name)[row].copy() for name in ROW_STATE}
+        return RowSnapshot(arrays, float(self.percentile[row]))
+
+    def restore(self, snap: RowSnapshot) -> None:
+        """Put a snapshot into every row (each already reset in the snapshot's wind): the
+        rows then step exactly as the snapshot's row would have."""
+        for name in ROW_STATE:
+            getattr(self, name)[:] = snap.arrays[name[1:]]
 
     @property
     def state(self) -> SimState | None:

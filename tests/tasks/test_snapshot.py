@@ -1,0 +1,33 @@
+"""A row's snapshot (TetherTask.snapshot / restore): restored into another task reset in the
+same wind, it steps exactly as the row it was taken from (the planner relies on this)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tether_gym.tasks.runtime import ROW_STATE, TetherTask
+
+
+@pytest.mark.parametrize("task", ["deploy", "retrieve", "station"])
+def test_a_restored_row_steps_as_the_original(task):
+    opts = {"wind_percentile": 90.0, "gusts": False}
+    source = TetherTask(2, task=task, **opts)
+    source.reset([0, 1], [np.random.default_rng(1), np.random.default_rng(2)], None)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        source.step(rng.uniform(-1, 1, (2, 2)), [np.random.default_rng(0)] * 2)
+    snap = source.snapshot(1)
+    assert set(snap.arrays) == {name[1:] for name in ROW_STATE}
+    model = TetherTask(3, task=task, **opts)
+    model.reset([0, 1, 2], [np.random.default_rng(i) for i in range(3)], None)
+    model.restore(snap)
+    actions = rng.uniform(-1, 1, (4, 2))
+    for a in actions:
+        r_src, t_src, _ = source.step(np.array([a, a]), [np.random.default_rng(0)] * 2)
+        r_mod, t_mod, _ = model.step(np.array([a, a, a]), [np.random.default_rng(0)] * 3)
+        assert np.array_equal(r_mod, np.full(3, r_src[1]))
+        assert np.array_equal(t_mod, np.full(3, t_src[1]))
+        assert np.array_equal(model.observe()[2], source.observe()[1])
+    # The snapshot is a copy: stepping the source did not change it.
+    assert not np.array_equal(snap.arrays["y"], source.snapshot(1).arrays["y"])
