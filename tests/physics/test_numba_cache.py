@@ -275,7 +275,10 @@ def test_read_only_package_imports_with_no_cache_location_at_all(tmp_path):
         assert kernel.__file__.startswith({str(root)!r}), kernel.__file__
         found = [str(w.message) for w in caught if w.category is _numba_cache.CacheWarning]
         assert len(found) == 1 and "compiled in every process" in found[0], found
-        for f in (advance.advance_one, advance._advance_parallel, kernel._step_parallel):
+        from tether_gym.tasks import get_task
+
+        step_parallel = get_task("deploy").kernels.step_parallel
+        for f in (advance.advance_one, advance._advance_parallel, step_parallel):
             assert f._cache.cache_path is None, f._cache  # numba's NullCache
         print("ok")
         """
