@@ -9,7 +9,7 @@ import pytest
 
 import agents
 from agents.evaluation import run_episodes
-from agents.mpc import HOLD_ACTION, MPCPlanner
+from agents.mpc import HOLD_ACTION, MPCPlanner, _TaskAdapter
 from tether_gym.tasks.runtime import TetherTask
 
 SMALL = {"horizon": 6, "block": 2, "population": 8, "iterations": 2, "elites": 3}
