@@ -6,8 +6,9 @@ import dataclasses
 
 import pytest
 
+from tether_gym.layout import Field, Layout, col
 from tether_gym.physics import diagnostics
-from tether_gym.physics.layout import AUX, DIAG, Field, Layout
+from tether_gym.physics.layout import AUX, DIAG
 
 
 @pytest.mark.parametrize("layout", [AUX, DIAG], ids=["aux", "diag"])
@@ -32,12 +33,32 @@ def test_every_diagnostic_column_names_a_diagnostics_field():
     names = {f.name for f in dataclasses.fields(Diagnostics)}
     for f in DIAG.fields:
         assert f.attr in names, f
-    table = DIAG.table()
+    table = DIAG.table(constant=True)
     assert all(f"`D_{f.name.upper()}`" in table for f in DIAG.fields)
 
 
 def test_constants_cannot_drift():
-    with pytest.raises(ValueError, match="expected the fields"):
+    with pytest.raises(ValueError, match="expected the columns"):
         AUX.indices("valve", "time", "ducts", "diverged")
     with pytest.raises(ValueError, match="after a hinge field"):
         Layout("bad", "B_", (Field("a", "", "", "N+1"), Field("b", "", "")))
+
+
+def test_one_layout_idea_for_every_row():
+    """The physics' rows and the tasks' rows are one class: a task block starts where the
+    common one ends, its constants and its table follow from the declaration."""
+    from tether_gym.tasks import kernel
+
+    block = kernel.PARAMS.after("extra", "X_", col("a", "m", "first"), col("b", "", "second"))
+    assert isinstance(block, Layout) and isinstance(kernel.INFO, Layout)
+    assert block.start == kernel.PARAMS.end == kernel.N_TASK_PARAMS
+    assert block.constants() == {"X_A": block.start, "X_B": block.start + 1}
+    assert block.indices("a", "b") == (block.start, block.start + 1)
+    assert f"| {block.start} | `a` | m | first |" in block.table()
+    assert AUX.constants() == {"A_TIME": 0, "A_VALVE": 1, "A_DUCTS": 2, "A_DIVERGED": 3}
+    with pytest.raises(ValueError, match="depends on N"):
+        DIAG.end  # noqa: B018
+    with pytest.raises(ValueError, match="width must be one of"):
+        Field("c", width="N")
+    with pytest.raises(ValueError, match="duplicate columns"):
+        Layout("dup", "D_", (Field("a"), Field("a")))

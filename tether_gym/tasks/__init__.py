@@ -7,14 +7,14 @@
   the factory that fuses a task's own compiled functions into it);
 * :mod:`tether_gym.tasks.runtime`: :class:`TetherTask`, B systems of a task in one batched
   simulator (reset, observation, reward, termination), which every environment face wraps;
-* :mod:`tether_gym.tasks.layout`: the columns of the task rows (``col``, ``Block``);
+* ``col``, ``Field``, ``Layout`` (from :mod:`tether_gym.layout`): the columns of the task rows;
 * one module per task: ``deploy``, ``retrieve``, ``station``.
 
 Nothing here imports Gymnasium: ``tether_gym.envs`` wraps these in it. See the README, "Writing
 a task", and :mod:`tether_gym.tasks.retrieve` (the shortest built-in task).
 """
 
-from tether_gym.tasks.layout import Block, Column, col
+from tether_gym.layout import Field, Layout, col
 from tether_gym.tasks.registry import (
     TaskSpec,
     env_ids,
@@ -25,8 +25,8 @@ from tether_gym.tasks.registry import (
 )
 
 __all__ = [
-    "Block",
-    "Column",
+    "Field",
+    "Layout",
     "TaskSpec",
     "col",
     "env_ids",

@@ -9,8 +9,8 @@ module (:mod:`tether_gym.tasks`) as compiled functions, which :func:`make_kernel
 generic step over: numba compiles one step per task, with the task's functions inlined as if
 written there. No Gymnasium import here.
 
-The rows the kernels read and write are declared once below (:class:`~tether_gym.tasks.layout.
-Block`): the common task parameters ``T_*``, episode rows ``E_*`` and info columns; a task's
+The rows the kernels read and write are declared once below (:class:`~tether_gym.layout.
+Layout`): the common task parameters ``T_*``, episode rows ``E_*`` and info columns; a task's
 own blocks follow them (see :class:`tether_gym.tasks.TaskSpec`).
 """
 
@@ -23,11 +23,11 @@ import pickle
 
 import numpy as np
 
+from tether_gym.layout import Layout, col
 from tether_gym.physics import kernels as pc
 from tether_gym.physics.kernels import njit, prange
-from tether_gym.tasks.layout import Block, col
 
-PARAMS = Block(
+PARAMS = Layout(
     "common task parameters",
     "T_",
     (
@@ -88,9 +88,9 @@ PARAMS = Block(
     T_TARGET,
     T_W_GROUND,
 ) = PARAMS.indices(*PARAMS.names)
-N_TASK_PARAMS = PARAMS.size
+N_TASK_PARAMS = PARAMS.size()
 
-EPISODE = Block(
+EPISODE = Layout(
     "common episode rows",
     "E_",
     (
@@ -123,9 +123,9 @@ EPISODE = Block(
     E_STATION_GOAL,
     E_DWELL,
 ) = EPISODE.indices(*EPISODE.names)
-N_EPISODE = EPISODE.size
+N_EPISODE = EPISODE.size()
 
-INFO = Block(
+INFO = Layout(
     "common info scalars",
     "I_",
     (
@@ -173,12 +173,12 @@ INFO = Block(
 """The info row's common scalars (plus the arrays tensions_n and strengths_n); a task's own
 (step-only) follow. The reset ones come first."""
 
-INFO_RESET = tuple(c.name for c in INFO.columns if c.reset)
+INFO_RESET = tuple(c.name for c in INFO.fields if c.reset)
 """Scalar info entries after a reset (plus the arrays tensions_n and strengths_n)."""
-INFO_STEP_ONLY = tuple(c.name for c in INFO.columns if not c.reset)
+INFO_STEP_ONLY = tuple(c.name for c in INFO.fields if not c.reset)
 """Scalar info entries that only a step reports."""
 INFO_SCALARS = INFO.names
-INFO_BOOL = frozenset(c.name for c in INFO.columns if c.kind == "bool")
+INFO_BOOL = frozenset(c.name for c in INFO.fields if c.kind == "bool")
 assert INFO_SCALARS == INFO_RESET + INFO_STEP_ONLY  # reset ones first: a reset row's prefix
 I_REWARD0 = INFO.index("reward_progress")
 I_COST, I_SUCCESS, I_DIVERGED, I_GROUND = (
@@ -199,7 +199,7 @@ I_PEAK_EP, I_VENTED, I_TIME = (
 )
 I_DWELL = INFO.index("station_time_s")
 I_CABLE_GROUND = INFO.index("cable_on_ground")
-N_INFO = INFO.size
+N_INFO = INFO.size()
 
 
 @njit(cache=True, inline="always")

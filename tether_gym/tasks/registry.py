@@ -3,8 +3,8 @@
 A task is a :class:`TaskSpec`: its name and Gymnasium id, its frozen config dataclass (a
 :class:`tether_gym.envs.TaskConfig` subclass holding its own options), its start, its goal,
 the potential of its progress term and its own reward terms as compiled (numba) functions,
-its parameter, episode and info columns (declared once, as :class:`~tether_gym.tasks.layout.
-Column` s) and its docstring. :func:`register_task` makes it known to everything that takes a
+its parameter, episode and info columns (declared once, as :class:`~tether_gym.layout.Layout`
+s) and its docstring. :func:`register_task` makes it known to everything that takes a
 task: ``gymnasium.make`` and ``gymnasium.make_vec`` (registered under ``spec.env_id``),
 :func:`tether_gym.make_vec`, the SB3 adapter (``make_sb3_vec_env(name, ...)``) and the agents'
 task check. See the README, "Writing a task", and :mod:`tether_gym.tasks.retrieve` (the
@@ -21,7 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from tether_gym.tasks.layout import Block
+from tether_gym.layout import Layout
 
 __all__ = [
     "TaskSpec",
@@ -86,10 +86,10 @@ class TaskSpec:
     config: type
     potential: Any
     judge: Any
-    params: Block | None = None
+    params: Layout | None = None
     param_values: Callable[[Any], Any] | None = None
-    episode: Block | None = None
-    info: Block | None = None
+    episode: Layout | None = None
+    info: Layout | None = None
     start_length: Callable[[Any, float], float] = lambda config, full_length: full_length
     default_episode_s: float = 20_000.0
     initial_helium_min: float = 0.5
@@ -122,15 +122,15 @@ class TaskSpec:
             block = getattr(self, attr)
             if block is None:
                 object.__setattr__(self, attr, common.after(f"{self.name} {attr}", "X_"))
-            elif not isinstance(block, Block) or block.start != common.end:
+            elif not isinstance(block, Layout) or block.start != common.end:
                 raise ValueError(
-                    f"TaskSpec.{attr} must be a Block that starts after the common one "
+                    f"TaskSpec.{attr} must be a Layout that starts after the common one "
                     f"(_kernel.{attr.upper() if attr != 'params' else 'PARAMS'}.after(...))"
                 )
-        if self.params.size and self.param_values is None:
+        if self.params.size() and self.param_values is None:
             raise ValueError("TaskSpec.param_values is needed with task parameters")
         clash = set(self.info.names) & set(_kernel.INFO.names)
-        if clash or any(c.reset for c in self.info.columns):
+        if clash or any(c.reset for c in self.info.fields):
             raise ValueError(
                 f"TaskSpec.info: step-only columns with names of their own, got {sorted(clash)}"
             )

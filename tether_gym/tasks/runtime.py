@@ -155,7 +155,7 @@ class TetherTask:
         # Info keys and the columns of the flags (np.bool_ in info), step and reset.
         self._info_keys = _kernel.INFO_SCALARS + self.spec.info.names
         self._info_keys_reset = _kernel.INFO_RESET
-        cols = (*_kernel.INFO.columns, *self.spec.info.columns)
+        cols = (*_kernel.INFO.fields, *self.spec.info.fields)
         self._bool_columns = tuple((c.name, j) for j, c in enumerate(cols) if c.kind == "bool")
         self._bool_columns_reset = tuple(
             (key, j) for key, j in self._bool_columns if key in _kernel.INFO_RESET
@@ -215,12 +215,12 @@ class TetherTask:
         # (1 - gamma) Phi of each of up to N - 1 steps plus Phi at the start.
         tp[k.T_POT_SCALE] = w.progress / (1.0 + (1.0 - tc.gamma) * (n_max - 1))
         block = self.spec.params
-        if block.size:
+        if block.size():
             values = [float(v) for v in self.spec.param_values(self)]
-            if len(values) != block.size:
+            if len(values) != block.size():
                 raise ValueError(
                     f"task {self.spec.name!r}: param_values gave {len(values)} values for the "
-                    f"{block.size} columns {list(block.names)}"
+                    f"{block.size()} columns {list(block.names)}"
                 )
             tp[block.start : block.end] = values
         return tp
