@@ -32,6 +32,16 @@ from tether_gym.physics.integrate.carry import (
     C_JVALID,
     C_VALID,
     N_RES,
+    R_ACCEL,
+    R_DRAG_RATE,
+    R_DUCTS,
+    R_EVALS,
+    R_FAILED,
+    R_GROUNDED,
+    R_PEAK,
+    R_SLACK,
+    R_STEPS,
+    R_VENTED,
     carry_matches,
     carry_offsets,
 )
@@ -121,12 +131,12 @@ def advance_into(
             prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, out, start_drag,
             scratch[:end],
         )  # fmt: skip
-        res[7] = -1.0  # not counted by the RK4 path
+        res[R_EVALS] = -1.0  # not counted by the RK4 path
     elif alive:
         ros_step_one(
             prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, carry, scratch
         )
-    failed = res[4] > 0.5
+    failed = res[R_FAILED] > 0.5
     accel = 0.0
     vent_rate = 0.0
     carry[C_VALID] = 0.0
@@ -135,30 +145,30 @@ def advance_into(
             y[i] = ybk[i]
         aux[A_DIVERGED] = 1.0
         carry[C_JVALID] = 0.0
-        res[1] = 0.0  # the failed steps' values are not physical: no peak, no break
-        res[8] = 0.0
-        res[9] = 0.0
+        res[R_PEAK] = 0.0  # the failed steps' values are not physical: no peak, no break
+        res[R_SLACK] = 0.0
+        res[R_GROUNDED] = 0.0
     elif alive:
         aux[A_TIME] += dt
-        aux[A_VALVE] += res[3]
-        aux[A_DUCTS] += res[5]
-        accel = res[2]
-        vent_rate = res[3] / dt
+        aux[A_VALVE] += res[R_VENTED]
+        aux[A_DUCTS] += res[R_DUCTS]
+        accel = res[R_ACCEL]
+        vent_rate = res[R_VENTED] / dt
         if not rk4 or accel == 0.0:
             carry[C_VALID] = 1.0
             carry[C_GUSTF] = gustf
-            carry[C_DRAG] = res[6]
+            carry[C_DRAG] = res[R_DRAG_RATE]
             carry[C_ACCEL] = accel
             for j in range(nv):
                 carry[off_y + j] = y[j]
     if failed or not alive:  # otherwise the step left the final state's evaluation in out
         wk = scratch[: (WK_ROWS + k) * (k + 1)].reshape((WK_ROWS + k, k + 1))
         evaluate_packed(prm, nodes, area, cum, wrow, gustf, y, k, accel, True, out, wk)
-    diagnose_one(prm, out, y, res[1], res[8] > 0.5, res[9] > 0.5, drow)
+    diagnose_one(prm, out, y, res[R_PEAK], res[R_SLACK] > 0.5, res[R_GROUNDED] > 0.5, drow)
     if failed:
         drow[D_BROKEN] = 0.0
-    drow[D_NSUB] = res[0] if alive else 0.0
-    drow[D_NEVAL] = res[7] if alive else 0.0
+    drow[D_NSUB] = res[R_STEPS] if alive else 0.0
+    drow[D_NEVAL] = res[R_EVALS] if alive else 0.0
     drow[D_ACCEL] = accel
     drow[D_VENT_RATE] = vent_rate
 

@@ -9,7 +9,9 @@ the docs are all derived from these declarations.
 
 * ``AUX``: the bookkeeping beside the state y = (psi, psi_dot, L, L_dot, helium).
 * ``DIAG``: what a step reports, one row per system.
-(The carry row, the integrator's memory, is laid out by ``carry.carry_offsets``.)
+* ``RES``: what an integrator's step reports to the step driver.
+* ``CARRY``: the fixed part of the integrator's memory (the rest is laid out by
+  ``carry.carry_offsets``).
 """
 
 from __future__ import annotations
@@ -60,4 +62,39 @@ DIAG = Layout(
     ),
 )
 
-__doc__ += "\n\nAUX:\n\n" + AUX.table(True) + "\n\nDIAG:\n\n" + DIAG.table(True) + "\n"
+RES = Layout(
+    "integrator result row",
+    "R_",
+    (
+        Field("steps", "", "integrator steps (RK4: sub-steps) of the control step"),
+        Field("peak", "", "largest tension/strength at the step's full evaluations"),
+        Field("accel", "m/s^2", "winch acceleration at the end"),
+        Field("vented", "kg", "helium let out through the valve in the step"),
+        Field("failed", "", "1: the step failed (non-finite, a runaway rate, or inaccurate)"),
+        Field("ducts", "kg", "helium lost through the ducts at full volume in the step"),
+        Field("drag_rate", "1/s", "largest drag damping rate at the end (RK4; -1: not kept)"),
+        Field("evals", "", "evaluations of the equations of motion (-1: not counted)"),
+        Field("slack", "", "1: out of lift at a full evaluation of the step"),
+        Field("grounded", "", "1: the cable on the ground at the winch at one"),
+    ),
+)
+"""What an integrator's step reports to the step driver (advance_into), one row per call."""
+
+CARRY = Layout(
+    "carry row (fixed part)",
+    "C_",
+    (
+        Field("valid", "", "1: the kept full evaluation is that of the kept state"),
+        Field("gustf", "", "the gust factor of the kept evaluation"),
+        Field("drag", "1/s", "the kept state's drag rate"),
+        Field("accel", "m/s^2", "the winch acceleration of the kept evaluation"),
+        Field("jvalid", "", "1: the kept Jacobian blocks are valid"),
+        Field("jlen", "m", "the cable length at which the Jacobian was computed"),
+        Field("jage", "", "steps since the Jacobian was computed"),
+        Field("y", "", "the kept packed state starts here (then the evaluation, the Jacobian)"),
+    ),
+)
+"""The integrator's memory between steps; the variable part is laid out by carry_offsets."""
+
+__doc__ += "\n\nAUX:\n\n" + AUX.table(True) + "\n\nDIAG:\n\n" + DIAG.table(True)
+__doc__ += "\n\nRES:\n\n" + RES.table(True) + "\n\nCARRY:\n\n" + CARRY.table(True) + "\n"

@@ -180,25 +180,42 @@ INFO_STEP_ONLY = tuple(c.name for c in INFO.fields if not c.reset)
 INFO_SCALARS = INFO.names
 INFO_BOOL = frozenset(c.name for c in INFO.fields if c.kind == "bool")
 assert INFO_SCALARS == INFO_RESET + INFO_STEP_ONLY  # reset ones first: a reset row's prefix
-I_REWARD0 = INFO.index("reward_progress")
-I_COST, I_SUCCESS, I_DIVERGED, I_GROUND = (
-    INFO.index("cost"),
-    INFO.index("is_success"),
-    INFO.index("diverged"),
-    INFO.index("ground_contact"),
-)
-I_WINCH, I_VENT, I_PEAK_STEP = (
-    INFO.index("winch_rate_mps"),
-    INFO.index("vent_rate_kgps"),
-    INFO.index("tension_ratio_peak"),
-)
-I_PEAK_EP, I_VENTED, I_TIME = (
-    INFO.index("episode_peak_tension_ratio"),
-    INFO.index("helium_vented_kg"),
-    INFO.index("time_s"),
-)
-I_DWELL = INFO.index("station_time_s")
-I_CABLE_GROUND = INFO.index("cable_on_ground")
+(
+    I_ALTITUDE_M,
+    I_DOWNRANGE_M,
+    I_CABLE_LENGTH_M,
+    I_TENSION_WINCH_N,
+    I_TENSION_BALLOON_N,
+    I_TENSION_RATIO_MAX,
+    I_DYNAMIC_PRESSURE_PA,
+    I_HELIUM_MASS_KG,
+    I_WIND_SPEED_MPS,
+    I_BROKEN,
+    I_WIND_PERCENTILE,
+    I_STATION_ALTITUDE_M,
+    I_GOAL_ALTITUDE_M,
+    I_REWARD_PROGRESS,
+    I_REWARD_TENSION,
+    I_REWARD_DYNAMIC_PRESSURE,
+    I_REWARD_HELIUM,
+    I_REWARD_BREAK,
+    I_REWARD_GROUND,
+    I_REWARD_SUCCESS,
+    I_REWARD_TIME,
+    I_REWARD_CABLE_ON_GROUND,
+    I_COST,
+    I_IS_SUCCESS,
+    I_DIVERGED,
+    I_GROUND_CONTACT,
+    I_CABLE_ON_GROUND,
+    I_WINCH_RATE_MPS,
+    I_VENT_RATE_KGPS,
+    I_TENSION_RATIO_PEAK,
+    I_EPISODE_PEAK_TENSION_RATIO,
+    I_HELIUM_VENTED_KG,
+    I_TIME_S,
+    I_STATION_TIME_S,
+) = INFO.indices(*INFO.names)
 N_INFO = INFO.size()
 
 
@@ -230,19 +247,19 @@ def scaled_potential(tp, phi):
 
 @njit(cache=True, borrows=True)
 def _diag_info(tp, drow, y, k, n, pct, station, goal, info):
-    info[0] = drow[pc.D_Z]
-    info[1] = drow[pc.D_X]
-    info[2] = y[2 * k]
-    info[3] = drow[pc.D_HINGE]
-    info[4] = drow[pc.D_HINGE + n]
-    info[5] = drow[pc.D_RATIO_MAX]
-    info[6] = drow[pc.D_Q]
-    info[7] = y[2 * k + 2]
-    info[8] = drow[pc.D_WIND]
-    info[9] = drow[pc.D_BROKEN]
-    info[10] = pct
-    info[11] = station
-    info[12] = goal
+    info[I_ALTITUDE_M] = drow[pc.D_Z]
+    info[I_DOWNRANGE_M] = drow[pc.D_X]
+    info[I_CABLE_LENGTH_M] = y[2 * k]
+    info[I_TENSION_WINCH_N] = drow[pc.D_HINGE]
+    info[I_TENSION_BALLOON_N] = drow[pc.D_HINGE + n]
+    info[I_TENSION_RATIO_MAX] = drow[pc.D_RATIO_MAX]
+    info[I_DYNAMIC_PRESSURE_PA] = drow[pc.D_Q]
+    info[I_HELIUM_MASS_KG] = y[2 * k + 2]
+    info[I_WIND_SPEED_MPS] = drow[pc.D_WIND]
+    info[I_BROKEN] = drow[pc.D_BROKEN]
+    info[I_WIND_PERCENTILE] = pct
+    info[I_STATION_ALTITUDE_M] = station
+    info[I_GOAL_ALTITUDE_M] = goal
 
 
 @njit(cache=True, borrows=True)
@@ -449,27 +466,27 @@ def make_kernels(potential, judge) -> Kernels:
         terminated[b] = term
         truncated[b] = (not term) and e[E_ELAPSED] >= tp[T_EPISODE_S] - 1e-9
         _diag_info(tp, d, y, k, n, e[E_PCT], e[E_STATION], e[E_GOAL], row)
-        row[I_REWARD0] = r_progress
-        row[I_REWARD0 + 1] = r_tension
-        row[I_REWARD0 + 2] = r_q
-        row[I_REWARD0 + 3] = r_helium
-        row[I_REWARD0 + 4] = r_break
-        row[I_REWARD0 + 5] = r_ground
-        row[I_REWARD0 + 6] = r_success
-        row[I_REWARD0 + 7] = r_time
-        row[I_REWARD0 + 8] = r_cable
+        row[I_REWARD_PROGRESS] = r_progress
+        row[I_REWARD_TENSION] = r_tension
+        row[I_REWARD_DYNAMIC_PRESSURE] = r_q
+        row[I_REWARD_HELIUM] = r_helium
+        row[I_REWARD_BREAK] = r_break
+        row[I_REWARD_GROUND] = r_ground
+        row[I_REWARD_SUCCESS] = r_success
+        row[I_REWARD_TIME] = r_time
+        row[I_REWARD_CABLE_ON_GROUND] = r_cable
         row[I_COST] = 1.0 if ratio >= tp[T_COST_THR] else 0.0
-        row[I_SUCCESS] = 1.0 if success else 0.0
+        row[I_IS_SUCCESS] = 1.0 if success else 0.0
         row[I_DIVERGED] = 1.0 if diverged else 0.0
-        row[I_GROUND] = 1.0 if grounded else 0.0
-        row[I_CABLE_GROUND] = 1.0 if on_ground else 0.0
-        row[I_WINCH] = y[2 * k + 1]
-        row[I_VENT] = d[pc.D_VENT_RATE]
-        row[I_PEAK_STEP] = ratio
-        row[I_PEAK_EP] = e[E_PEAK]
-        row[I_VENTED] = auxb[pc.A_VALVE]
-        row[I_TIME] = e[E_ELAPSED]
-        row[I_DWELL] = e[E_DWELL]
+        row[I_GROUND_CONTACT] = 1.0 if grounded else 0.0
+        row[I_CABLE_ON_GROUND] = 1.0 if on_ground else 0.0
+        row[I_WINCH_RATE_MPS] = y[2 * k + 1]
+        row[I_VENT_RATE_KGPS] = d[pc.D_VENT_RATE]
+        row[I_TENSION_RATIO_PEAK] = ratio
+        row[I_EPISODE_PEAK_TENSION_RATIO] = e[E_PEAK]
+        row[I_HELIUM_VENTED_KG] = auxb[pc.A_VALVE]
+        row[I_TIME_S] = e[E_ELAPSED]
+        row[I_STATION_TIME_S] = e[E_DWELL]
         _observe(tp, d, y, auxb, e, obsb)
         return len(fingerprint)
 

@@ -5,11 +5,24 @@ from __future__ import annotations
 
 from tether_gym._numba import njit
 from tether_gym.physics.equations import full_size
+from tether_gym.physics.layout import CARRY, RES
 
-N_RES = 10
-"""Length of the integrators' result row (see ros_step_one's ``res``)."""
+(
+    R_STEPS,
+    R_PEAK,
+    R_ACCEL,
+    R_VENTED,
+    R_FAILED,
+    R_DUCTS,
+    R_DRAG_RATE,
+    R_EVALS,
+    R_SLACK,
+    R_GROUNDED,
+) = RES.indices(*RES.names)
+N_RES = RES.size()
+"""The integrators' result row (declared in :data:`tether_gym.physics.layout.RES`)."""
 
-C_VALID, C_GUSTF, C_DRAG, C_ACCEL, C_JVALID, C_JLEN, C_JAGE, C_Y = 0, 1, 2, 3, 4, 5, 6, 7
+C_VALID, C_GUSTF, C_DRAG, C_ACCEL, C_JVALID, C_JLEN, C_JAGE, C_Y = CARRY.indices(*CARRY.names)
 """Carry row of advance_one, the integrator's memory between steps (see carry_offsets): the
 full evaluation of the state y kept at C_Y under gust factor C_GUSTF and winch acceleration
 C_ACCEL (drag rate C_DRAG), valid if C_VALID, used as the next step's first evaluation when y,

@@ -13,6 +13,17 @@ from tether_gym.physics.equations import (
     evaluate_packed,
     start_ratio,
 )
+from tether_gym.physics.integrate.carry import (
+    R_ACCEL,
+    R_DRAG_RATE,
+    R_DUCTS,
+    R_FAILED,
+    R_GROUNDED,
+    R_PEAK,
+    R_SLACK,
+    R_STEPS,
+    R_VENTED,
+)
 from tether_gym.physics.params import (
     P_AMAX,
     P_CMAX,
@@ -43,7 +54,7 @@ def step_one(
 
     ``work`` (:func:`rk4_work_size` long, contents irrelevant) holds its work arrays.
 
-    ``res`` receives: [n_sub, peak ratio over the sub-steps' starts (see tally), last winch
+    ``res`` (row RES) gets: [n_sub, peak ratio over the sub-steps' starts (see tally), last winch
     acceleration, helium vented, failed, duct excess, drag rate of the final
     state, (unset), out of lift at a sub-step's start (see out_of_lift), the cable on the
     ground at the winch before (see cable_grounded)]. ``forced_h`` > 0 forces the sub-step. ``out``
@@ -171,12 +182,12 @@ def step_one(
         )
         excess = max(y[2 * k + 2] - he, 0.0)
         y[2 * k + 2] -= excess
-    res[0] = count
-    res[1] = peak
-    res[2] = acc
-    res[3] = vented
-    res[4] = failed
-    res[5] = excess
-    res[6] = end_drag
-    res[8] = 1.0 if slack else 0.0
-    res[9] = 1.0 if grounded else 0.0
+    res[R_STEPS] = count
+    res[R_PEAK] = peak
+    res[R_ACCEL] = acc
+    res[R_VENTED] = vented
+    res[R_FAILED] = failed
+    res[R_DUCTS] = excess
+    res[R_DRAG_RATE] = end_drag
+    res[R_SLACK] = 1.0 if slack else 0.0
+    res[R_GROUNDED] = 1.0 if grounded else 0.0

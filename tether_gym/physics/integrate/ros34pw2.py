@@ -19,6 +19,16 @@ from tether_gym.physics.integrate.carry import (
     C_JAGE,
     C_JLEN,
     C_JVALID,
+    R_ACCEL,
+    R_DRAG_RATE,
+    R_DUCTS,
+    R_EVALS,
+    R_FAILED,
+    R_GROUNDED,
+    R_PEAK,
+    R_SLACK,
+    R_STEPS,
+    R_VENTED,
     carry_matches,
     carry_offsets,
 )
@@ -311,7 +321,7 @@ def ros_step_one(
     serves as the first stage when it matches (y, gust factor, winch acceleration). A failed
     step is retried with a fresh Jacobian and half the step (at most _RW_MAX_HALVINGS times).
 
-    ``res`` receives: [n_steps, peak ratio over the step's full evaluations (see tally), last
+    ``res`` (row RES) gets: [n_steps, peak ratio over the step's full evaluations (see tally), last
     winch acceleration, helium vented, failed, duct excess, drag rate (unused: -1),
     evaluations, out of lift at any full evaluation of the step (see out_of_lift), the cable
     on the ground at the winch at one before (see cable_grounded)]. The carry's full
@@ -558,13 +568,13 @@ def ros_step_one(
         peak, slack, grounded = tally(prm, out, y, n, k, peak, slack, grounded)
         excess = max(y[2 * k + 2] - he, 0.0)
         y[2 * k + 2] -= excess
-    res[0] = steps
-    res[1] = peak
-    res[2] = acc
-    res[3] = va * t_stop
-    res[4] = 1.0 if failed else 0.0
-    res[5] = excess
-    res[6] = -1.0
-    res[7] = evals
-    res[8] = 1.0 if slack else 0.0
-    res[9] = 1.0 if grounded else 0.0
+    res[R_STEPS] = steps
+    res[R_PEAK] = peak
+    res[R_ACCEL] = acc
+    res[R_VENTED] = va * t_stop
+    res[R_FAILED] = 1.0 if failed else 0.0
+    res[R_DUCTS] = excess
+    res[R_DRAG_RATE] = -1.0
+    res[R_EVALS] = evals
+    res[R_SLACK] = 1.0 if slack else 0.0
+    res[R_GROUNDED] = 1.0 if grounded else 0.0
