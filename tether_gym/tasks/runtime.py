@@ -32,12 +32,25 @@ from tether_gym.tasks.base import RESET_OPTIONS, TaskConfig, make_config
 from tether_gym.tasks.observation import observation_dim
 from tether_gym.tasks.registry import TaskSpec, get_task
 
-ROW_STATE = ("_y", "_aux", "_gust", "_diag", "_carry", "_ep", "_info", "_obs", "_cmd", "_vent")
+ROW_STATE = (
+    "_y",
+    "_aux",
+    "_gust",
+    "_diag",
+    "_carry",
+    "_ep",
+    "_info",
+    "_obs",
+    "_cmd",
+    "_vent",
+    "_drift_p",
+    "_drift_p0",
+)
 """The per-row arrays a step reads and writes: the packed physics (state y, aux row, gust,
 diagnostic row, the integrator's carry), the episode's bookkeeping (``ep``: percentile, start,
-goals, peak, dwell) and the last step's outputs (info, observation, the clipped command and
-vent). A row's wind-bank index and its drifting mean-wind percentiles are not in it: a row
-restored from a snapshot keeps its own wind (reset it in the snapshot's percentile first)."""
+goals, peak, dwell), the last step's outputs (info, observation, the clipped command and vent)
+and the drifting mean wind's percentile and its mean. A row's wind-bank index is not in it: a
+row restored from a snapshot keeps its own wind (reset it in the snapshot's percentile)."""
 
 
 @dataclasses.dataclass(frozen=True)
