@@ -1,5 +1,6 @@
 """A row's snapshot (TetherTask.snapshot / restore): restored into another task reset in the
-same wind, it steps exactly as the row it was taken from (the planner relies on this)."""
+same wind, it steps exactly as the row it was taken from (the planner relies on this), with
+the drifting mean wind of Station-v2 too."""
 
 from __future__ import annotations
 
@@ -15,17 +16,21 @@ def test_a_restored_row_steps_as_the_original(task):
     source = TetherTask(2, task=task, **opts)
     source.reset([0, 1], [np.random.default_rng(1), np.random.default_rng(2)], None)
     rng = np.random.default_rng(3)
-    for _ in range(5):
-        source.step(rng.uniform(-1, 1, (2, 2)), [np.random.default_rng(0)] * 2)
+
+    def same_draws(rows, step):  # one generator per row, all drawing the same numbers
+        return [np.random.default_rng(step) for _ in range(rows)]
+
+    for i in range(5):
+        source.step(rng.uniform(-1, 1, (2, 2)), same_draws(2, i))
     snap = source.snapshot(1)
     assert set(snap.arrays) == {name[1:] for name in ROW_STATE}
     model = TetherTask(3, task=task, **opts)
     model.reset([0, 1, 2], [np.random.default_rng(i) for i in range(3)], None)
     model.restore(snap)
     actions = rng.uniform(-1, 1, (4, 2))
-    for a in actions:
-        r_src, t_src, _ = source.step(np.array([a, a]), [np.random.default_rng(0)] * 2)
-        r_mod, t_mod, _ = model.step(np.array([a, a, a]), [np.random.default_rng(0)] * 3)
+    for i, a in enumerate(actions):
+        r_src, t_src, _ = source.step(np.array([a, a]), same_draws(2, 10 + i))
+        r_mod, t_mod, _ = model.step(np.array([a, a, a]), same_draws(3, 10 + i))
         assert np.array_equal(r_mod, np.full(3, r_src[1]))
         assert np.array_equal(t_mod, np.full(3, t_src[1]))
         assert np.array_equal(model.observe()[2], source.observe()[1])
