@@ -41,6 +41,79 @@ def clip_command(cmd: float, max_in: float, max_out: float) -> float:
     return min(max(cmd, -max_in), max_out)
 
 
+@njit(cache=True, inline="always")
+def _curve_time(v, acc, a_max, d_out, d_in):
+    """When a segment from rate ``v`` at acceleration ``acc`` meets the braking curve toward
+    the end it heads for (its speed toward that end no longer falling), s; inf if never."""
+    tb = math.inf
+    if v >= 0.0 and acc >= 0.0 and (v > 0.0 or acc > 0.0):
+        if acc > 0.0:
+            tb = (-v + math.sqrt(0.5 * v * v + acc * d_out)) / acc
+        else:
+            tb = (d_out - v * v / (2.0 * a_max)) / v
+    elif v <= 0.0 and acc <= 0.0 and (v < 0.0 or acc < 0.0):
+        if acc < 0.0:
+            tb = (v + math.sqrt(0.5 * v * v - acc * d_in)) / -acc
+        else:
+            tb = (d_in - v * v / (2.0 * a_max)) / -v
+    return tb
+
+
+@njit(cache=True, inline="always")
+def _drive(v, cmd, rem, a_max, d_out, d_in):
+    """A segment off the braking curves: toward the command at the acceleration limit, up to
+    the command, a reversal through zero or the braking curve. (acceleration, duration, end
+    rate; nan where the end rate is the segment's own)."""
+    acc = 0.0
+    te = rem
+    v1 = math.nan
+    if cmd > v:
+        acc = a_max
+    elif cmd < v:
+        acc = -a_max
+    if acc != 0.0:
+        t_reach = (cmd - v) / acc
+        if t_reach <= te:
+            te, v1 = t_reach, cmd
+        if v * acc < 0.0:  # slowing toward zero: a reversal re-plans the braking
+            t_zero = -v / acc
+            if t_zero < te:
+                te, v1 = t_zero, 0.0
+    # Where the speed toward an end stops falling, the braking curve may be met.
+    tb = _curve_time(v, acc, a_max, d_out, d_in)
+    if tb < te:
+        te, v1 = max(tb, 0.0), math.nan
+    return acc, te, v1
+
+
+@njit(cache=True, inline="always")
+def _plan(ln, v, cmd, rem, a_max, d_out, d_in, tiny, lmin, lmax):
+    """The next segment from length ``ln`` and rate ``v`` with ``rem`` seconds left:
+    (acceleration, duration, end length, end rate; nan where an end value is the segment's
+    own)."""
+    acc = 0.0
+    te = rem
+    l1 = math.nan
+    v1 = math.nan
+    if v > 0.0 and v * v >= 2.0 * a_max * d_out * (1.0 - _CURVE_TOL):
+        # On the braking curve toward L_max: stop exactly there.
+        acc = -v * v / (2.0 * d_out)
+        tb = 2.0 * d_out / v
+        if tb <= rem:
+            te, l1, v1 = tb, lmax, 0.0
+    elif v < 0.0 and v * v >= 2.0 * a_max * d_in * (1.0 - _CURVE_TOL):
+        acc = v * v / (2.0 * d_in)
+        tb = 2.0 * d_in / -v
+        if tb <= rem:
+            te, l1, v1 = tb, lmin, 0.0
+    elif v == 0.0 and ((cmd > 0.0 and d_out <= tiny) or (cmd < 0.0 and d_in <= tiny)):
+        acc = 0.0  # at rest against an end, commanded further: stays at rest
+        te, l1, v1 = rem, ln, 0.0
+    else:
+        acc, te, v1 = _drive(v, cmd, rem, a_max, d_out, d_in)
+    return acc, te, l1, v1
+
+
 @njit(cache=True, borrows=True)
 def segments(length, rate, cmd, dt, a_max, lmin, lmax, seg):
     """Fill ``seg`` (MAX_SEGMENTS x N_SEG_COLS) with the winch's segments over ``dt`` seconds
@@ -54,10 +127,6 @@ def segments(length, rate, cmd, dt, a_max, lmin, lmax, seg):
     while dt - t > 1e-12 * dt and count < MAX_SEGMENTS:
         rem = dt - t
         last = count == MAX_SEGMENTS - 1
-        acc = 0.0
-        te = rem
-        l1 = math.nan
-        v1 = math.nan
         d_out = lmax - ln
         d_in = ln - lmin
         if v > 0.0 and d_out <= tiny:
@@ -66,47 +135,7 @@ def segments(length, rate, cmd, dt, a_max, lmin, lmax, seg):
         elif v < 0.0 and d_in <= tiny:
             v = 0.0
             ln = lmin
-        if v > 0.0 and v * v >= 2.0 * a_max * d_out * (1.0 - _CURVE_TOL):
-            # On the braking curve toward L_max: stop exactly there.
-            acc = -v * v / (2.0 * d_out)
-            tb = 2.0 * d_out / v
-            if tb <= rem:
-                te, l1, v1 = tb, lmax, 0.0
-        elif v < 0.0 and v * v >= 2.0 * a_max * d_in * (1.0 - _CURVE_TOL):
-            acc = v * v / (2.0 * d_in)
-            tb = 2.0 * d_in / -v
-            if tb <= rem:
-                te, l1, v1 = tb, lmin, 0.0
-        elif v == 0.0 and ((cmd > 0.0 and d_out <= tiny) or (cmd < 0.0 and d_in <= tiny)):
-            acc = 0.0  # at rest against an end, commanded further: stays at rest
-            te, l1, v1 = rem, ln, 0.0
-        else:
-            if cmd > v:
-                acc = a_max
-            elif cmd < v:
-                acc = -a_max
-            if acc != 0.0:
-                t_reach = (cmd - v) / acc
-                if t_reach <= te:
-                    te, v1 = t_reach, cmd
-                if v * acc < 0.0:  # slowing toward zero: a reversal re-plans the braking
-                    t_zero = -v / acc
-                    if t_zero < te:
-                        te, v1 = t_zero, 0.0
-            # Where the speed toward an end stops falling, the braking curve may be met.
-            tb = math.inf
-            if v >= 0.0 and acc >= 0.0 and (v > 0.0 or acc > 0.0):
-                if acc > 0.0:
-                    tb = (-v + math.sqrt(0.5 * v * v + acc * d_out)) / acc
-                else:
-                    tb = (d_out - v * v / (2.0 * a_max)) / v
-            elif v <= 0.0 and acc <= 0.0 and (v < 0.0 or acc < 0.0):
-                if acc < 0.0:
-                    tb = (v + math.sqrt(0.5 * v * v - acc * d_in)) / -acc
-                else:
-                    tb = (d_in - v * v / (2.0 * a_max)) / -v
-            if tb < te:
-                te, v1 = max(tb, 0.0), math.nan
+        acc, te, l1, v1 = _plan(ln, v, cmd, rem, a_max, d_out, d_in, tiny, lmin, lmax)
         if last:  # never reached in practice: the segments are at most 5
             te = rem
         if not math.isfinite(v1):
