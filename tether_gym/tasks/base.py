@@ -157,99 +157,19 @@ class TaskConfig:
         _check_choice("task", self.task, task_names())
         _check_choice("integrator", self.integrator, INTEGRATORS)
         fixed = self.wind_profile is not None and not isinstance(self.wind_profile, str)
-        if isinstance(self.wind_percentile, (list, tuple, np.ndarray)):
-            pcts = as_real("wind_percentile", self.wind_percentile)
-            if pcts.ndim != 1:
-                raise TypeError(
-                    "wind_percentile must be a number or a flat sequence of numbers in "
-                    f"[50, 99] (one is drawn per episode), got {self.wind_percentile!r}"
-                )
-            if pcts.size == 0:
-                raise ValueError("wind_percentile must hold at least one value in [50, 99]")
-        else:
-            pcts = as_real("wind_percentile", self.wind_percentile).reshape(-1)
-        check_range("wind_percentile", pcts if pcts.size > 1 else pcts[0], 50.0, 99.0, array=True)
-        if self.wind_percentile_range is not None:
-            rng_ = self.wind_percentile_range
-            if isinstance(rng_, (str, bytes)) or np.shape(rng_) != (2,):
-                raise TypeError(
-                    f"wind_percentile_range must be None or a (low, high) pair in [50, 99], "
-                    f"got {rng_!r}"
-                )
-            lo, hi = (float(v) for v in as_real("wind_percentile_range", rng_))
-            check_range("wind_percentile_range", [lo, hi], 50.0, 99.0, array=True)
-            if lo > hi:
-                raise ValueError(f"wind_percentile_range must be (low, high), got {(lo, hi)}")
-        if self.wind_profile is not None and not isinstance(self.wind_profile, (str, WindProfile)):
-            raise TypeError(
-                "wind_profile must be None, a site name (tether_gym.physics.available_sites()) "
-                f"or a WindProfile, got {self.wind_profile!r}"
-            )
-        if isinstance(self.wind_profile, str) and self.wind_profile not in available_sites():
-            raise ValueError(
-                f"wind_profile must be one of {available_sites()} (or a WindProfile), "
-                f"got {self.wind_profile!r}"
-            )
-        if fixed and (pcts.size > 1 or self.wind_percentile_range is not None):
-            raise ValueError(
-                "wind_percentile (a tuple) and wind_percentile_range draw Summer I or a named "
-                "site's percentile; they cannot be used with a WindProfile as wind_profile"
-            )
-        if fixed and self.observe_wind_percentile:
-            raise ValueError(
-                "observe_wind_percentile needs a percentile wind (Summer I or a named site); "
-                "a WindProfile as wind_profile has none"
-            )
-        if isinstance(self.wind_drift, dict):
-            names = [f.name for f in dataclasses.fields(WindDrift)]
-            unknown = [key for key in self.wind_drift if key not in names]
-            if unknown:
-                raise TypeError(f"wind_drift keys must be among {names}, got {unknown[0]!r}")
-            object.__setattr__(self, "wind_drift", WindDrift(**self.wind_drift))
-        if self.wind_drift is not None:
-            if not isinstance(self.wind_drift, WindDrift):
-                raise TypeError(f"wind_drift must be None or a WindDrift, got {self.wind_drift!r}")
-            if fixed:
-                raise ValueError(
-                    "wind_drift drifts the wind percentile: it needs a percentile wind (Summer I "
-                    "or a named site), not a WindProfile as wind_profile"
-                )
-            self._resolve_drift(pcts)
+        pcts = _wind_percentiles(self.wind_percentile)
+        _check_wind_source(self, pcts, fixed)
+        _check_wind_drift(self, pcts, fixed)
         if not isinstance(self.gusts, (bool, np.bool_, GustModel)):
             raise TypeError(f"gusts must be a bool or a GustModel, got {self.gusts!r}")
         check_int_range("n_links", self.n_links, 1, 50)
         check_range("control_interval_s", self.control_interval_s, 0.1, 600.0, unit="s")
         low_he = get_task(self.task).initial_helium_min
         check_range("initial_helium", self.initial_helium, low_he, 2.0)
-        if self.max_episode_s is not None:
-            check_range("max_episode_s", self.max_episode_s, 1.0, 1e6, unit="s")
-            steps = self.max_episode_s / self.control_interval_s
-            if round(steps) < 1 or abs(steps - round(steps)) > 1e-9 * max(steps, 1.0):
-                raise ValueError(
-                    "max_episode_s must be a whole multiple of control_interval_s (an episode "
-                    f"is a whole number of steps), got max_episode_s={self.max_episode_s!r} "
-                    f"with control_interval_s={self.control_interval_s!r}"
-                )
-        rw = self.reward_weights
-        if isinstance(rw, dict):
-            try:
-                rw = RewardWeights(**rw)
-            except TypeError as err:  # an unknown key
-                names = [f.name for f in dataclasses.fields(RewardWeights)]
-                raise TypeError(f"reward_weights keys must be among {names}: {err}") from None
-            object.__setattr__(self, "reward_weights", rw)
-        elif not isinstance(rw, RewardWeights):
-            raise TypeError(f"reward_weights must be a RewardWeights or a dict, got {rw!r}")
-        check_range("tension_threshold", self.tension_threshold, 0.0, 1.0, high_open=True)
-        check_range("cost_threshold", self.cost_threshold, 0.0, 1.0, low_open=True)
-        check_range(
-            "dynamic_pressure_limit_pa",
-            self.dynamic_pressure_limit_pa,
-            0.0,
-            1e4,
-            low_open=True,
-            unit="Pa",
-        )
+        _check_episode_length(self.max_episode_s, self.control_interval_s)
+        _check_reward_weights(self)
+        for name, low, high, options in _RANGES:
+            check_range(name, getattr(self, name), low, high, **options)
         check_bool("observe_wind_percentile", self.observe_wind_percentile)
         if self.initial_cable_length_m is not None:  # the range needs the drum: TetherTask
             as_real("initial_cable_length_m", self.initial_cable_length_m)
@@ -327,6 +247,114 @@ def make_config(task: str = "deploy", **options: Any) -> TaskConfig:
             f"{spec.name!r} ({spec.env_id}); its options are {names}"
         )
     return spec.config(task=spec.name, **options)
+
+
+_RANGES = (
+    ("tension_threshold", 0.0, 1.0, {"high_open": True}),
+    ("cost_threshold", 0.0, 1.0, {"low_open": True}),
+    ("dynamic_pressure_limit_pa", 0.0, 1e4, {"low_open": True, "unit": "Pa"}),
+)
+"""TaskConfig's range checks after ``reward_weights``: (field, low, high, check_range's
+options), in the order they are checked."""
+
+
+def _wind_percentiles(value) -> np.ndarray:
+    """``wind_percentile`` (a number or a flat sequence) as a 1-d array, checked in [50, 99]."""
+    if isinstance(value, (list, tuple, np.ndarray)):
+        pcts = as_real("wind_percentile", value)
+        if pcts.ndim != 1:
+            raise TypeError(
+                "wind_percentile must be a number or a flat sequence of numbers in "
+                f"[50, 99] (one is drawn per episode), got {value!r}"
+            )
+        if pcts.size == 0:
+            raise ValueError("wind_percentile must hold at least one value in [50, 99]")
+    else:
+        pcts = as_real("wind_percentile", value).reshape(-1)
+    check_range("wind_percentile", pcts if pcts.size > 1 else pcts[0], 50.0, 99.0, array=True)
+    return pcts
+
+
+def _check_wind_source(cfg: TaskConfig, pcts: np.ndarray, fixed: bool) -> None:
+    """``wind_percentile_range`` and ``wind_profile``, and that a fixed WindProfile comes with
+    no percentile draw (``fixed``: ``wind_profile`` is a WindProfile)."""
+    if cfg.wind_percentile_range is not None:
+        rng_ = cfg.wind_percentile_range
+        if isinstance(rng_, (str, bytes)) or np.shape(rng_) != (2,):
+            raise TypeError(
+                f"wind_percentile_range must be None or a (low, high) pair in [50, 99], "
+                f"got {rng_!r}"
+            )
+        lo, hi = (float(v) for v in as_real("wind_percentile_range", rng_))
+        check_range("wind_percentile_range", [lo, hi], 50.0, 99.0, array=True)
+        if lo > hi:
+            raise ValueError(f"wind_percentile_range must be (low, high), got {(lo, hi)}")
+    if cfg.wind_profile is not None and not isinstance(cfg.wind_profile, (str, WindProfile)):
+        raise TypeError(
+            "wind_profile must be None, a site name (tether_gym.physics.available_sites()) "
+            f"or a WindProfile, got {cfg.wind_profile!r}"
+        )
+    if isinstance(cfg.wind_profile, str) and cfg.wind_profile not in available_sites():
+        raise ValueError(
+            f"wind_profile must be one of {available_sites()} (or a WindProfile), "
+            f"got {cfg.wind_profile!r}"
+        )
+    if fixed and (pcts.size > 1 or cfg.wind_percentile_range is not None):
+        raise ValueError(
+            "wind_percentile (a tuple) and wind_percentile_range draw Summer I or a named "
+            "site's percentile; they cannot be used with a WindProfile as wind_profile"
+        )
+    if fixed and cfg.observe_wind_percentile:
+        raise ValueError(
+            "observe_wind_percentile needs a percentile wind (Summer I or a named site); "
+            "a WindProfile as wind_profile has none"
+        )
+
+
+def _check_wind_drift(cfg: TaskConfig, pcts: np.ndarray, fixed: bool) -> None:
+    """``wind_drift``: a dict becomes a WindDrift; its bounds are resolved and checked."""
+    if isinstance(cfg.wind_drift, dict):
+        names = [f.name for f in dataclasses.fields(WindDrift)]
+        unknown = [key for key in cfg.wind_drift if key not in names]
+        if unknown:
+            raise TypeError(f"wind_drift keys must be among {names}, got {unknown[0]!r}")
+        object.__setattr__(cfg, "wind_drift", WindDrift(**cfg.wind_drift))
+    if cfg.wind_drift is not None:
+        if not isinstance(cfg.wind_drift, WindDrift):
+            raise TypeError(f"wind_drift must be None or a WindDrift, got {cfg.wind_drift!r}")
+        if fixed:
+            raise ValueError(
+                "wind_drift drifts the wind percentile: it needs a percentile wind (Summer I "
+                "or a named site), not a WindProfile as wind_profile"
+            )
+        cfg._resolve_drift(pcts)
+
+
+def _check_episode_length(max_episode_s, control_interval_s) -> None:
+    """``max_episode_s``: None, or in [1, 1e6] s and a whole number of control intervals."""
+    if max_episode_s is not None:
+        check_range("max_episode_s", max_episode_s, 1.0, 1e6, unit="s")
+        steps = max_episode_s / control_interval_s
+        if round(steps) < 1 or abs(steps - round(steps)) > 1e-9 * max(steps, 1.0):
+            raise ValueError(
+                "max_episode_s must be a whole multiple of control_interval_s (an episode "
+                f"is a whole number of steps), got max_episode_s={max_episode_s!r} "
+                f"with control_interval_s={control_interval_s!r}"
+            )
+
+
+def _check_reward_weights(cfg: TaskConfig) -> None:
+    """``reward_weights``: a RewardWeights, or a dict that becomes one."""
+    rw = cfg.reward_weights
+    if isinstance(rw, dict):
+        try:
+            rw = RewardWeights(**rw)
+        except TypeError as err:  # an unknown key
+            names = [f.name for f in dataclasses.fields(RewardWeights)]
+            raise TypeError(f"reward_weights keys must be among {names}: {err}") from None
+        object.__setattr__(cfg, "reward_weights", rw)
+    elif not isinstance(rw, RewardWeights):
+        raise TypeError(f"reward_weights must be a RewardWeights or a dict, got {rw!r}")
 
 
 def _check_choice(name: str, value, choices: tuple[str, ...]) -> None:
