@@ -36,6 +36,8 @@ import warnings
 import zlib
 
 _ROOT = os.path.dirname(os.path.abspath(__file__))
+
+
 def _kernel_files() -> tuple[str, ...]:
     """The files whose code or constants the compiled kernels contain, derived from the source:
     every module of the package that defines a compiled function (a line starting with
