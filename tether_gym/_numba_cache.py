@@ -175,8 +175,10 @@ def _crc(data: bytes) -> bytes:
     return zlib.crc32(data).to_bytes(_CHECK, "big")
 
 
-def _build():
-    """The cache classes (None if numba's caching internals are not the expected ones)."""
+def _numba_caching():
+    """numba's caching classes the cache builds on: (FunctionCache, CompileResultCacheImpl,
+    IndexDataCacheFile, _CacheLocator, _SourceFileBackedLocatorMixin, [the locators in
+    numba's order]), or None if numba's caching internals are not the expected ones."""
     try:
         from numba.core import caching
 
@@ -197,15 +199,25 @@ def _build():
         ]
     except (ImportError, AttributeError):  # pragma: no cover - another numba layout
         return None
+    return function_cache, impl_base, index_file, locator_base, source_mixin, locators
 
-    class _Stamped:
-        _tether_gym = True
 
-        def get_source_stamp(self):
-            return _combined_stamp(self._py_file)
+class _Stamped:
+    """A locator whose source stamp is :func:`_combined_stamp` (all the kernel files)."""
 
-    def stamped(base):
-        return type(f"TetherGym{base.__name__}", (_Stamped, base), {})
+    _tether_gym = True
+
+    def get_source_stamp(self):
+        return _combined_stamp(self._py_file)
+
+
+def _stamped(base):
+    """numba's locator class ``base`` with the package's stamp."""
+    return type(f"TetherGym{base.__name__}", (_Stamped, base), {})
+
+
+def _temp_dir_locator(source_mixin, locator_base):
+    """The locator of the last resort: a private directory in the temporary directory."""
 
     class TetherGymTempDirCacheLocator(_Stamped, source_mixin, locator_base):
         """A private directory in the temporary directory (the last resort)."""
@@ -234,6 +246,13 @@ def _build():
                     f"{os.path.dirname(self._cache_path)}",
                 )
             return self
+
+    return TetherGymTempDirCacheLocator
+
+
+def _index_file(index_file):
+    """numba's index/data file pair with unreadable entries a warned miss, data files named
+    by their key and checksummed."""
 
     class _IndexDataCacheFile(index_file):
         def _load_index(self):
@@ -302,8 +321,14 @@ def _build():
                 raise _CorruptEntry("bad checksum (truncated or overwritten)")
             return pickle.loads(body)
 
+    return _IndexDataCacheFile
+
+
+def _kernel_cache(function_cache, impl_base, index_file_class, locator_classes):
+    """numba's FunctionCache with the package's locators, index file and error handling."""
+
     class _Impl(impl_base):
-        _locator_classes = [*map(stamped, locators), TetherGymTempDirCacheLocator]
+        _locator_classes = locator_classes
 
     class KernelCache(function_cache):
         """numba's FunctionCache with the package's stamp, locators and error handling."""
@@ -312,7 +337,7 @@ def _build():
 
         def __init__(self, py_func):
             super().__init__(py_func)
-            self._cache_file = _IndexDataCacheFile(
+            self._cache_file = index_file_class(
                 cache_path=self._cache_path,
                 filename_base=self._impl.filename_base,
                 source_stamp=self._impl.locator.get_source_stamp(),
@@ -340,6 +365,16 @@ def _build():
                 )
 
     return KernelCache
+
+
+def _build():
+    """The cache classes (None if numba's caching internals are not the expected ones)."""
+    found = _numba_caching()
+    if found is None:  # pragma: no cover - another numba layout
+        return None
+    function_cache, impl_base, index_file, locator_base, source_mixin, locators = found
+    locator_classes = [*map(_stamped, locators), _temp_dir_locator(source_mixin, locator_base)]
+    return _kernel_cache(function_cache, impl_base, _index_file(index_file), locator_classes)
 
 
 KernelCache = _build()
