@@ -38,19 +38,19 @@ from .cases import (
     launch,
     retrieval,
 )
-from .metrics import _fmt, _r
+from .metrics import fmt, rounded
 from .study import (
     Model,
     Study,
-    _final,
-    _grid_table,
-    _higher_everywhere,
-    _pick,
-    _verdict,
     branch_summary,
     by_model,
+    count_verdict,
+    final_altitude_text,
+    grid_table,
+    higher_everywhere,
     link_check,
     link_comparison,
+    pick,
     quasi_static,
 )
 
@@ -113,7 +113,7 @@ def finding_1(st: Study) -> dict:
                 "max_position_difference_over_trajectory_extent"
             ],
             "final_altitude_ft": {"paper": za, "converged": zb},
-            "final_altitude_difference_ft": _r(za - zb, 0),
+            "final_altitude_difference_ft": rounded(za - zb, 0),
         }
 
     def line(c: dict) -> str:
@@ -141,7 +141,7 @@ def finding_1(st: Study) -> dict:
 
     after = {
         rule: "/".join(
-            _fmt(v)
+            fmt(v)
             for v in checks[f"90_{rule}"][f"altitude_after_{LAUNCH_HOLD_S:g}_s_hold_ft"].values()
         )
         for rule in ok
@@ -219,7 +219,7 @@ def _ascent(md: Model) -> dict:
     other = {}
     for p, r in ((95.0, SLOW), (95.0, FAST), (90.0, SLOW), (90.0, FAST), (90.0, EXTRA_FAST)):
         if md.has(launch(p, r)):
-            other[f"{p:g}_at_{r:g}_mps"] = _pick(
+            other[f"{p:g}_at_{r:g}_mps"] = pick(
                 md.L(p, r),
                 (
                     "broken",
@@ -235,7 +235,7 @@ def _ascent(md: Model) -> dict:
             "stays_below_the_jet_top_if_cable_held": {f"{p:g}": s for p, s in stuck.items()},
             "breaks_in_the_jet": {f"{p:g}": b for p, b in broke_in_jet.items()},
         },
-        **{f"{p:g}": _pick(w[p], KEYS2) for p in w},
+        **{f"{p:g}": pick(w[p], KEYS2) for p in w},
         "other_rates": other,
         "static_equilibrium_at_full_length_ft": {
             p: q["equilibrium_altitude_at_full_length_ft"] for p, q in md.qs.items()
@@ -247,8 +247,8 @@ def _ascent_line(md: Model) -> str:
     w = {p: md.L(p, STANDARD_RATE) for p in (75.0, 90.0, 95.0)}
     return (
         f"75 % intact to {w[75.0]['max_altitude_ft']:,.0f} ft; 90 % {_brk(w[90.0])} (if it "
-        f"held: final {_final(w[90.0])}); 95 % {_brk(w[95.0])} (if it held: max "
-        f"{w[95.0]['max_altitude_if_cable_held_ft']:,.0f} ft, final {_final(w[95.0])})"
+        f"held: final {final_altitude_text(w[90.0])}); 95 % {_brk(w[95.0])} (if it held: max "
+        f"{w[95.0]['max_altitude_if_cable_held_ft']:,.0f} ft, final {final_altitude_text(w[95.0])})"
     )
 
 
@@ -266,12 +266,12 @@ def _branch_text(b: dict, x: dict, x3: dict) -> str:
         + (
             f"An equilibrium above the jet exists for every length from "
             f"{b['upper_from_length_m'] / 1e3:.1f} km of cable (the balloon has the lift: at "
-            f"the full length it would float at {_fmt(b['upper_altitude_at_full_ft'])} ft), "
+            f"the full length it would float at {fmt(b['upper_altitude_at_full_ft'])} ft), "
             if lift
             else "No equilibrium above the jet exists at any length up to the full cable, "
         )
         + f"but the lowest branch, with the balloon held in the jet, goes on {reach} and tops "
-        f"out at {_fmt(b['lower_altitude_at_end_ft'])} ft"
+        f"out at {fmt(b['lower_altitude_at_end_ft'])} ft"
         + (" (in the jet)" if b["lower_altitude_at_end_ft"] < JET_TOP_FT else "")
         + ". A launch that pays out on that branch rises only as the cable lengthens: its "
         "ceiling is set by the cable's length and the lowest branch, "
@@ -284,11 +284,11 @@ def _branch_text(b: dict, x: dict, x3: dict) -> str:
         )
         if x["broken"]:
             text += (
-                f" The {sr:g} m/s launch ({CONV}) breaks at {_fmt(x.get('break_length_m'))} m "
-                f"of cable and {_fmt(x.get('break_altitude_ft'))} ft ({PAPER}: "
-                f"{_fmt(x3.get('break_altitude_ft'))} ft), in the jet; held intact it leaves the "
-                f"lower branch and ends at {_final(x)} ({PAPER}: {_final(x3)}), on the upper "
-                "branch."
+                f" The {sr:g} m/s launch ({CONV}) breaks at {fmt(x.get('break_length_m'))} m "
+                f"of cable and {fmt(x.get('break_altitude_ft'))} ft ({PAPER}: "
+                f"{fmt(x3.get('break_altitude_ft'))} ft), in the jet; held intact it leaves the "
+                f"lower branch and ends at {final_altitude_text(x)} ({PAPER}: "
+                f"{final_altitude_text(x3)}), on the upper branch."
             )
     return text
 
@@ -324,10 +324,10 @@ def finding_2(st: Study) -> dict:
         "summary": f"{sr:g} m/s, {CONV}: {_ascent_line(conv)}. {_tag(v)}: {_ascent_line(paper)}",
         "comment": (
             f"({CONV} unless said) 75 %: the balloon climbs through the jet and reaches the "
-            f"float altitude. 95 %: the cable breaks at {_fmt(c95.get('break_altitude_ft'))} ft, "
+            f"float altitude. 95 %: the cable breaks at {fmt(c95.get('break_altitude_ft'))} ft, "
             f"and {held95}. 90 %: the cable "
             + (
-                f"breaks in the jet at {_fmt(c90.get('break_altitude_ft'))} ft. "
+                f"breaks in the jet at {fmt(c90.get('break_altitude_ft'))} ft. "
                 if c90["broken"]
                 else "holds. "
             )
@@ -370,9 +370,9 @@ def _tensions(md: Model) -> dict:
         ),
     }
     return {
-        "verdict": _verdict(sum(checks.values()), 3, 2),
+        "verdict": count_verdict(sum(checks.values()), 3, 2),
         "checks": checks,
-        **{f"{p:g}": _pick(w[p], KEYS3) for p in w},
+        **{f"{p:g}": pick(w[p], KEYS3) for p in w},
     }
 
 
@@ -381,7 +381,7 @@ def _tensions_line(md: Model) -> str:
     b90 = (
         f"breaks at hinge {w90.get('break_hinge')}"
         + (" (winch)" if w90.get("break_hinge") == 0 else "")
-        + f" at {_fmt(w90.get('time_to_break_s'))} s, {_fmt(w90.get('break_altitude_ft'))} ft"
+        + f" at {fmt(w90.get('time_to_break_s'))} s, {fmt(w90.get('break_altitude_ft'))} ft"
         if w90["broken"]
         else "does not break"
     )
@@ -429,8 +429,8 @@ def _slow(md: Model) -> dict:
         for r in (SLOW, INTERMEDIATE, FAST, EXTRA_FAST):
             x = md.L(p, r)
             rate_tab[f"{p:g}"][f"{r:g}"] = {
-                "ft_per_min": _r(ft_per_min(r), 0),
-                **_pick(
+                "ft_per_min": rounded(ft_per_min(r), 0),
+                **pick(
                     x,
                     (
                         "downrange_at_30000_ft_ft",
@@ -442,7 +442,7 @@ def _slow(md: Model) -> dict:
                         "break_hinge",
                     ),
                 ),
-                "max_downrange_if_cable_held_ft": _r(md.T(launch(p, r)).x.max() / FT, 0),
+                "max_downrange_if_cable_held_ft": rounded(md.T(launch(p, r)).x.max() / FT, 0),
             }
     t4 = rate_tab[f"{RATE_STUDY_WIND:g}"]
     three = [t4[f"{r:g}"] for r in (SLOW, INTERMEDIATE, FAST)]
@@ -457,7 +457,7 @@ def _slow(md: Model) -> dict:
     rates = _sweep_rates(md)
     slowest = min(rates)
     return {
-        "verdict": _verdict(sum((drift, slow_breaks)), 2, 1),
+        "verdict": count_verdict(sum((drift, slow_breaks)), 2, 1),
         "checks": {"slower_drifts_farther": drift, "slow_breaks_fast_does_not": slow_breaks},
         "by_wind_and_rate": rate_tab,
         "sweep_rates_mps": rates,
@@ -484,7 +484,7 @@ def _slow_line(md: Model, x: dict) -> str:
         rs = [f"{r:g}" for r in (SLOW, INTERMEDIATE, FAST)]
         return (
             "range at 40,000 ft "
-            + "/".join(_fmt(t[r]["downrange_at_40000_ft_if_cable_held_ft"]) for r in rs)
+            + "/".join(fmt(t[r]["downrange_at_40000_ft_if_cable_held_ft"]) for r in rs)
             + " ft, peak T/S "
             + _t(t[r]["peak_tension_ratio_if_cable_held"] for r in rs)
         )
@@ -495,7 +495,7 @@ def _slow_line(md: Model, x: dict) -> str:
             s = x["slowest_sweep_rate_mps"]
             return f"never breaks (peak {x['peak_ratio_at_slowest_rate'][p]:.2f} at {s:g} m/s)"
         ok = x["slowest_sweep_rate_without_break_mps"][p]
-        return f"breaks at {'/'.join(f'{r:g}' for r in b)} m/s (slowest without: {_fmt(ok)})"
+        return f"breaks at {'/'.join(f'{r:g}' for r in b)} m/s (slowest without: {fmt(ok)})"
 
     ws = f"{RATE_STUDY_WIND:g}"
     other = "75" if ws == "90" else "90"
@@ -535,7 +535,7 @@ def finding_4(st: Study) -> dict:
                 else f"in the 75 % wind the cable breaks at {'/'.join(f'{r:g}' for r in b75)} m/s"
             )
             + (
-                f"; in the {ws} % wind every sweep rate below {_fmt(ok90)} m/s breaks it, and "
+                f"; in the {ws} % wind every sweep rate below {fmt(ok90)} m/s breaks it, and "
                 "the slower the rate the higher the overload"
                 if b90 and ok90 is not None and all(r < ok90 for r in b90)
                 else f"; in the {ws} % wind the rates that break it are "
@@ -553,7 +553,7 @@ def finding_4(st: Study) -> dict:
 def _q_flat(md: Model) -> dict:
     q_tab = {
         f"{p:g}": {
-            f"{r:g}": _pick(
+            f"{r:g}": pick(
                 md.L(p, r),
                 (
                     "q_max_to_40000_ft_psf",
@@ -663,20 +663,20 @@ def _helium(md: Model) -> dict:
         if not md.has(cases[1][1]):
             continue
         n6[f"{r:g}_mps"] = {
-            f"helium_{h:g}": {**_pick(md.M(c), KEYS6), "at_altitudes": _grid_table(md.T(c), GRID6)}
+            f"helium_{h:g}": {**pick(md.M(c), KEYS6), "at_altitudes": grid_table(md.T(c), GRID6)}
             for h, c in cases
         }
     a = n6[f"{STANDARD_RATE:g}_mps"]["helium_1"]
     b = n6[f"{STANDARD_RATE:g}_mps"][f"helium_{EXCESS_HELIUM:g}"]
     ga, gb = a["at_altitudes"], b["at_altitudes"]
-    tw_hi, n_common = _higher_everywhere(gb, ga, "winch_tension_lbf")
+    tw_hi, n_common = higher_everywhere(gb, ga, "winch_tension_lbf")
     checks = {
         "ascends_faster": b["time_to_20000_ft_s"] < a["time_to_20000_ft_s"],
         "higher_winch_tension_at_equal_altitude": tw_hi,
-        "higher_balloon_tension_at_equal_altitude": _higher_everywhere(
+        "higher_balloon_tension_at_equal_altitude": higher_everywhere(
             gb, ga, "balloon_tension_lbf"
         )[0],
-        "higher_dynamic_pressure_at_equal_altitude": _higher_everywhere(gb, ga, "q_psf")[0],
+        "higher_dynamic_pressure_at_equal_altitude": higher_everywhere(gb, ga, "q_psf")[0],
         "reaches_strength_sooner": bool(
             b["broken"] and (not a["broken"] or b["time_to_break_s"] < a["time_to_break_s"])
         ),
@@ -687,12 +687,12 @@ def _helium(md: Model) -> dict:
         if ga[g]["q_psf"] is not None and gb[g]["q_psf"] is not None
     ]
     return {
-        "verdict": _verdict(sum(checks.values()), len(checks), 3),
+        "verdict": count_verdict(sum(checks.values()), len(checks), 3),
         "checks_at_standard_rate": checks,
         "altitudes_compared": n_common,
         "q_change_at_equal_altitude": [
-            _r(min(dq, default=math.nan)),
-            _r(max(dq, default=math.nan)),
+            rounded(min(dq, default=math.nan)),
+            rounded(max(dq, default=math.nan)),
         ],
         **n6,
     }
@@ -704,9 +704,9 @@ def _helium_line(x: dict) -> str:
     lo, hi = x["q_change_at_equal_altitude"]
     q = "-" if lo is None else f"{100 * lo:+.0f} to {100 * hi:+.0f} %"
     return (
-        f"20,000 ft at {_fmt(a['time_to_20000_ft_s'])} vs {_fmt(b['time_to_20000_ft_s'])} s; "
-        f"break at {_fmt(a.get('time_to_break_s'))} vs {_fmt(b.get('time_to_break_s'))} s "
-        f"({_fmt(a.get('break_altitude_ft'))} vs {_fmt(b.get('break_altitude_ft'))} ft); peak "
+        f"20,000 ft at {fmt(a['time_to_20000_ft_s'])} vs {fmt(b['time_to_20000_ft_s'])} s; "
+        f"break at {fmt(a.get('time_to_break_s'))} vs {fmt(b.get('time_to_break_s'))} s "
+        f"({fmt(a.get('break_altitude_ft'))} vs {fmt(b.get('break_altitude_ft'))} ft); peak "
         f"winch tension {a['peak_winch_tension_lbf']:,.0f} vs {b['peak_winch_tension_lbf']:,.0f}"
         f" lbf, balloon {a['peak_balloon_tension_lbf']:,.0f} vs "
         f"{b['peak_balloon_tension_lbf']:,.0f} lbf; q at equal altitude {q}"
@@ -804,22 +804,22 @@ def _retrieval(md: Model) -> dict:
     }
     rshow = RETRIEVAL_STANDARD if RETRIEVAL_STANDARD in rr else rr[-1]
     return {
-        "verdict": _verdict(sum(checks.values()), len(checks), 3),
+        "verdict": count_verdict(sum(checks.values()), len(checks), 3),
         "checks": checks,
         "retrieval": {
             f"{p:g}": {
-                f"{r:g}_mps_vent_{vent:g}": _pick(R(p, r, vent), KEYS7)
+                f"{r:g}_mps_vent_{vent:g}": pick(R(p, r, vent), KEYS7)
                 for r in (*rr, *launch_rates)
                 for vent in (VENT_FRACTION, 0.0)
                 if md.has(retrieval(p, r, vent))
             }
             for p in (75.0, 90.0)
         },
-        "launch_at_standard_rate": {f"{p:g}": _pick(L(p, sr), KEYS7) for p in (75.0, 90.0)},
+        "launch_at_standard_rate": {f"{p:g}": pick(L(p, sr), KEYS7) for p in (75.0, 90.0)},
         "at_altitudes": {
             f"{p:g}": {
-                f"retrieval_{rshow:g}_mps_vented": _grid_table(md.T(retrieval(p, rshow)), GRID7),
-                f"launch_{sr:g}_mps": _grid_table(md.T(launch(p, sr)), GRID7),
+                f"retrieval_{rshow:g}_mps_vented": grid_table(md.T(retrieval(p, rshow)), GRID7),
+                f"launch_{sr:g}_mps": grid_table(md.T(launch(p, sr)), GRID7),
             }
             for p in (75.0, 90.0)
         },
@@ -859,7 +859,7 @@ def finding_7(st: Study) -> dict:
         for n in (3, 5, 10, 20):
             key = retrieval(90.0, 1.0, n_links=n, rule=rule).key
             if key in st.m:
-                model_check[f"{rule}_N{n}"] = _pick(
+                model_check[f"{rule}_N{n}"] = pick(
                     st.m[key],
                     ("peak_tension_ratio_if_cable_held", "broken", "cable_grounded_s"),
                 )
@@ -879,7 +879,7 @@ def finding_7(st: Study) -> dict:
     def at_break(x: dict) -> str:
         km = x.get("break_length_m", math.nan) / 1e3
         return (
-            f"at {_fmt(x.get('break_altitude_ft'))} ft with {km:.1f} km of cable out"
+            f"at {fmt(x.get('break_altitude_ft'))} ft with {km:.1f} km of cable out"
             if x["broken"]
             else "does not break"
         )
@@ -909,11 +909,11 @@ def finding_7(st: Study) -> dict:
     ground = (
         f"In the valved {rr[-1]:g} m/s retrieval in the 90 % wind ({CONV}) the cable lies on "
         f"the ground at the winch (Diagnostics.cable_grounded) for {g['cable_grounded_s']:,.0f} "
-        f"s, from {_fmt(g.get('cable_grounded_from_s'))} to "
-        f"{_fmt(g.get('cable_grounded_until_s'))} s, while the valved balloon sinks; the model "
+        f"s, from {fmt(g.get('cable_grounded_from_s'))} to "
+        f"{fmt(g.get('cable_grounded_until_s'))} s, while the valved balloon sinks; the model "
         "has no ground and goes on as if the cable hung free"
         + (
-            f" (its lowest hinge down to {_fmt(g['lowest_hinge_while_grounded_ft'])} ft)"
+            f" (its lowest hinge down to {fmt(g['lowest_hinge_while_grounded_ft'])} ft)"
             if (g.get("lowest_hinge_while_grounded_ft") or 0) < 0
             else ""
         )

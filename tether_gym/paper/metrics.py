@@ -12,11 +12,14 @@ from .cases import JET_TOP_FT, LAUNCH_HOLD_S, Q_LIMIT_FT, SETTLE_TOL_M, SETTLE_W
 # --------------------------------------------------------------------------------------------
 # Metrics (paper units in the report: ft, lbf, lb/ft^2, s)
 # --------------------------------------------------------------------------------------------
-def _r(x: float, nd: int = 3) -> float | None:
+def rounded(x: float, nd: int = 3) -> float | None:
+    """``x`` rounded to ``nd`` decimals as a float; None for None, nan or inf."""
     return None if x is None or not np.isfinite(x) else round(float(x), nd)
 
 
-def _fmt(v) -> str:
+def fmt(v) -> str:
+    """A value for the report's text: "-" for None, yes/no, a number to 3 significant digits
+    (whole, with thousands separators, from 100 up), anything else as str."""
     if v is None:
         return "-"
     if isinstance(v, bool):
@@ -66,55 +69,55 @@ def metrics(tr: Trace) -> dict:
     ib = int(np.argmax(ratio[:k, -1]))
     iq = int(np.argmax(tr.q[:k]))
     out: dict = {
-        "peak_tension_ratio_any_hinge": _r(tr.ratio_peak[:k].max()),
+        "peak_tension_ratio_any_hinge": rounded(tr.ratio_peak[:k].max()),
         "peak_ratio_hinge": int(np.argmax(ratio[i_pk])),
-        "peak_ratio_time_s": _r(tr.t[i_pk], 0),
-        "peak_ratio_altitude_ft": _r(tr.z[i_pk] / FT, 0),
-        "peak_winch_tension_over_local_strength": _r(ratio[iw, 0]),
-        "peak_winch_tension_lbf": _r(tr.tensions[:k, 0].max() / LBF, 0),
-        "winch_strength_at_peak_ratio_lbf": _r(tr.strengths[iw, 0] / LBF, 0),
-        "peak_balloon_tension_over_strength": _r(ratio[ib, -1]),
-        "peak_balloon_tension_lbf": _r(tr.tensions[:k, -1].max() / LBF, 0),
-        "balloon_end_strength_lbf": _r(tr.strengths[0, -1] / LBF, 0),
-        "max_dynamic_pressure_psf": _r(tr.q[iq] / PSF),
-        "max_dynamic_pressure_altitude_ft": _r(tr.z[iq] / FT, 0),
-        "max_downrange_ft": _r(tr.x[:k].max() / FT, 0),
-        "max_altitude_ft": _r(tr.z[:k].max() / FT, 0),
+        "peak_ratio_time_s": rounded(tr.t[i_pk], 0),
+        "peak_ratio_altitude_ft": rounded(tr.z[i_pk] / FT, 0),
+        "peak_winch_tension_over_local_strength": rounded(ratio[iw, 0]),
+        "peak_winch_tension_lbf": rounded(tr.tensions[:k, 0].max() / LBF, 0),
+        "winch_strength_at_peak_ratio_lbf": rounded(tr.strengths[iw, 0] / LBF, 0),
+        "peak_balloon_tension_over_strength": rounded(ratio[ib, -1]),
+        "peak_balloon_tension_lbf": rounded(tr.tensions[:k, -1].max() / LBF, 0),
+        "balloon_end_strength_lbf": rounded(tr.strengths[0, -1] / LBF, 0),
+        "max_dynamic_pressure_psf": rounded(tr.q[iq] / PSF),
+        "max_dynamic_pressure_altitude_ft": rounded(tr.z[iq] / FT, 0),
+        "max_downrange_ft": rounded(tr.x[:k].max() / FT, 0),
+        "max_altitude_ft": rounded(tr.z[:k].max() / FT, 0),
         "broken": tr.i_break is not None,
         "diverged": tr.diverged,
-        "peak_tension_ratio_if_cable_held": _r(tr.ratio_peak.max()),
-        "max_dynamic_pressure_if_cable_held_psf": _r(tr.q.max() / PSF),
-        "max_altitude_if_cable_held_ft": _r(tr.z.max() / FT, 0),
-        "final_altitude_if_cable_held_ft": _r(tr.z[-1] / FT, 0),
-        "final_downrange_if_cable_held_ft": _r(tr.x[-1] / FT, 0),
-        "duration_s": _r(tr.t[-1], 0),
-        "helium_start_kg": _r(tr.helium0, 1),
-        "helium_vented_valve_kg": _r(tr.vented_valve[-1], 1),
-        "helium_lost_ducts_kg": _r(tr.vented_ducts[-1], 1),
+        "peak_tension_ratio_if_cable_held": rounded(tr.ratio_peak.max()),
+        "max_dynamic_pressure_if_cable_held_psf": rounded(tr.q.max() / PSF),
+        "max_altitude_if_cable_held_ft": rounded(tr.z.max() / FT, 0),
+        "final_altitude_if_cable_held_ft": rounded(tr.z[-1] / FT, 0),
+        "final_downrange_if_cable_held_ft": rounded(tr.x[-1] / FT, 0),
+        "duration_s": rounded(tr.t[-1], 0),
+        "helium_start_kg": rounded(tr.helium0, 1),
+        "helium_vented_valve_kg": rounded(tr.vented_valve[-1], 1),
+        "helium_lost_ducts_kg": rounded(tr.vented_ducts[-1], 1),
         **ground_metrics(tr),
     }
     if tr.i_break is not None:
         kb = tr.i_break
         out.update(
-            time_to_break_s=_r(tr.t[kb], 0),
-            break_altitude_ft=_r(tr.z[kb] / FT, 0),
-            break_downrange_ft=_r(tr.x[kb] / FT, 0),
-            break_length_m=_r(tr.length[kb], 0),
+            time_to_break_s=rounded(tr.t[kb], 0),
+            break_altitude_ft=rounded(tr.z[kb] / FT, 0),
+            break_downrange_ft=rounded(tr.x[kb] / FT, 0),
+            break_length_m=rounded(tr.length[kb], 0),
             break_hinge=int(np.argmax(ratio[kb])),
-            break_hinge_ratios=[_r(v) for v in ratio[kb]],
+            break_hinge_ratios=[rounded(v) for v in ratio[kb]],
         )
     if tr.case.kind == "launch":
         full = np.flatnonzero(tr.length >= tr.length.max() - 1e-6)
         if full.size:
-            out["time_to_full_length_s"] = _r(tr.t[full[0]], 0)
+            out["time_to_full_length_s"] = rounded(tr.t[full[0]], 0)
             out.update(hold_metrics(tr, int(full[0])))
         for zft in (20_000.0, 30_000.0, Q_LIMIT_FT, JET_TOP_FT):
             i = first_crossing(tr, zft)
             ok = i is not None and (tr.i_break is None or i <= tr.i_break)
-            out[f"time_to_{zft:.0f}_ft_s"] = _r(tr.t[i], 0) if ok else None
-            out[f"downrange_at_{zft:.0f}_ft_ft"] = _r(tr.x[i] / FT, 0) if ok else None
+            out[f"time_to_{zft:.0f}_ft_s"] = rounded(tr.t[i], 0) if ok else None
+            out[f"downrange_at_{zft:.0f}_ft_ft"] = rounded(tr.x[i] / FT, 0) if ok else None
             out[f"downrange_at_{zft:.0f}_ft_if_cable_held_ft"] = (
-                None if i is None else _r(tr.x[i] / FT, 0)
+                None if i is None else rounded(tr.x[i] / FT, 0)
             )
         out["passes_jet_intact"] = bool((tr.z[:k] / FT >= JET_TOP_FT).any() and not tr.diverged)
         out["passes_jet_if_cable_held"] = bool((tr.z / FT >= JET_TOP_FT).any())
@@ -131,17 +134,20 @@ def ground_metrics(tr: Trace) -> dict:
     s = np.flatnonzero(tr.slack)
     out: dict = {
         "out_of_lift": bool(s.size),
-        "out_of_lift_time_s": _r(tr.t[s[0]], 0) if s.size else None,
-        "cable_grounded_s": _r(float(dt[g].sum()), 0),
+        "out_of_lift_time_s": rounded(tr.t[s[0]], 0) if s.size else None,
+        "cable_grounded_s": rounded(float(dt[g].sum()), 0),
     }
     if g.size:
         lowest = tr.hinges[g, 1:, 1].min()
         out.update(
-            cable_grounded_from_s=_r(tr.t[g[0]] - dt[g[0]], 0),
-            cable_grounded_until_s=_r(tr.t[g[-1]], 0),
-            cable_grounded_length_range_m=[_r(tr.length[g].min(), 0), _r(tr.length[g].max(), 0)],
+            cable_grounded_from_s=rounded(tr.t[g[0]] - dt[g[0]], 0),
+            cable_grounded_until_s=rounded(tr.t[g[-1]], 0),
+            cable_grounded_length_range_m=[
+                rounded(tr.length[g].min(), 0),
+                rounded(tr.length[g].max(), 0),
+            ],
             cable_grounded_at_break=None if tr.i_break is None else bool(tr.grounded[tr.i_break]),
-            lowest_hinge_while_grounded_ft=_r(lowest / FT, 0),
+            lowest_hinge_while_grounded_ft=rounded(lowest / FT, 0),
         )
     return out
 
@@ -154,10 +160,10 @@ def hold_metrics(tr: Trace, i_full: int) -> dict:
     held = float(tr.t[-1] - tr.t[i_full])
     after = np.flatnonzero(tr.t >= tr.t[i_full] + LAUNCH_HOLD_S - 1e-9)
     return {
-        "altitude_after_least_hold_ft": _r(tr.z[after[0]] / FT, 0) if after.size else None,
-        "hold_s": _r(held, 0),
+        "altitude_after_least_hold_ft": rounded(tr.z[after[0]] / FT, 0) if after.size else None,
+        "hold_s": rounded(held, 0),
         "settled": bool(held >= SETTLE_WINDOW_S and moved < SETTLE_TOL_M),
-        "altitude_change_last_1000_s_ft": _r(moved / FT, 0),
+        "altitude_change_last_1000_s_ft": rounded(moved / FT, 0),
     }
 
 
@@ -175,7 +181,7 @@ def q_profile_metrics(tr: Trace) -> dict:
         return {}
     qs = q[sel]
     return {
-        "q_max_to_40000_ft_psf": _r(qs.max()),
-        "q_min_2000_to_40000_ft_psf": _r(qs.min()),
-        "q_std_over_mean_2000_to_40000_ft": _r(qs.std() / qs.mean()),
+        "q_max_to_40000_ft_psf": rounded(qs.max()),
+        "q_min_2000_to_40000_ft_psf": rounded(qs.min()),
+        "q_std_over_mean_2000_to_40000_ft": rounded(qs.std() / qs.mean()),
     }

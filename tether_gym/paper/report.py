@@ -47,7 +47,7 @@ from .figures import (
     make_figures,
 )
 from .findings import findings
-from .metrics import _fmt, _r, metrics
+from .metrics import fmt, metrics, rounded
 from .runner import dt_check, run_study
 from .study import Study, branch_summary, quasi_static
 
@@ -61,12 +61,12 @@ def system_parameters(cfg: SystemConfig) -> dict:
         "constructor": f"SystemConfig.paper(wind_percentile=p, n_links={cfg.n_links}, "
         f"helium_ratio=h, load_rule={cfg.load_rule!r}) (documented defaults)",
         "balloon": {
-            "design_volume_m3": _r(b.design_volume_m3, 0),
-            "design_volume_ft3": _r(b.design_volume_m3 / FT**3, -3),
-            "design_radius_m": _r(b.design_radius_m, 2),
+            "design_volume_m3": rounded(b.design_volume_m3, 0),
+            "design_volume_ft3": rounded(b.design_volume_m3 / FT**3, -3),
+            "design_radius_m": rounded(b.design_radius_m, 2),
             "envelope_mass_kg": b.envelope_mass_kg,
             "payload_mass_kg": b.payload_mass_kg,
-            "nominal_helium_kg": _r(b.helium_mass_kg, 2),
+            "nominal_helium_kg": rounded(b.helium_mass_kg, 2),
             "drag_coefficient": b.drag_coefficient,
             "drag_model": b.drag_model,
             "added_mass_coefficient": b.added_mass_coefficient,
@@ -79,19 +79,19 @@ def system_parameters(cfg: SystemConfig) -> dict:
             "ultimate_stress_pa": t.ultimate_stress_pa,
             "normal_drag_coefficient": t.normal_drag_coefficient,
             "tangential_drag_coefficient": t.tangential_drag_coefficient,
-            "length_m": _r(t.length_m, 1),
-            "length_ft": _r(t.length_m / FT, 0),
-            "top_diameter_mm": _r(float(t.diameter(0.0)) * 1e3, 3),
-            "bottom_diameter_mm": _r(float(t.diameter(t.length_m)) * 1e3, 3),
-            "strength_top_lbf": _r(float(t.strength(0.0)) / LBF, 0),
-            "strength_bottom_lbf": _r(float(t.strength(t.length_m)) / LBF, 0),
-            "strength_top_N": _r(float(t.strength(0.0)), 0),
-            "strength_bottom_N": _r(float(t.strength(t.length_m)), 0),
-            "mass_kg": _r(float(t.cumulative_mass(t.length_m)), 1),
+            "length_m": rounded(t.length_m, 1),
+            "length_ft": rounded(t.length_m / FT, 0),
+            "top_diameter_mm": rounded(float(t.diameter(0.0)) * 1e3, 3),
+            "bottom_diameter_mm": rounded(float(t.diameter(t.length_m)) * 1e3, 3),
+            "strength_top_lbf": rounded(float(t.strength(0.0)) / LBF, 0),
+            "strength_bottom_lbf": rounded(float(t.strength(t.length_m)) / LBF, 0),
+            "strength_top_N": rounded(float(t.strength(0.0)), 0),
+            "strength_bottom_N": rounded(float(t.strength(t.length_m)), 0),
+            "mass_kg": rounded(float(t.cumulative_mass(t.length_m)), 1),
             "design": "strength = 2 x static tension at equilibrium at 100,000 ft in the "
             "75-percentile Summer I wind (factor of safety 2)",
         },
-        "winch": dataclasses.asdict(w) | {"drum_capacity_used_m": _r(cfg.drum_capacity_m, 1)},
+        "winch": dataclasses.asdict(w) | {"drum_capacity_used_m": rounded(cfg.drum_capacity_m, 1)},
         "float_altitude_m": cfg.float_altitude_m,
         "gravity": cfg.gravity,
         "pitch_dof": cfg.pitch_dof,
@@ -135,7 +135,8 @@ def wind_reconstruction() -> dict:
         "tether_gym/data/wind/README.md), from peterdsharpe/Wind_Analysis@773ac3f",
         "module": wind_mod.__name__,
         "speed_at_12_km_mps": {
-            f"{p:g}": _r(float(WindProfile.summer_i(p).speed(12_000.0)), 1) for p in (75, 90, 95)
+            f"{p:g}": rounded(float(WindProfile.summer_i(p).speed(12_000.0)), 1)
+            for p in (75, 90, 95)
         },
     }
 
@@ -155,9 +156,9 @@ def case_parameters(c: Case, cfg: SystemConfig, dt: float) -> dict:
         "wind": f"Summer I {c.wind:g} percentile",
         "wind_percentile": c.wind,
         "winch_rate_mps": c.rate if c.kind == "launch" else -c.rate,
-        "winch_rate_ft_per_min": _r(ft_per_min(c.rate) * (1 if c.kind == "launch" else -1), 1),
+        "winch_rate_ft_per_min": rounded(ft_per_min(c.rate) * (1 if c.kind == "launch" else -1), 1),
         "helium_ratio": c.helium_ratio,
-        "helium_kg": _r(c.helium_ratio * cfg.balloon.helium_mass_kg, 1),
+        "helium_kg": rounded(c.helium_ratio * cfg.balloon.helium_mass_kg, 1),
         "vent_schedule": vent,
         "vent_fraction": c.vent_fraction,
         "n_links": c.n_links,
@@ -168,7 +169,7 @@ def case_parameters(c: Case, cfg: SystemConfig, dt: float) -> dict:
             if c.kind == "launch"
             else f"static equilibrium at the full length {cfg.drum_capacity_m:.0f} m"
         ),
-        "start_length_m": LAUNCH_START_M if c.kind == "launch" else _r(cfg.drum_capacity_m, 1),
+        "start_length_m": LAUNCH_START_M if c.kind == "launch" else rounded(cfg.drum_capacity_m, 1),
         "end": (
             f"full length {cfg.drum_capacity_m:.0f} m, then held at least {LAUNCH_HOLD_S:g} s "
             f"and until settled (at most {MAX_HOLD_S:g} s)"
@@ -195,9 +196,9 @@ def _branch_row(p: str, b: dict) -> str:
     three_s = "none" if three is None else f"{_km(three[0])}-{_km(three[1])}"
     return (
         f"| {p} % | {segs} | {three_s} | {_km(b['lower_end_length_m'])}, "
-        f"{_fmt(b['lower_altitude_at_end_ft'])}, {b['lower_max_winch_ratio']:.2f}, "
+        f"{fmt(b['lower_altitude_at_end_ft'])}, {b['lower_max_winch_ratio']:.2f}, "
         f"{_km(b['lower_breaks_at_length_m'])} | {_km(b['upper_from_length_m'])}, "
-        f"{_fmt(b['upper_altitude_at_full_ft'])} |"
+        f"{fmt(b['upper_altitude_at_full_ft'])} |"
     )
 
 
@@ -319,7 +320,7 @@ def write_markdown(path: Path, report: dict) -> None:
             t_b, z_b, h_b = r["time_to_break_s"], r["break_altitude_ft"], r["break_hinge"]
             brk = f"yes ({t_b:,.0f} s, {z_b:,.0f}, {h_b})"
         lines.append(
-            f"| {c['key']} | {c['kind']} | {_fmt(c['extra'])} {c['note']} "
+            f"| {c['key']} | {c['kind']} | {fmt(c['extra'])} {c['note']} "
             f"| {c['wind_percentile']:g} | {c['winch_rate_mps']:g} "
             f"| {c['winch_rate_ft_per_min']:,.0f} | {c['helium_ratio']:g} "
             f"| {100 * c['vent_fraction']:.0f} % | {c['load_rule']}, {c['n_links']} "

@@ -26,7 +26,7 @@ from .cases import (
     launch,
     retrieval,
 )
-from .metrics import _r, at_altitudes
+from .metrics import at_altitudes, rounded
 
 
 def quasi_static(cfg: SystemConfig, winds=(75.0, 90.0, 95.0), n: int = 60) -> dict:
@@ -44,12 +44,12 @@ def quasi_static(cfg: SystemConfig, winds=(75.0, 90.0, 95.0), n: int = 60) -> di
         ratio = d.tensions[:, 0] / d.strengths[:, 0]
         i = int(np.argmax(ratio))
         out[f"{p:g}"] = {
-            "max_winch_ratio_on_solver_branch": _r(ratio[i]),
-            "at_length_m": _r(lengths[i], 0),
-            "balloon_altitude_ft": _r(d.altitude[i] / FT, 0),
-            "equilibrium_altitude_at_full_length_ft": _r(d.altitude[-1] / FT, 0),
-            "equilibrium_downrange_at_full_length_ft": _r(d.downrange[-1] / FT, 0),
-            "static_winch_ratio_at_full_length": _r(ratio[-1]),
+            "max_winch_ratio_on_solver_branch": rounded(ratio[i]),
+            "at_length_m": rounded(lengths[i], 0),
+            "balloon_altitude_ft": rounded(d.altitude[i] / FT, 0),
+            "equilibrium_altitude_at_full_length_ft": rounded(d.altitude[-1] / FT, 0),
+            "equilibrium_downrange_at_full_length_ft": rounded(d.downrange[-1] / FT, 0),
+            "static_winch_ratio_at_full_length": rounded(ratio[-1]),
         }
     return out
 
@@ -77,18 +77,18 @@ def link_comparison(tr3: Trace, tr5: Trace, times) -> dict:
                 best = min(best, float(np.linalg.norm(pnt - (a + u * ab))))
             dmax = max(dmax, best)
         prof[f"{t_s:g}_s"] = {
-            "balloon_3_links_ft": [_r(tr3.x[i3] / FT, 0), _r(tr3.z[i3] / FT, 0)],
-            "balloon_5_links_ft": [_r(tr5.x[i5] / FT, 0), _r(tr5.z[i5] / FT, 0)],
-            "max_hinge_offset_from_5_link_profile_ft": _r(dmax, 0),
-            "cable_length_m": _r(tr3.length[i3], 0),
+            "balloon_3_links_ft": [rounded(tr3.x[i3] / FT, 0), rounded(tr3.z[i3] / FT, 0)],
+            "balloon_5_links_ft": [rounded(tr5.x[i5] / FT, 0), rounded(tr5.z[i5] / FT, 0)],
+            "max_hinge_offset_from_5_link_profile_ft": rounded(dmax, 0),
+            "cable_length_m": rounded(tr3.length[i3], 0),
         }
     return {
-        "max_position_difference_ft": _r(dist.max(), 0),
-        "max_altitude_difference_ft": _r(dz.max(), 0),
-        "max_range_difference_ft": _r(dx.max(), 0),
-        "max_position_difference_over_trajectory_extent": _r(dist.max() / rng, 4),
-        "peak_tension_ratio_3_links": _r(tr3.ratio_peak.max()),
-        "peak_tension_ratio_5_links": _r(tr5.ratio_peak.max()),
+        "max_position_difference_ft": rounded(dist.max(), 0),
+        "max_altitude_difference_ft": rounded(dz.max(), 0),
+        "max_range_difference_ft": rounded(dx.max(), 0),
+        "max_position_difference_over_trajectory_extent": rounded(dist.max() / rng, 4),
+        "peak_tension_ratio_3_links": rounded(tr3.ratio_peak.max()),
+        "peak_tension_ratio_5_links": rounded(tr5.ratio_peak.max()),
         "profiles": prof,
     }
 
@@ -96,26 +96,27 @@ def link_comparison(tr3: Trace, tr5: Trace, times) -> dict:
 # --------------------------------------------------------------------------------------------
 # Findings
 # --------------------------------------------------------------------------------------------
-def _pick(d: dict, keys) -> dict:
+def pick(d: dict, keys) -> dict:
+    """``d``'s values at ``keys`` (None where one is missing)."""
     return {k: d.get(k) for k in keys}
 
 
-def _grid_table(tr: Trace, grid_ft) -> dict:
+def grid_table(tr: Trace, grid_ft) -> dict:
     """Winch tension, balloon tension (lbf) and q (psf) where the balloon passes each altitude."""
     tw = at_altitudes(tr, tr.tensions[:, 0] / LBF, grid_ft)
     tb = at_altitudes(tr, tr.tensions[:, -1] / LBF, grid_ft)
     q = at_altitudes(tr, tr.q / PSF, grid_ft)
     return {
         f"{g:.0f}_ft": {
-            "winch_tension_lbf": _r(a, 0),
-            "balloon_tension_lbf": _r(b, 0),
-            "q_psf": _r(c),
+            "winch_tension_lbf": rounded(a, 0),
+            "balloon_tension_lbf": rounded(b, 0),
+            "q_psf": rounded(c),
         }
         for g, a, b, c in zip(grid_ft, tw, tb, q, strict=True)
     }
 
 
-def _higher_everywhere(hi: dict, lo: dict, key: str) -> tuple[bool, int]:
+def higher_everywhere(hi: dict, lo: dict, key: str) -> tuple[bool, int]:
     """Whether hi[key] > lo[key] at every altitude both reach (and how many they share)."""
     pairs = [
         (hi[g][key], lo[g][key]) for g in hi if hi[g][key] is not None and lo[g][key] is not None
@@ -123,7 +124,9 @@ def _higher_everywhere(hi: dict, lo: dict, key: str) -> tuple[bool, int]:
     return bool(pairs) and all(a > b for a, b in pairs), len(pairs)
 
 
-def _verdict(n_ok: int, n_all: int, partly_from: int) -> str:
+def count_verdict(n_ok: int, n_all: int, partly_from: int) -> str:
+    """The verdict from ``n_ok`` checks of ``n_all`` holding: "reproduced" if all do, "partly
+    reproduced" from ``partly_from``, else "not reproduced"."""
     if n_ok == n_all:
         return "reproduced"
     return "partly reproduced" if n_ok >= partly_from else "not reproduced"
@@ -200,7 +203,7 @@ def by_model(st: Study, fn) -> dict:
     return {name: fn(st.model(name)) for name in MODELS}
 
 
-def _final(x: dict) -> str:
+def final_altitude_text(x: dict) -> str:
     """Final altitude of a launch held at full length: the number, or "not settled"."""
     z = x.get("final_altitude_if_cable_held_ft")
     if x.get("settled"):
@@ -229,8 +232,8 @@ def link_check(st: Study, p: float, rule: str) -> dict:
         },
         "hold_s": {f"N={n}": fin[n].get("hold_s") for n in fin},
         "settled": {f"N={n}": fin[n].get("settled") for n in fin},
-        "final_altitude_spread_ft": _r(spread, 0),
-        "final_altitude_spread_over_extent": _r(spread / extent, 4),
+        "final_altitude_spread_ft": rounded(spread, 0),
+        "final_altitude_spread_over_extent": rounded(spread / extent, 4),
         "peak_tension_ratio": {f"N={n}": fin[n]["peak_tension_ratio_if_cable_held"] for n in fin},
         "nearly_the_same": bool(rel < 0.05 and spread / extent < 0.05),
         "profiles_3_vs_5": lc["profiles"],
@@ -251,8 +254,8 @@ def branch_summary(branches: dict, p: float) -> dict:
     over = np.flatnonzero(ratio >= 1.0)
     at_full = {
         ("stable" if f["stable"] else "unstable") + f"_{f['branch']}": {
-            "altitude_ft": _r(f["balloon_altitude_m"] / FT, 0),
-            "winch_ratio": _r(f["winch_ratio"]),
+            "altitude_ft": rounded(f["balloon_altitude_m"] / FT, 0),
+            "winch_ratio": rounded(f["winch_ratio"]),
         }
         for f in b["at_full_length"]
     }
@@ -261,24 +264,28 @@ def branch_summary(branches: dict, p: float) -> dict:
         "branches": [
             {
                 "stable": s["stable"],
-                "length_range_m": [_r(v, 0) for v in s["length_range_m"]],
+                "length_range_m": [rounded(v, 0) for v in s["length_range_m"]],
                 "altitude_range_ft": [
-                    _r(min(s["balloon_altitude_m"]) / FT, 0),
-                    _r(max(s["balloon_altitude_m"]) / FT, 0),
+                    rounded(min(s["balloon_altitude_m"]) / FT, 0),
+                    rounded(max(s["balloon_altitude_m"]) / FT, 0),
                 ],
             }
             for s in segs
         ],
-        "three_equilibria_length_range_m": None if three is None else [_r(v, 0) for v in three],
-        "full_length_m": _r(full, 0),
-        "lower_end_length_m": _r(lower["length_range_m"][1], 0),
-        "lower_altitude_at_end_ft": _r(max(lower["balloon_altitude_m"]) / FT, 0),
-        "lower_max_winch_ratio": _r(ratio.max()),
-        "lower_breaks_at_length_m": _r(float(ls[over[0]]), 0) if over.size else None,
-        "upper_from_length_m": None if upper is None else _r(upper["length_range_m"][0], 0),
+        "three_equilibria_length_range_m": None
+        if three is None
+        else [rounded(v, 0) for v in three],
+        "full_length_m": rounded(full, 0),
+        "lower_end_length_m": rounded(lower["length_range_m"][1], 0),
+        "lower_altitude_at_end_ft": rounded(max(lower["balloon_altitude_m"]) / FT, 0),
+        "lower_max_winch_ratio": rounded(ratio.max()),
+        "lower_breaks_at_length_m": rounded(float(ls[over[0]]), 0) if over.size else None,
+        "upper_from_length_m": None if upper is None else rounded(upper["length_range_m"][0], 0),
         "upper_altitude_at_full_ft": None
         if upper is None or upper["length_range_m"][1] < full - 5.0
-        else _r(float(np.interp(full, upper["length_m"], upper["balloon_altitude_m"])) / FT, 0),
+        else rounded(
+            float(np.interp(full, upper["length_m"], upper["balloon_altitude_m"])) / FT, 0
+        ),
         "at_full_length": at_full,
         "n_link_solutions_on_each_branch": {
             model: [
