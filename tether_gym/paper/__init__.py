@@ -7,7 +7,10 @@
 * :mod:`.branches`: every branch of static equilibria against deployed length;
 * :mod:`.study`: what the findings are computed from, seen through either chain model;
 * :mod:`.findings`: one function per finding of the paper, each with a computed verdict (from
-  the converged model, N = 20; the paper's N = 3 model beside it);
+  the converged model, N = 20; the paper's N = 3 model beside it), collected from
+  :mod:`.finding_links` (1), :mod:`.finding_winds` (2, 3), :mod:`.finding_rates` (4, 5),
+  :mod:`.finding_helium` (6) and :mod:`.finding_retrieval` (7), with what they share in
+  :mod:`.finding_common`;
 * :mod:`.figures`: the figures (matplotlib imported only when one is drawn);
 * :mod:`.report`: report.json and REPORT.md (:func:`.report.reproduce`).
 
