@@ -17,8 +17,12 @@ from gymnasium.utils import seeding
 from tether_gym.tasks.observation import observation_bounds
 from tether_gym.tasks.runtime import TetherTask
 
-try:  # the C module under ``signal``: its functions skip signal.py's enum conversions, which
-    import _signal  # cost ~15 us a call (a failed Handlers(...) lookup per callable handler)
+# The C module under ``signal``, on purpose: the same functions without signal.py's enum
+# conversions (a failed Handlers(...) lookup per callable handler), which cost ~15 us per guarded
+# call (its three calls); measured, the public module made a 1-env vector step ~20 % slower
+# (125 -> 152 us) and a 16-env one ~10 %. Same handlers, same semantics otherwise.
+try:
+    import _signal
 except ImportError:  # pragma: no cover (an interpreter without it)
     _signal = signal
 _SIGINT = int(signal.SIGINT)
