@@ -18,8 +18,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-WIDTHS = ("1", "N+1")
-"""A field's width: one column, or one per hinge (N + 1 for N links)."""
+WIDTHS = ("1", "N", "N+1")
+"""A field's width: one column, one per link (N), or one per hinge (N + 1 for N links)."""
 
 KINDS = ("float", "bool")
 """A field's kind: a float, or a flag stored as 1.0 / 0.0 (reported as ``np.bool_`` in info)."""
@@ -34,8 +34,11 @@ class Field:
             layout's prefix + NAME.upper()).
         unit: its unit ("" for a flag, a count or a ratio).
         doc: what it holds.
-        width: "1", or "N+1" for one value per hinge (N links).
+        width: "1", "N" for one value per link or "N+1" for one per hinge (N links).
         kind: "float" or "bool".
+        low, high: for an observation component, its bounds after scaling (None: none).
+        scale: for an observation component, what it is divided by (value = quantity /
+            scale), in words.
         reset: for an info column, whether a reset reports it (else only a step does).
         attr: the :class:`~tether_gym.physics.state.Diagnostics` attribute it mirrors (None:
             none).
@@ -50,6 +53,9 @@ class Field:
     reset: bool = False
     attr: str | None = None
     column: int | None = None
+    low: float | None = None
+    high: float | None = None
+    scale: str = "1"
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.isidentifier():
@@ -63,7 +69,11 @@ class Field:
 
     def size(self, n_links: int) -> int:
         """Number of columns for N links."""
-        return 1 if self.width == "1" else n_links + 1
+        return {"1": 1, "N": n_links, "N+1": n_links + 1}[self.width]
+
+    def span(self) -> tuple[int, int]:
+        """(columns, columns per link): the width as 1, N or N + 1 is a + b N."""
+        return {"1": (1, 0), "N": (0, 1), "N+1": (1, 1)}[self.width]
 
 
 def col(name: str, unit: str = "", doc: str = "", **kw) -> Field:
@@ -73,8 +83,9 @@ def col(name: str, unit: str = "", doc: str = "", **kw) -> Field:
 
 @dataclass(frozen=True)
 class Layout:
-    """An ordered run of fields starting at column ``start`` of its row; the fixed-width
-    fields come first, then the per-hinge runs."""
+    """An ordered run of fields starting at column ``start`` of its row. The per-hinge runs
+    ("N+1") come last (so the fixed-width fields' columns do not depend on N); per-link runs
+    ("N", the observation's) may sit anywhere, the columns after them then depend on N."""
 
     title: str
     prefix: str
@@ -90,7 +101,7 @@ class Layout:
         for f in self.fields:
             if f.width == "1" and seen_variable:
                 raise ValueError(f"{self.title}: fixed-width field {f.name} after a hinge field")
-            seen_variable = seen_variable or f.width != "1"
+            seen_variable = seen_variable or f.width == "N+1"
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -123,22 +134,44 @@ class Layout:
         raise KeyError(f"{self.title} has no column {name!r}")
 
     def index(self, name: str) -> int:
-        """The row column of a fixed-width field (its offset)."""
+        """The row column of a field whose column does not depend on N."""
+        if name not in self._leading():
+            raise KeyError(f"{self.title}: the column of {name!r} depends on N (use offset)")
         return self.offset(name)
 
+    def _leading(self) -> tuple[str, ...]:
+        """The fixed-width fields before any variable-width one (their columns fixed)."""
+        names = []
+        for f in self.fields:
+            if f.width != "1":
+                break
+            names.append(f.name)
+        return tuple(names)
+
     def indices(self, *names: str) -> tuple[int, ...]:
-        """The columns of the fixed-width fields, which must be named in their declared order
-        (so that constants unpacked from this cannot drift from the declaration)."""
-        fixed = tuple(f.name for f in self.fields if f.width == "1")
+        """The columns of the fixed-width fields that do not depend on N, which must be named
+        in their declared order (so that constants unpacked from this cannot drift from the
+        declaration)."""
+        fixed = self._leading()
         if tuple(names) != fixed:
             raise ValueError(f"{self.title}: expected the columns {list(fixed)}, got {names}")
         return tuple(range(self.start, self.start + len(fixed)))
 
     def constants(self) -> dict[str, int]:
-        """``{PREFIX + NAME.upper(): column}`` of the fixed-width fields."""
-        return {
-            self.prefix + f.name.upper(): self.offset(f.name) for f in self.fields if f.width == "1"
-        }
+        """``{PREFIX + NAME.upper(): column}`` of the fields whose column does not depend on N."""
+        return {self.prefix + name.upper(): self.offset(name) for name in self._leading()}
+
+    def spans(self) -> list[tuple[Field, str]]:
+        """Each field with its columns as the docs write them: "4", "4+3N", "4 .. 3+N"."""
+        out = []
+        a, b = self.start, 0  # the next column is a + b N
+        for f in self.fields:
+            da, db = f.span()
+            first = _expr(a, b)
+            last = _expr(a + da - 1, b + db)
+            out.append((f, first if (da, db) == (1, 0) else f"{first} .. {last}"))
+            a, b = a + da, b + db
+        return out
 
     def after(self, title: str, prefix: str, *fields: Field) -> Layout:
         """A fixed-width block of ``fields`` that starts where this one ends."""
@@ -148,16 +181,18 @@ class Layout:
         """The layout as a markdown table (for docstrings and docs): each field's column, its
         name (or, with ``constant``, its index constant), unit and meaning."""
         lines = ["| column | name | unit | what |", "| --- | --- | --- | --- |"]
-        fixed = sum(1 for f in self.fields if f.width == "1")
-        hinge_runs = 0
-        for i, f in enumerate(self.fields):
-            if f.width == "1":
-                at = str(self.start + i)
-            else:
-                base = self.start + fixed
-                at = f"{base} + {hinge_runs} (N+1)" if hinge_runs else str(base)
-                hinge_runs += 1
+        for f, at in self.spans():
             name = f"{self.prefix}{f.name.upper()}" if constant else f.name
             width = "" if f.width == "1" else f" ({f.width} values)"
             lines.append(f"| {at} | `{name}` | {f.unit} | {f.doc}{width} |")
         return "\n".join(lines)
+
+
+def _expr(a: int, b: int) -> str:
+    """a + b N as docs write it: "4", "N", "3+2N", "N-1"."""
+    if b == 0:
+        return str(a)
+    n = "N" if b == 1 else f"{b}N"
+    if a == 0:
+        return n
+    return f"{a}+{n}" if a > 0 else f"{n}{a}"

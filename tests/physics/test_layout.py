@@ -59,6 +59,15 @@ def test_one_layout_idea_for_every_row():
     with pytest.raises(ValueError, match="depends on N"):
         DIAG.end  # noqa: B018
     with pytest.raises(ValueError, match="width must be one of"):
-        Field("c", width="N")
+        Field("c", width="2N")
     with pytest.raises(ValueError, match="duplicate columns"):
         Layout("dup", "D_", (Field("a"), Field("a")))
+
+
+def test_columns_after_a_per_link_run_depend_on_n():
+    lay = Layout("obs", "O_", (Field("a"), Field("b", width="N"), Field("c")))
+    assert [at for _, at in lay.spans()] == ["0", "1 .. N", "1+N"]
+    assert lay.offset("c", 3) == 4 and lay.size(3) == 5
+    assert lay.constants() == {"O_A": 0}
+    with pytest.raises(KeyError, match="depends on N"):
+        lay.index("c")

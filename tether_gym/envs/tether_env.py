@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import textwrap
 from typing import Any
 
 import gymnasium as gym
@@ -16,7 +17,7 @@ from gymnasium import spaces
 from gymnasium.envs.registration import EnvSpec
 
 from tether_gym.tasks import get_task
-from tether_gym.tasks.observation import observation_bounds
+from tether_gym.tasks.observation import observation_bounds, observation_table
 from tether_gym.tasks.runtime import TetherTask, check_actions
 
 _DOC_COMMON = """
@@ -38,26 +39,7 @@ _DOC_COMMON = """
     time left [0, 1], lift margin <= 1, ratios and dynamic pressure >= 0), else +-1e6, the
     value every component is clipped to (a NaN reads 0).
 
-    | Num | Observation | Unit | Scale (value = quantity / scale) |
-    |-----|-------------|------|-------|
-    | 0 | balloon altitude | m | 30,480 (the target float altitude) |
-    | 1 | balloon downrange distance | m | 30,480 |
-    | 2 | balloon horizontal velocity | m/s | 20 |
-    | 3 | balloon vertical velocity | m/s | 20 |
-    | 4 .. 3+N | sin of each link angle (winch first) | - | 1 |
-    | 4+N .. 3+2N | cos of each link angle | - | 1 |
-    | 4+2N .. 3+3N | link angular rates | rad/s | 0.01 |
-    | 4+3N | deployed cable length | m | drum capacity (32.7 km) |
-    | 5+3N | applied winch rate | m/s | 15 |
-    | 6+3N | tension / local strength at the winch | - | 1 |
-    | 7+3N | tension / local strength at the worst hinge | - | 1 |
-    | 8+3N | dynamic pressure on the balloon | Pa | ``dynamic_pressure_limit_pa`` |
-    | 9+3N | helium left / helium at the start | - | 1 |
-    | 10+3N | lift margin: (net lift - deployed cable weight) / net lift | - | 1 |
-    | 11+3N | wind speed at the balloon | m/s | 50 |
-    | 12+3N | time left / time limit | - | 1 |
-    | 13+3N | number of links | - | 10 |
-    | 14+3N | wind percentile (only with ``observe_wind_percentile``) | - | (p - 50) / 49 |
+    <observation table>
 
     ## Rewards
     The reward is the sum of these terms, each also in ``info`` under its name. N is the
@@ -232,6 +214,9 @@ _DOC_COMMON = """
       observation bounds are finite; a named-site ``wind_profile`` follows the episode's
       percentile.
 """
+_DOC_COMMON = _DOC_COMMON.replace(
+    "    <observation table>", textwrap.indent(observation_table(), "    ")
+)
 
 
 class TetherEnv(gym.Env):

@@ -4,62 +4,82 @@ the docs)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
+
+from tether_gym.layout import Field, Layout
 
 OBS_CLIP = 1e6
 """The observation's components are clipped to [-OBS_CLIP, OBS_CLIP] (NaN reads 0)."""
 
 
-@dataclass(frozen=True)
-class ObsField:
-    """A run of the observation's components: ``name`` (``name_1`` .. ``name_N`` for a
-    per-link run), its width (1 or "N"), its bounds after scaling (the clip where the quantity
-    has none), its unit and scale (value = quantity / scale)."""
-
-    name: str
-    low: float
-    high: float
-    unit: str = "-"
-    scale: str = "1"
-    per_link: bool = False
+def _obs(name, doc, low, high, unit="", scale="1", width="1") -> Field:
+    return Field(name, unit, doc, width=width, low=low, high=high, scale=scale)
 
 
-OBSERVATION = (
-    ObsField("altitude", -OBS_CLIP, OBS_CLIP, "m", "30,480 (the target float altitude)"),
-    ObsField("downrange", -OBS_CLIP, OBS_CLIP, "m", "30,480"),
-    ObsField("velocity_x", -OBS_CLIP, OBS_CLIP, "m/s", "20"),
-    ObsField("velocity_z", -OBS_CLIP, OBS_CLIP, "m/s", "20"),
-    ObsField("sin_phi", -1.0, 1.0, per_link=True),
-    ObsField("cos_phi", -1.0, 1.0, per_link=True),
-    ObsField("phi_rate", -OBS_CLIP, OBS_CLIP, "rad/s", "0.01", per_link=True),
-    ObsField("cable_length", 0.0, 1.0, "m", "drum capacity (32.7 km)"),
-    ObsField("winch_rate", -1.0, 1.0, "m/s", "15"),
-    ObsField("tension_ratio_winch", 0.0, OBS_CLIP),
-    ObsField("tension_ratio_worst", 0.0, OBS_CLIP),
-    ObsField("dynamic_pressure", 0.0, OBS_CLIP, "Pa", "dynamic_pressure_limit_pa"),
-    ObsField("helium_left", 0.0, 1.0),  # the valve only vents
-    ObsField("lift_margin", -OBS_CLIP, 1.0),
-    ObsField("wind_speed", -OBS_CLIP, OBS_CLIP, "m/s", "50"),
-    ObsField("time_left", 0.0, 1.0),
-    ObsField("n_links", 0.0, 5.0, "-", "10"),
+C = OBS_CLIP
+OBSERVATION = Layout(
+    "observation",
+    "O_",
+    (
+        _obs("altitude", "balloon altitude", -C, C, "m", "30,480 (the target float altitude)"),
+        _obs("downrange", "balloon downrange distance", -C, C, "m", "30,480"),
+        _obs("velocity_x", "balloon horizontal velocity", -C, C, "m/s", "20"),
+        _obs("velocity_z", "balloon vertical velocity", -C, C, "m/s", "20"),
+        _obs("sin_phi", "sin of each link angle (winch first)", -1.0, 1.0, width="N"),
+        _obs("cos_phi", "cos of each link angle", -1.0, 1.0, width="N"),
+        _obs("phi_rate", "link angular rates", -C, C, "rad/s", "0.01", width="N"),
+        _obs("cable_length", "deployed cable length", 0.0, 1.0, "m", "drum capacity (32.7 km)"),
+        _obs("winch_rate", "applied winch rate", -1.0, 1.0, "m/s", "15"),
+        _obs("tension_ratio_winch", "tension / local strength at the winch", 0.0, C),
+        _obs("tension_ratio_worst", "tension / local strength at the worst hinge", 0.0, C),
+        _obs(
+            "dynamic_pressure",
+            "dynamic pressure on the balloon",
+            0.0,
+            C,
+            "Pa",
+            "``dynamic_pressure_limit_pa``",
+        ),
+        _obs("helium_left", "helium left / helium at the start", 0.0, 1.0),  # the valve only vents
+        _obs("lift_margin", "lift margin: (net lift - deployed cable weight) / net lift", -C, 1.0),
+        _obs("wind_speed", "wind speed at the balloon", -C, C, "m/s", "50"),
+        _obs("time_left", "time left / time limit", 0.0, 1.0),
+        _obs("n_links", "number of links", 0.0, 5.0, scale="10"),
+    ),
 )
 """The observation's layout, declared once (every task shares it; the compiled
-``_kernel._observe`` writes it): names, bounds and ``obs_dim`` derive from it."""
-OBS_WIND_PERCENTILE = ObsField("wind_percentile", 0.0, 1.0, "-", "(p - 50) / 49")
+``kernel._observe`` writes it): names, bounds, ``obs_dim`` and the docs' table derive from it."""
+OBS_WIND_PERCENTILE = _obs(
+    "wind_percentile",
+    "wind percentile (only with ``observe_wind_percentile``)",
+    0.0,
+    1.0,
+    scale="(p - 50) / 49",
+)
 """The optional last component (``observe_wind_percentile``)."""
 
 
-def _obs_fields(observe_wind_percentile: bool) -> tuple[ObsField, ...]:
-    return OBSERVATION + ((OBS_WIND_PERCENTILE,) if observe_wind_percentile else ())
+def _layout(observe_wind_percentile: bool) -> Layout:
+    extra = (OBS_WIND_PERCENTILE,) if observe_wind_percentile else ()
+    return Layout(OBSERVATION.title, OBSERVATION.prefix, OBSERVATION.fields + extra)
+
+
+def observation_table() -> str:
+    """The observation as the environments' docstring table (Num, Observation, Unit, Scale)."""
+    lines = [
+        "| Num | Observation | Unit | Scale (value = quantity / scale) |",
+        "|-----|-------------|------|-------|",
+    ]
+    for f, at in _layout(True).spans():
+        lines.append(f"| {at} | {f.doc} | {f.unit or '-'} | {f.scale} |")
+    return "\n".join(lines)
 
 
 def observation_names(n_links: int = 3, observe_wind_percentile: bool = False) -> list[str]:
     """Names of the observation's components, in order (see the environments' table)."""
     names: list[str] = []
-    for f in _obs_fields(observe_wind_percentile):
-        names += [f"{f.name}_{i + 1}" for i in range(n_links)] if f.per_link else [f.name]
+    for f in _layout(observe_wind_percentile).fields:
+        names += [f"{f.name}_{i + 1}" for i in range(n_links)] if f.width == "N" else [f.name]
     return names
 
 
@@ -74,7 +94,7 @@ def observation_bounds(
     """(low, high) float32 bounds of the observation (see the environments' table): the
     quantity's own bounds where it has them, else the clip +-OBS_CLIP."""
     bounds: list[tuple[float, float]] = []
-    for f in _obs_fields(observe_wind_percentile):
-        bounds += [(f.low, f.high)] * (n_links if f.per_link else 1)
+    for f in _layout(observe_wind_percentile).fields:
+        bounds += [(f.low, f.high)] * f.size(n_links)
     lo, hi = np.array(bounds, dtype=np.float32).T
     return lo.copy(), hi.copy()
