@@ -46,3 +46,24 @@ def test_the_docstring_table_is_generated_from_the_layout():
 
     for line in table.splitlines():
         assert line in DeployEnv.__doc__, (doc, line)
+
+
+@pytest.mark.parametrize("env_id", ["tether_gym/Deploy-v2", "tether_gym/Station-v2"])
+def test_the_info_table_lists_every_info_key(env_id):
+    import re
+
+    from tether_gym.tasks import get_task
+    from tether_gym.tasks.kernel import info_table
+
+    env = gym.make(env_id)
+    _, reset_info = env.reset(seed=0)
+    _, _, _, _, info = env.step(env.action_space.sample())
+    spec = get_task(env.unwrapped.task_name or "station")
+    table = info_table(spec.info)
+    keys = re.findall(r"^\| ``(\w+)`` \|", table, flags=re.M)
+    assert set(keys) == set(info), set(keys) ^ set(info)
+    at_reset = set(re.findall(r"^\| ``(\w+)`` \| [^|]+ \| yes \|", table, flags=re.M))
+    assert at_reset == set(reset_info), at_reset ^ set(reset_info)
+    if env_id.endswith("Deploy-v2"):  # DeployEnv's own docstring carries the table
+        assert table.splitlines()[2] in type(env.unwrapped).__doc__
+    env.close()

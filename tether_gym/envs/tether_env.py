@@ -17,6 +17,7 @@ from gymnasium import spaces
 from gymnasium.envs.registration import EnvSpec
 
 from tether_gym.tasks import get_task
+from tether_gym.tasks.kernel import info_table
 from tether_gym.tasks.observation import observation_bounds, observation_table
 from tether_gym.tasks.runtime import TetherTask, check_actions
 
@@ -335,7 +336,11 @@ class TetherEnv(gym.Env):
 
 
 def _task_doc(name: str) -> str:
-    return get_task(name).doc + _DOC_COMMON
+    spec = get_task(name)
+    info = "\n    ### Info keys\n" + textwrap.indent(info_table(spec.info), "    ") + "\n"
+    return spec.doc + _DOC_COMMON.replace(
+        "\n    ## Ground contact", info + "\n    ## Ground contact", 1
+    )
 
 
 class DeployEnv(TetherEnv):

@@ -219,6 +219,22 @@ assert INFO_SCALARS == INFO_RESET + INFO_STEP_ONLY  # reset ones first: a reset 
 N_INFO = INFO.size()
 
 
+def info_table(own: Layout | None = None) -> str:
+    """Every ``info`` key as the environments' docstring table: the common columns, the hinge
+    arrays, then a task's own (``own``, step-only); its unit, whether a reset reports it, what."""
+    lines = ["| key | unit | at reset | what |", "|-----|------|----------|------|"]
+    arrays = (
+        ("tensions_n", "N", "tension at each hinge, winch to balloon (N + 1 values)"),
+        ("strengths_n", "N", "strength at each hinge (N + 1 values)"),
+    )
+    rows = [(c.name, c.unit, c.reset, c.doc) for c in INFO.fields]
+    rows[5:5] = [(name, unit, True, doc) for name, unit, doc in arrays]  # after the tensions
+    rows += [(c.name, c.unit, False, c.doc) for c in (own.fields if own else ())]
+    for name, unit, reset, doc in rows:
+        lines.append(f"| ``{name}`` | {unit or '-'} | {'yes' if reset else 'no'} | {doc} |")
+    return "\n".join(lines)
+
+
 @njit(cache=True, inline="always")
 def _command_row(tp, actions, aux, e, cmd, vent, b):
     a0 = min(max(actions[b, 0], -1.0), 1.0)
