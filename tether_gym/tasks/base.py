@@ -20,6 +20,7 @@ from tether_gym.physics import (
 )
 from tether_gym.physics.validate import as_real, check_bool, check_int_range, check_range
 from tether_gym.physics.wind import WindDrift, percentile_range
+from tether_gym.tasks import kernel
 from tether_gym.tasks.registry import get_task, task_names
 
 
@@ -51,19 +52,11 @@ def __getattr__(name: str):
 RESET_OPTIONS = ("wind_percentile", "initial_helium", "initial_cable_length_m")
 """Keys ``reset(options=...)`` accepts (the vector environment also ``reset_mask``)."""
 
+_AT = kernel.INFO_DIAGNOSTICS.index(kernel.INFO_ARRAYS_AFTER) + 1
 INFO_KEYS = (
-    "altitude_m",
-    "downrange_m",
-    "cable_length_m",
-    "tension_winch_n",
-    "tension_balloon_n",
-    "tensions_n",
-    "strengths_n",
-    "tension_ratio_max",
-    "dynamic_pressure_pa",
-    "helium_mass_kg",
-    "wind_speed_mps",
-    "broken",
+    *kernel.INFO_DIAGNOSTICS[:_AT],
+    *(c.name for c in kernel.INFO_ARRAYS),
+    *kernel.INFO_DIAGNOSTICS[_AT:],
 )
 """Diagnostics every step's ``info`` carries, under these stable names (SI units)."""
 

@@ -219,16 +219,25 @@ assert INFO_SCALARS == INFO_RESET + INFO_STEP_ONLY  # reset ones first: a reset 
 N_INFO = INFO.size()
 
 
+INFO_ARRAYS = (
+    col("tensions_n", "N", "tension at each hinge, winch to balloon (N + 1 values)"),
+    col("strengths_n", "N", "strength at each hinge (N + 1 values)"),
+)
+"""The info's two arrays (from the diagnostic row's hinge runs), reported after
+INFO_ARRAYS_AFTER."""
+INFO_ARRAYS_AFTER = "tension_balloon_n"
+INFO_DIAGNOSTICS = INFO.names[: INFO.names.index("broken") + 1]
+"""The info's diagnostics of the state (altitude .. broken; the arrays come after
+INFO_ARRAYS_AFTER)."""
+
+
 def info_table(own: Layout | None = None) -> str:
     """Every ``info`` key as the environments' docstring table: the common columns, the hinge
     arrays, then a task's own (``own``, step-only); its unit, whether a reset reports it, what."""
     lines = ["| key | unit | at reset | what |", "|-----|------|----------|------|"]
-    arrays = (
-        ("tensions_n", "N", "tension at each hinge, winch to balloon (N + 1 values)"),
-        ("strengths_n", "N", "strength at each hinge (N + 1 values)"),
-    )
     rows = [(c.name, c.unit, c.reset, c.doc) for c in INFO.fields]
-    rows[5:5] = [(name, unit, True, doc) for name, unit, doc in arrays]  # after the tensions
+    at = INFO.names.index(INFO_ARRAYS_AFTER) + 1
+    rows[at:at] = [(c.name, c.unit, True, c.doc) for c in INFO_ARRAYS]
     rows += [(c.name, c.unit, False, c.doc) for c in (own.fields if own else ())]
     for name, unit, reset, doc in rows:
         lines.append(f"| ``{name}`` | {unit or '-'} | {'yes' if reset else 'no'} | {doc} |")
