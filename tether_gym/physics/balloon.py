@@ -114,6 +114,18 @@ def sphere_radius(volume):
     return (3.0 * volume / (4.0 * math.pi)) ** (1.0 / 3.0)
 
 
+@njit(cache=True, inline="always")
+def gas_state(helium, pressure, temperature, design_volume):
+    """(helium held, kg; volume, m^3) of the zero-pressure balloon holding ``helium`` kg at
+    ambient ``pressure`` (Pa) and ``temperature`` (K), scalars: the gas at ambient pressure and
+    temperature (no superheat), so volume = m R_He T / p, up to the design volume, beyond which
+    the excess leaves through the ducts. The one definition: the compiled equations and the
+    static force both call it."""
+    cap = pressure * design_volume / (R_HELIUM * temperature)
+    held = helium if helium < cap else cap
+    return held, held * R_HELIUM * temperature / pressure
+
+
 def helium_capacity_kg(design_volume_m3, pressure, temperature):
     """Helium mass that fills the design volume at ambient pressure (Pa) and temperature (K), kg."""
     return pressure * design_volume_m3 / (R_HELIUM * temperature)
@@ -138,9 +150,7 @@ def balloon_static_force(
 ) -> tuple[float, float]:
     """(drag, net lift) in N of a balloon at rest at ``altitude_m`` (its centre) in ``wind``."""
     t, p, rho = (float(v) for v in temperature_pressure_density(np.asarray(altitude_m)))
-    cap = p * balloon.design_volume_m3 / (R_HELIUM * t)
-    he = min(balloon.helium_mass_kg, cap)
-    vol = he * R_HELIUM * t / p
+    he, vol = gas_state(float(balloon.helium_mass_kg), p, t, float(balloon.design_volume_m3))
     radius = float(sphere_radius(vol))
     v = float(wind.speed(altitude_m))
     if balloon.drag_model == "constant":

@@ -21,7 +21,7 @@ from tether_gym.physics.atmosphere import (
     R_AIR,
     sutherland_viscosity,
 )
-from tether_gym.physics.balloon import _LOG_SPHERE_RE, _SPHERE_CD, R_HELIUM, sphere_radius
+from tether_gym.physics.balloon import _LOG_SPHERE_RE, _SPHERE_CD, gas_state, sphere_radius
 from tether_gym.physics.params import (
     P_CA,
     P_CD,
@@ -506,9 +506,7 @@ def evaluate_at(
 
     # Balloon.
     tq, pq, rhoq = _atmos(qz)
-    cap = pq * prm[P_VD] / (R_HELIUM * tq)
-    he = helium if helium < cap else cap
-    vol = he * R_HELIUM * tq / pq
+    he, vol = gas_state(helium, pq, tq, prm[P_VD])
     radius = sphere_radius(vol)
     wq = _wind(wrow, wdz, qz) * gustf
     rqx = wq - qvx
