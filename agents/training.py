@@ -920,7 +920,7 @@ def _plain(v):
 
 # ---------------------------------------------------------------------------- CLI
 def _nonnegative_int(text: str) -> int:
-    from agents.evaluation import _nonnegative_int as parse
+    from agents.evaluation.cli import nonnegative_int as parse
 
     return parse(text)
 
