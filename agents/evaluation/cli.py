@@ -45,7 +45,7 @@ def _setting(n_links: int, extra: dict[str, Any]) -> str:
     return "; " + ", ".join(parts) if parts else ""
 
 
-def main(argv: list[str] | None = None) -> int:
+def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         description="Evaluate agents side by side on tether_gym's paired test-seed suites, "
         "with 95 % intervals (stratified bootstrap; Wilson for rates)."
@@ -126,7 +126,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--plot", type=Path, help="write a comparison plot (PNG)")
     ap.add_argument("--quiet", action="store_true")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def _check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     if args.reps < 100:
         ap.error(f"--reps must be >= 100, got {args.reps}")
     if args.episodes is not None:
@@ -135,6 +138,12 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as err:
             ap.error(f"--{err}")
 
+
+def _env_kwargs(
+    ap: argparse.ArgumentParser, args: argparse.Namespace
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(every episode's env kwargs, the --env-kwarg ones among them), checked: an option with a
+    flag of its own is refused as --env-kwarg."""
     env_kwargs: dict[str, Any] = {"gusts": not args.no_gusts}
     if args.max_episode_s is not None:
         env_kwargs["max_episode_s"] = args.max_episode_s
@@ -150,9 +159,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.n_links < 1 or args.n_links > 50:
         ap.error(f"--n-links must be in [1, 50], got {args.n_links}")
     env_kwargs.update(extra)
-    setting = _setting(args.n_links, extra)
-    command = "python scripts/evaluate.py " + " ".join(sys.argv[1:] if argv is None else argv)
-    log = None if args.quiet else (lambda s: print(s, file=sys.stderr, flush=True))
+    return env_kwargs, extra
+
+
+def _plan(ap: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, list[AgentEntry]]:
+    """The agent entries of every task asked for that any applies to; the skipped agents and
+    tasks noted on stderr (an error where no task is left)."""
     plan: dict[str, list[AgentEntry]] = {}
     notes = []
     for task in args.task:
@@ -175,13 +187,39 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("no agent given applies to the task(s) asked for: " + "; ".join(notes))
     for note in notes:
         print(note, file=sys.stderr)
+    return plan
+
+
+def _episodes_text(args: argparse.Namespace) -> str:
+    """Which episodes every agent plays, for the log and the table titles."""
     if args.episodes is None:
-        which = (
+        return (
             f"suite {args.suite} ({SUITES[args.suite]} paired test episodes per percentile), "
             f"seed {args.seed}"
         )
-    else:
-        which = f"{len(args.episodes)} chosen paired test episodes per percentile"
+    return f"{len(args.episodes)} chosen paired test episodes per percentile"
+
+
+def _write_outputs(args: argparse.Namespace, out: dict[str, Any]) -> None:
+    docs = list(out["tasks"].values())
+    if args.json:
+        write_json(out, args.json)
+    if args.csv:
+        write_csv(docs, args.csv)
+    if args.plot:
+        plot(docs, args.plot)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = _parser()
+    args = ap.parse_args(argv)
+    _check_args(ap, args)
+    env_kwargs, extra = _env_kwargs(ap, args)
+    setting = _setting(args.n_links, extra)
+    command = "python scripts/evaluate.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    log = None if args.quiet else (lambda s: print(s, file=sys.stderr, flush=True))
+    plan = _plan(ap, args)
+    which = _episodes_text(args)
     docs = {}
     for task, entries in plan.items():
         if log:
@@ -216,12 +254,7 @@ def main(argv: list[str] | None = None) -> int:
         "seed": args.seed,
         "tasks": docs,
     }
-    if args.json:
-        write_json(out, args.json)
-    if args.csv:
-        write_csv(list(docs.values()), args.csv)
-    if args.plot:
-        plot(list(docs.values()), args.plot)
+    _write_outputs(args, out)
     return 0
 
 

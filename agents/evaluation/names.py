@@ -99,6 +99,83 @@ def _group(name: str, pols: list[_Policy]) -> AgentEntry:
     return AgentEntry(name, tuple(p.spec for p in pols), labels, tuple(seeds), tasks.pop())
 
 
+def _policies(paths: list[str], spec: str) -> list[_Policy]:
+    """The policies at ``paths`` (what ``spec`` names); a missing agent.json is a ValueError."""
+    try:
+        return [_policy_info(p) for p in paths]
+    except FileNotFoundError as err:
+        raise ValueError(f"agent {spec!r}: {err}") from err
+
+
+def _is_rule_based(spec: str) -> bool:
+    return (
+        spec in RULE_BASED
+        or spec in PLANNERS
+        or spec in STATION_AGENTS
+        or CONSTANT_RATE.fullmatch(spec) is not None
+    )
+
+
+def _classify(spec: str, task: str) -> tuple[str, Any]:
+    """What one spec stands for: ``("entry", AgentEntry)``; ``("loose", policy)`` for a policy
+    folder given on its own (grouped later with others of its name and kind); or ``("skip",
+    reason)`` for ``ppo``/``sac``/``tqc`` where no such policy ships for ``task``."""
+    head, sep, tail = spec.partition("=")
+    if sep and head and not Path(spec).exists() and "/" not in head:
+        paths = [p for pat in tail.split(",") if pat for p in _expand(pat)]
+        if not paths:
+            raise ValueError(f"agent {spec!r}: no pattern after {head}=")
+        return "entry", _group(head, _policies(paths, spec))
+    if _is_rule_based(spec):
+        return "entry", AgentEntry(spec, (spec,), ("",), (None,), None)
+    if spec in ("ppo", "sac", "tqc"):
+        key = f"{spec}-{task}"
+        if key not in shipped_policies():
+            return "skip", f"no shipped {key} policy"
+        return "entry", _group(key, _policies([key], spec))
+    if GLOB_CHARS & set(spec):
+        pols = _policies(_expand(spec), spec)
+        names = {p.name for p in pols}
+        name = names.pop() if len(names) == 1 else spec
+        return "entry", _group(name, pols)
+    try:
+        policy_path(spec)
+    except FileNotFoundError:
+        raise _unknown(spec, task) from None
+    (pol,) = _policies([spec], spec)
+    if spec in shipped_policies():
+        return "entry", _group(pol.name, [pol])
+    return "loose", pol
+
+
+def _loose_entries(pols: list[_Policy]) -> list[AgentEntry]:
+    """Policy folders given one by one that share a name and kind: one entry when their seeds
+    differ, otherwise one entry each, named with its spec."""
+    seeds = [p.seed for p in pols]
+    if len(pols) > 1 and (None in seeds or len(set(seeds)) < len(seeds)):
+        return [_group(f"{p.name} ({p.spec})", [p]) for p in pols]
+    return [_group(pols[0].name, pols)]
+
+
+def _distinct_names(entries: list[AgentEntry]) -> list[AgentEntry]:
+    """The entries, renamed where names repeat: with their specs, then ``"name #2"``, ..."""
+    names = [e.name for e in entries]
+    seen: set[str] = set()
+    out = []
+    for e in entries:
+        name = e.name
+        if names.count(name) > 1 and e.specs != (name,):
+            name = f"{name} ({','.join(e.specs)})"
+        k = 2
+        while name in seen:  # the same agent twice: "name #2"
+            name, k = f"{e.name} #{k}", k + 1
+        seen.add(name)
+        out.append(
+            e if name == e.name else AgentEntry(name, e.specs, e.labels, e.train_seeds, e.task)
+        )
+    return out
+
+
 def resolve_agents(
     specs: Sequence[str], task: str
 ) -> tuple[list[AgentEntry], list[tuple[str, str]]]:
@@ -113,83 +190,29 @@ def resolve_agents(
     one entry too. Raises ValueError for an unknown agent.
     """
     check_task(task)
-    entries: list[AgentEntry] = []
     skipped: list[tuple[str, str]] = []
-    loose: dict[str, list[_Policy]] = {}  # by name: policy folders given one by one
+    loose: dict[str, list[_Policy]] = {}  # by name and kind: policy folders given one by one
     order: list[tuple[str, Any]] = []
-
-    def policies(paths: list[str], spec: str) -> list[_Policy]:
-        try:
-            return [_policy_info(p) for p in paths]
-        except FileNotFoundError as err:
-            raise ValueError(f"agent {spec!r}: {err}") from err
-
     for spec in specs:
         spec = str(spec)
-        head, sep, tail = spec.partition("=")
-        if sep and head and not Path(spec).exists() and "/" not in head:
-            paths = [p for pat in tail.split(",") if pat for p in _expand(pat)]
-            if not paths:
-                raise ValueError(f"agent {spec!r}: no pattern after {head}=")
-            order.append(("entry", _group(head, policies(paths, spec))))
-        elif (
-            spec in RULE_BASED
-            or spec in PLANNERS
-            or spec in STATION_AGENTS
-            or CONSTANT_RATE.fullmatch(spec)
-        ):
-            order.append(("entry", AgentEntry(spec, (spec,), ("",), (None,), None)))
-        elif spec in ("ppo", "sac", "tqc"):
-            key = f"{spec}-{task}"
-            if key not in shipped_policies():
-                skipped.append((spec, f"no shipped {key} policy"))
-                continue
-            order.append(("entry", _group(key, policies([key], spec))))
-        elif GLOB_CHARS & set(spec):
-            pols = policies(_expand(spec), spec)
-            names = {p.name for p in pols}
-            name = names.pop() if len(names) == 1 else spec
-            order.append(("entry", _group(name, pols)))
+        kind, item = _classify(spec, task)
+        if kind == "skip":
+            skipped.append((spec, item))
+        elif kind == "entry":
+            order.append((kind, item))
         else:
-            try:
-                policy_path(spec)
-            except FileNotFoundError:
-                raise _unknown(spec, task) from None
-            (pol,) = policies([spec], spec)
-            if spec in shipped_policies():
-                order.append(("entry", _group(pol.name, [pol])))
-            else:
-                key = f"{pol.name}\0{pol.kind}"
-                if key not in loose:
-                    loose[key] = []
-                    order.append(("loose", key))
-                loose[key].append(pol)
+            key = f"{item.name}\0{item.kind}"
+            if key not in loose:
+                loose[key] = []
+                order.append(("loose", key))
+            loose[key].append(item)
+    entries: list[AgentEntry] = []
     for kind, item in order:
-        if kind == "entry":
-            entries.append(item)
-            continue
-        pols = loose[item]
-        seeds = [p.seed for p in pols]
-        if len(pols) > 1 and (None in seeds or len(set(seeds)) < len(seeds)):
-            entries.extend(_group(f"{p.name} ({p.spec})", [p]) for p in pols)
-        else:
-            entries.append(_group(pols[0].name, pols))
+        entries.extend([item] if kind == "entry" else _loose_entries(loose[item]))
     kept = []
     for e in entries:
         if e.task is not None and e.task != task:
             skipped.append((e.name, f"trained for {e.task!r}, not {task!r}"))
         else:
             kept.append(e)
-    names = [e.name for e in kept]
-    seen: set[str] = set()
-    for i, e in enumerate(kept):
-        name = e.name
-        if names.count(name) > 1 and e.specs != (name,):
-            name = f"{name} ({','.join(e.specs)})"
-        k = 2
-        while name in seen:  # the same agent twice: "name #2"
-            name, k = f"{e.name} #{k}", k + 1
-        seen.add(name)
-        if name != e.name:
-            kept[i] = AgentEntry(name, e.specs, e.labels, e.train_seeds, e.task)
-    return kept, skipped
+    return _distinct_names(kept), skipped
