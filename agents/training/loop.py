@@ -39,7 +39,13 @@ from agents.training.config import (
     normalize_kwargs,
 )
 from agents.training.envs import make_env, set_initial_action
-from agents.training.resume import checkpoint_files, planned_steps, training_state
+from agents.training.resume import (
+    WallClock,
+    planned_steps,
+    resumed_model,
+    resumed_validation,
+    training_state,
+)
 
 
 def tensorboard_available() -> bool:
@@ -66,6 +72,188 @@ def validation_setup(task: str, eval_kwargs: dict[str, Any]):
         if k not in ("wind_percentile", "wind_percentile_range")
     }
     return pcts, kwargs
+
+
+@dataclasses.dataclass
+class RunConfig:
+    """A training run's settings: its hyperparameter block with the call's overrides."""
+
+    hp: dict[str, Any]
+    n_envs: int
+    total: int  # environment steps in all
+    env_kwargs: dict[str, Any]
+    eval_kwargs: dict[str, Any]  # the validation's (before validation_setup)
+    residual: dict[str, Any] | None
+    drop: list[str]
+    lagrangian: LagrangeConfig | None
+    algo_kwargs: dict[str, Any]
+    norm: dict[str, Any] | None  # VecNormalize's keyword arguments; None: not normalised
+
+
+def run_config(
+    algo: str,
+    task: str,
+    config: str | Path | None,
+    timesteps: int | None,
+    n_envs: int | None,
+    env_overrides: dict[str, Any] | None,
+) -> RunConfig:
+    """The settings of a run: the YAML block of ``algo`` for ``task`` (``config``: another file),
+    with ``timesteps``, ``n_envs`` and ``env_overrides`` where given; the residual controller's
+    parameters all recorded, so later changes of their defaults do not matter."""
+    hp = load_hyperparams(algo, task, config)
+    n_envs = int(n_envs or hp.get("n_envs", 1))
+    total = int(float(timesteps if timesteps is not None else hp.get("n_timesteps", 100_000)))
+    env_kwargs = as_tuples(dict(hp.get("env_kwargs") or {}))
+    env_kwargs.update(env_overrides or {})
+    eval_kwargs = {**env_kwargs, **as_tuples(dict(hp.get("eval_env_kwargs") or {}))}
+    eval_kwargs.update(env_overrides or {})
+    residual, drop = block_wrappers(hp)
+    lagrangian = (
+        LagrangeConfig.from_dict(hp["lagrangian"]) if hp.get("lagrangian") is not None else None
+    )
+    kwargs = algo_kwargs(hp)
+    gamma = float(kwargs.get("gamma", 0.99))
+    norm = normalize_kwargs(hp, gamma)
+    if residual is not None:  # record every parameter, so later default changes do not matter
+        residual["kwargs"] = agent_params(residual_base(residual, task, env_kwargs))
+    return RunConfig(
+        hp, n_envs, total, env_kwargs, eval_kwargs, residual, drop, lagrangian, kwargs, norm
+    )
+
+
+def run_meta(algo: str, task: str, seed: int, cfg: RunConfig) -> dict[str, Any]:
+    """agent.json's fields known before training: what the policy is and how it was made."""
+    lagrangian = cfg.lagrangian
+    return {
+        "name": f"{algo}{'-lagrangian' if lagrangian is not None else ''}-{task}",
+        "algo": algo,
+        "task": task,
+        "env_id": ENV_IDS[task],
+        "env_kwargs": cfg.env_kwargs,
+        "drop_observations": cfg.drop,
+        "residual_agent": cfg.residual,
+        "lagrangian": dataclasses.asdict(lagrangian) if lagrangian is not None else None,
+        "seed": seed,
+        "env_seed": train_env_seed(int(seed)),
+    }
+
+
+def _check_arguments(seed, eval_episodes) -> None:
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    if not isinstance(eval_episodes, (int, np.integer)) or eval_episodes < 1:
+        raise ValueError(f"eval_episodes must be an integer >= 1, got {eval_episodes!r}")
+
+
+def _new_model(cls, cfg: RunConfig, venv, seed: int, tb, verbose: int):
+    model = cls(
+        cfg.hp.get("policy", "MlpPolicy"),
+        venv,
+        seed=seed,
+        verbose=verbose,
+        device="cpu",
+        tensorboard_log=tb,
+        **cfg.algo_kwargs,
+    )
+    if cfg.hp.get("initial_action") is not None:
+        set_initial_action(model, cfg.hp["initial_action"])
+    return model
+
+
+def _checkpoint_callback(
+    out: Path, checkpoint_freq: int, cfg: RunConfig, model, clock: WallClock
+) -> CheckpointWithState:
+    return CheckpointWithState(
+        save_freq=max(int(checkpoint_freq) // cfg.n_envs, 1),
+        save_path=str(out / "checkpoints"),
+        name_prefix="model",
+        save_vecnormalize=cfg.norm is not None,
+        save_replay_buffer=hasattr(model, "replay_buffer"),
+        clock=clock,
+    )
+
+
+def _validation_callback(
+    out: Path,
+    task: str,
+    meta: dict[str, Any],
+    validation: tuple[list[float], dict[str, Any], list[int]],
+    eval_freq: int,
+    n_envs: int,
+    resumed_at: int | None,
+    verbose: int,
+) -> ValidationCallback:
+    """The checkpoint selection on ``validation`` (percentiles, env kwargs, seeds); a resumed
+    run (``resumed_at``: its step count) keeps the earlier segments' best and record."""
+    val_pcts, val_kwargs, val_seeds = validation
+    best_mean, history = (
+        resumed_validation(out, val_seeds, val_pcts, resumed_at)
+        if resumed_at is not None
+        else (-np.inf, None)
+    )
+    return ValidationCallback(
+        task,
+        meta,
+        val_kwargs,
+        val_pcts,
+        val_seeds,
+        max(int(eval_freq) // n_envs, 1),
+        out / "best",
+        out / "eval",
+        best_mean=best_mean,
+        history=history,
+        verbose=verbose,
+    )
+
+
+def _learn(model, remaining: int, cbs: list, resumed: bool, name: str, bar, verbose: int) -> bool:
+    """Run ``learn`` for ``remaining`` steps; True when a KeyboardInterrupt stopped it."""
+    interrupted = False
+    if remaining > 0:
+        try:
+            model.learn(
+                total_timesteps=remaining,
+                callback=CallbackList(cbs),
+                reset_num_timesteps=not resumed,
+                tb_log_name=name,
+            )
+        except KeyboardInterrupt:
+            interrupted = True
+            if verbose:
+                print(f"interrupted at {model.num_timesteps:,} steps: saving the model as it is")
+        finally:
+            if bar is not None:
+                bar.close()
+    return interrupted
+
+
+def _save_final(
+    model,
+    venv,
+    out: Path,
+    meta: dict[str, Any],
+    times: dict[str, Any],
+    total: int,
+    interrupted: bool,
+) -> None:
+    """model.zip, vecnormalize.pkl and agent.json completed (``meta`` with the steps done of
+    ``total``, ``interrupted``, the wall ``times``) in ``out``; closes ``venv``."""
+    # The shipped/final folder never holds a replay buffer (checkpoints keep the newest one).
+    model.save(out / "model.zip")
+    if isinstance(model.get_env(), VecNormalize):
+        model.get_env().save(str(out / "vecnormalize.pkl"))
+    meta["timesteps"] = int(model.num_timesteps)
+    meta["requested_timesteps"] = total
+    meta["interrupted"] = interrupted
+    layer = find_lagrangian(venv)
+    if layer is not None:  # the multiplier's path: (mean episode cost, lambda) per update
+        meta["lagrangian"]["final_multiplier"] = layer.multiplier
+        meta["lagrangian"]["history"] = layer.history[-50:]
+    times["segments"][-1]["to"] = int(model.num_timesteps)
+    meta["training"] = times
+    (out / "agent.json").write_text(json.dumps(meta, indent=1) + "\n")
+    venv.close()
 
 
 def train(
@@ -100,214 +288,78 @@ def train(
     ``callbacks`` are further SB3 callbacks.
     """
     check_task(task)
-    if not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
-    if not isinstance(eval_episodes, (int, np.integer)) or eval_episodes < 1:
-        raise ValueError(f"eval_episodes must be an integer >= 1, got {eval_episodes!r}")
+    _check_arguments(seed, eval_episodes)
     torch.set_num_threads(1)
     t_start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    hp = load_hyperparams(algo, task, config)
-    n_envs = int(n_envs or hp.get("n_envs", 1))
-    total = int(float(timesteps if timesteps is not None else hp.get("n_timesteps", 100_000)))
-    env_kwargs = as_tuples(dict(hp.get("env_kwargs") or {}))
-    env_kwargs.update(env_overrides or {})
-    eval_kwargs = {**env_kwargs, **as_tuples(dict(hp.get("eval_env_kwargs") or {}))}
-    eval_kwargs.update(env_overrides or {})
-    residual, drop = block_wrappers(hp)
-    lagrangian = (
-        LagrangeConfig.from_dict(hp["lagrangian"]) if hp.get("lagrangian") is not None else None
-    )
-    kwargs = algo_kwargs(hp)
-    gamma = float(kwargs.get("gamma", 0.99))
-    norm = normalize_kwargs(hp, gamma)
-    if residual is not None:  # record every parameter, so later default changes do not matter
-        residual["kwargs"] = agent_params(residual_base(residual, task, env_kwargs))
-    env_id = ENV_IDS[task]
-    env_seed = train_env_seed(int(seed))
-    meta: dict[str, Any] = {
-        "name": f"{algo}{'-lagrangian' if lagrangian is not None else ''}-{task}",
-        "algo": algo,
-        "task": task,
-        "env_id": env_id,
-        "env_kwargs": env_kwargs,
-        "drop_observations": drop,
-        "residual_agent": residual,
-        "lagrangian": dataclasses.asdict(lagrangian) if lagrangian is not None else None,
-        "seed": seed,
-        "env_seed": env_seed,
-    }
+    cfg = run_config(algo, task, config, timesteps, n_envs, env_overrides)
+    meta = run_meta(algo, task, seed, cfg)
 
     prior = training_state(resume) if resume is not None else None
     venv = make_env(
         task,
-        n_envs,
-        env_kwargs,
-        drop,
-        norm,
+        cfg.n_envs,
+        cfg.env_kwargs,
+        cfg.drop,
+        cfg.norm,
         training=True,
-        seed=env_seed,
-        residual=residual,
-        lagrangian=lagrangian,
+        seed=meta["env_seed"],
+        residual=cfg.residual,
+        lagrangian=cfg.lagrangian,
     )
     cls = algorithm_class(algo)
     tb = str(out / "tensorboard") if tensorboard_available() else None
     if resume is not None:
-        model_path, vn_path, rb_path = checkpoint_files(resume)
-        if norm is not None:
-            if vn_path is None:
-                raise FileNotFoundError(f"resume: no VecNormalize statistics beside {model_path}")
-            venv = VecNormalize.load(str(vn_path), venv.venv)
-            venv.training = True
-        model = cls.load(model_path, env=venv, device="cpu", tensorboard_log=tb)
-        if hasattr(model, "load_replay_buffer"):
-            if rb_path is not None:
-                model.load_replay_buffer(rb_path)
-            elif verbose:
-                print(f"resume: no replay buffer beside {model_path}; starting with an empty one")
-        done_steps = int(model.num_timesteps)
-        if verbose:
-            print(f"resumed {model_path} at {done_steps} steps")
+        model, venv, done_steps = resumed_model(cls, resume, venv, cfg.norm, tb, verbose)
     else:
-        model = cls(
-            hp.get("policy", "MlpPolicy"),
-            venv,
-            seed=seed,
-            verbose=verbose,
-            device="cpu",
-            tensorboard_log=tb,
-            **kwargs,
-        )
-        if hp.get("initial_action") is not None:
-            set_initial_action(model, hp["initial_action"])
-        done_steps = 0
-    remaining = max(total - done_steps, 0)
+        model, done_steps = _new_model(cls, cfg, venv, seed, tb, verbose), 0
+    remaining = max(cfg.total - done_steps, 0)
     planned = planned_steps(model, done_steps, remaining)
-
     # Wall times of the earlier segments (resume), so the card covers the whole training.
-    prior_train_s = float((prior or {}).get("wall_s", 0.0))
-    prior_learn_s = float((prior or {}).get("learn_wall_s", 0.0))
-    segments = [dict(seg) for seg in (prior or {}).get("segments", [])]
-    if segments and "to" not in segments[-1]:  # a checkpoint's state: its step count
-        segments[-1]["to"] = int(prior.get("timesteps", done_steps))
-    complete = resume is None or bool(prior and prior.get("complete", True))
-    t_learn = time.perf_counter()
-
-    def clock() -> dict[str, Any]:
-        now = time.perf_counter()
-        return {
-            "wall_s": prior_train_s + (now - t_start),
-            "learn_wall_s": prior_learn_s + (now - t_learn),
-            "segments": [*segments, {"from": done_steps, "wall_s": now - t_start}],
-            "complete": complete,
-        }
+    clock = WallClock(prior, t_start, done_steps, resumed=resume is not None)
 
     # agent.json at the start: checkpoints are evaluable while training runs.
     (out / "agent.json").write_text(
         json.dumps({**meta, "timesteps": done_steps, "in_progress": True}, indent=1) + "\n"
     )
     cbs = [EpisodeInfoCallback(), *(callbacks or [])]
-    if lagrangian is not None:
+    if cfg.lagrangian is not None:
         cbs.append(LagrangeCallback())
     if checkpoint_freq:
-        cbs.append(
-            CheckpointWithState(
-                save_freq=max(int(checkpoint_freq) // n_envs, 1),
-                save_path=str(out / "checkpoints"),
-                name_prefix="model",
-                save_vecnormalize=norm is not None,
-                save_replay_buffer=hasattr(model, "replay_buffer"),
-                clock=clock,
-            )
-        )
-    val_pcts, val_kwargs = validation_setup(task, eval_kwargs)
+        cbs.append(_checkpoint_callback(out, checkpoint_freq, cfg, model, clock))
+    val_pcts, val_kwargs = validation_setup(task, cfg.eval_kwargs)
     val_seeds = validation_seeds(int(eval_episodes))
     if eval_freq:
-        best_dir = out / "best"
-        best_mean = -np.inf
-        history = None
-        if resume is not None and (best_dir / "agent.json").is_file():
-            v = json.loads((best_dir / "agent.json").read_text()).get("validation")
-            if v and v.get("seeds") == val_seeds and v.get("percentiles") == val_pcts:
-                best_mean = float(v["mean_return"])  # keep a better best of an earlier segment
-        npz = out / "eval" / "evaluations.npz"
-        if resume is not None and npz.is_file():  # continue the earlier segments' record
-            with np.load(npz) as old:
-                same = "seeds" in old and list(old["seeds"]) == val_seeds
-                if same and list(old["percentiles"]) == val_pcts:
-                    upto = old["timesteps"] <= done_steps
-                    history = {
-                        k: list(old[k][upto])
-                        for k in ("timesteps", "results", "successes", "breaks")
-                    }
+        resumed_at = done_steps if resume is not None else None
+        validation = (val_pcts, val_kwargs, val_seeds)
         cbs.append(
-            ValidationCallback(
-                task,
-                meta,
-                val_kwargs,
-                val_pcts,
-                val_seeds,
-                max(int(eval_freq) // n_envs, 1),
-                best_dir,
-                out / "eval",
-                best_mean=best_mean,
-                history=history,
-                verbose=verbose,
+            _validation_callback(
+                out, task, meta, validation, eval_freq, cfg.n_envs, resumed_at, verbose
             )
         )
     bar = PlannedProgressBar(planned - done_steps) if progress else None
     if bar is not None:
         cbs.append(bar)
-    interrupted = False
-    t_learn = time.perf_counter()
-    if remaining > 0:
-        try:
-            model.learn(
-                total_timesteps=remaining,
-                callback=CallbackList(cbs),
-                reset_num_timesteps=resume is None,
-                tb_log_name=f"{algo}-{task}",
-            )
-        except KeyboardInterrupt:
-            interrupted = True
-            if verbose:
-                print(f"interrupted at {model.num_timesteps:,} steps: saving the model as it is")
-        finally:
-            if bar is not None:
-                bar.close()
+    clock.start_learning()
+    interrupted = _learn(model, remaining, cbs, resume is not None, f"{algo}-{task}", bar, verbose)
     times = clock()
     learn_s = times["learn_wall_s"]
-
-    # The shipped/final folder never holds a replay buffer (checkpoints keep the newest one).
-    model.save(out / "model.zip")
-    if isinstance(model.get_env(), VecNormalize):
-        model.get_env().save(str(out / "vecnormalize.pkl"))
-    meta["timesteps"] = int(model.num_timesteps)
-    meta["requested_timesteps"] = total
-    meta["interrupted"] = interrupted
-    layer = find_lagrangian(venv)
-    if layer is not None:  # the multiplier's path: (mean episode cost, lambda) per update
-        meta["lagrangian"]["final_multiplier"] = layer.multiplier
-        meta["lagrangian"]["history"] = layer.history[-50:]
-    times["segments"][-1]["to"] = int(model.num_timesteps)
-    meta["training"] = times
-    (out / "agent.json").write_text(json.dumps(meta, indent=1) + "\n")
-    venv.close()
+    _save_final(model, venv, out, meta, times, cfg.total, interrupted)
 
     card_eval = None
     if card_suite and not interrupted:
         card_eval = evaluate(
             [str(out)], task, suite=card_suite, seed=0, env_kwargs=card_env_overrides
         )
-    wall_s = prior_train_s + (time.perf_counter() - t_start)  # with the card evaluation
+    wall_s = clock.total_s()  # with the card evaluation
     summary = {
         **meta,
-        "n_envs": n_envs,
+        "n_envs": cfg.n_envs,
         "hyperparams": {
-            **{k: v for k, v in hp.items() if k != "env_kwargs"},
-            "n_envs": n_envs,
-            "n_timesteps": total,
+            **{k: v for k, v in cfg.hp.items() if k != "env_kwargs"},
+            "n_envs": cfg.n_envs,
+            "n_timesteps": cfg.total,
         },
         "learn_wall_s": learn_s,
         "wall_s": wall_s,
