@@ -15,7 +15,7 @@ environment (one sub-environment per seed; the first episode of each counts). Ta
 mean and IQM with stratified-bootstrap intervals, Wilson intervals for the success and break
 rates, peak T/S over the unbroken episodes, and P(agent > baseline) on the return. A quoted glob
 or NAME=PATTERN[,...] makes several training runs one agent (pooled and per run). Winds are
-Summer I with gusts unless --no-gusts. See agents/evaluation.py and agents/stats.py.
+Summer I with gusts unless --no-gusts. See agents/evaluation/ and agents/stats.py.
 """
 
 from agents.evaluation import main

@@ -11,7 +11,7 @@ environment id). Writes model.zip, vecnormalize.pkl, agent.json and MODEL_CARD.m
 (plus checkpoints/, best/ and eval/), also when stopped with Ctrl-C (exit status 130). The
 environments are seeded from the train split, best/ is chosen on the validation split
 (--eval-episodes seeds per percentile); the final folder never holds a replay buffer (a SAC
-checkpoint keeps its newest beside it, for --resume). See agents/training.py for the details.
+checkpoint keeps its newest beside it, for --resume). See agents/training/ for the details.
 """
 
 from agents.training import main

@@ -1,6 +1,6 @@
 # PPO hyperparameters for tether_gym: an RL Baselines3 Zoo file (one block per environment id;
 # `python -m rl_zoo3.train --algo ppo --env tether_gym/Deploy-v2 --gym-packages tether_gym
-# --conf-file agents/hyperparams/ppo.yml`), also read by scripts/train.py (agents/training.py).
+# --conf-file agents/hyperparams/ppo.yml`), also read by scripts/train.py (agents/training/).
 # Keys besides the algorithm's own: n_envs, n_timesteps, policy, normalize, env_kwargs and
 # env_wrapper (innermost first: the residual on a rule-based controller, then the dropped
 # observation components; see agents/wrappers.py). The shipped policies
