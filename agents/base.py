@@ -8,6 +8,8 @@ winch -1 reels in at 5 m/s and +1 pays out at 15 m/s, and vent 1 opens the valve
 
 from __future__ import annotations
 
+import argparse
+import difflib
 import json
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
@@ -50,10 +52,22 @@ MAX_VENT_KGPS = 1.0
 
 
 def check_task(task: str) -> str:
-    """``task`` if the registry knows it (``tether_gym.tasks.task_names()``), else ValueError."""
-    if not isinstance(task, str) or task not in task_names():
-        raise ValueError(f"task must be one of {task_names()}, got {task!r}")
+    """``task`` if the registry knows it (``tether_gym.tasks.task_names()``), else ValueError
+    with the closest name."""
+    names = task_names()
+    if not isinstance(task, str) or task not in names:
+        near = difflib.get_close_matches(str(task).lower(), names, n=1, cutoff=0.5)
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        raise ValueError(f"task must be one of {names}, got {task!r}{hint}")
     return task
+
+
+def task_argument(text: str) -> str:
+    """An argparse ``type`` for ``--task``: a task name in any case (``Deploy``), checked."""
+    try:
+        return check_task(text.strip().lower())
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def winch_action(rate_mps: float | np.ndarray) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 from pathlib import Path
 from typing import Any
 
@@ -16,12 +17,14 @@ from agents.controllers import (
 from agents.policy import load_policy, resolve_policy_dir, shipped_policies
 
 __all__ = [
+    "AGENT_GRAMMAR",
     "CONSTANT_RATE",
     "PLANNERS",
     "RULE_BASED",
     "STATION_AGENTS",
     "list_agents",
     "make_agent",
+    "unknown_agent",
 ]
 
 PLANNERS = ("mpc", "mpc-mean")
@@ -29,6 +32,34 @@ PLANNERS = ("mpc", "mpc-mean")
 decision they are too slow for the every-agent sweeps (``scripts/evaluate.py --agent mpc``).
 ``mpc`` knows the episode's future gusts (a clairvoyant upper reference), ``mpc-mean`` predicts
 their mean path from what it observes (``gusts="mean"``)."""
+
+
+AGENT_GRAMMAR = (
+    "constant-<rate>mps (e.g. constant-12.5mps), ppo / sac / tqc (the shipped <algo>-<task> "
+    "policy), a policy folder written by scripts/train.py, a training run's best/ folder, a "
+    "checkpoint zip, a quoted glob of them, or NAME=PATTERN[,PATTERN...]"
+)
+"""What else an agent name may be, beside the names ``list_agents`` and ``PLANNERS`` give."""
+
+
+def unknown_agent(name: str, task: str | None = None) -> ValueError:
+    """The one-line error for an agent name that names nothing: a path that does not exist is
+    named as missing (with the closest sibling), a name gets a did-you-mean and the whole
+    grammar of agent names."""
+    text = str(name)
+    known = [*list_agents(task), *PLANNERS]
+    looks_like_path = "/" in text or text.endswith((".zip", ".json")) or Path(text).suffix
+    if looks_like_path and not Path(text).exists():
+        where = Path(text)
+        near = []
+        if where.parent.is_dir():
+            siblings = [str(where.parent / c.name) for c in where.parent.iterdir()]
+            near = difflib.get_close_matches(text, siblings, n=1, cutoff=0.6)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        return ValueError(f"agent {text!r}: no such file or folder{hint}")
+    near = difflib.get_close_matches(text, known, n=1, cutoff=0.6)
+    hint = f"did you mean {near[0]!r}? " if near else ""
+    return ValueError(f"unknown agent {text!r}: {hint}expected one of {known}, {AGENT_GRAMMAR}")
 
 
 def list_agents(task: str | None = None) -> list[str]:
@@ -75,10 +106,7 @@ def make_agent(
     try:
         resolve_policy_dir(key)
     except FileNotFoundError as err:
-        raise ValueError(
-            f"unknown agent {str(name)!r}: expected one of {[*list_agents(), *PLANNERS]} or a "
-            "policy folder"
-        ) from err
+        raise unknown_agent(str(name), task) from err
     agent = load_policy(key, **kwargs)
     if agent.task != task:
         raise ValueError(f"policy {agent.name!r} was trained for {agent.task!r}, not {task!r}")

@@ -297,7 +297,7 @@ def held_out(
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--task", choices=("deploy", "retrieve"), required=True)
+    ap.add_argument("--task", type=str.lower, choices=("deploy", "retrieve"), required=True)
     ap.add_argument("--n-seeds", type=int, default=16, help="training seeds per percentile")
     ap.add_argument("--popsize", type=int, default=8)
     ap.add_argument("--generations", type=int, default=10)

@@ -25,7 +25,9 @@ from agents.tuning import parse_grid, tune
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--algo", choices=ALGOS, required=True)
-    ap.add_argument("--task", choices=("deploy", "retrieve", "station"), required=True)
+    ap.add_argument(
+        "--task", type=str.lower, choices=("deploy", "retrieve", "station"), required=True
+    )
     ap.add_argument("--config", help="hyperparameter YAML (default agents/hyperparams/ALGO.yml)")
     ap.add_argument(
         "--grid",

@@ -9,13 +9,14 @@ from pathlib import Path
 from typing import Any
 
 from agents import stats
-from agents.base import ENV_IDS, TASKS, parse_env_kwargs
+from agents.base import ENV_IDS, TASKS, parse_env_kwargs, task_argument
 from agents.evaluation.names import AgentEntry, resolve_agents
 from agents.evaluation.plots import plot
 from agents.evaluation.report import format_report
 from agents.evaluation.runner import evaluate
 from agents.evaluation.seeds import SUITES, chosen_episodes
 from agents.evaluation.writers import write_csv, write_json
+from tether_gym.tasks.base import make_config
 
 
 def nonnegative_int(text: str) -> int:
@@ -63,6 +64,7 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--task",
         nargs="+",
+        type=task_argument,
         choices=TASKS,
         default=["deploy"],
         help="one task or several (one table each, one plot row each)",
@@ -159,6 +161,11 @@ def _env_kwargs(
     if args.n_links < 1 or args.n_links > 50:
         ap.error(f"--n-links must be in [1, 50], got {args.n_links}")
     env_kwargs.update(extra)
+    for task in args.task:  # a bad option is one line here, not a traceback from the first env
+        try:
+            make_config(task, **env_kwargs, n_links=args.n_links)
+        except (TypeError, ValueError) as err:
+            ap.error(f"--env-kwarg: {err}")
     return env_kwargs, extra
 
 

@@ -12,7 +12,13 @@ from typing import Any
 
 from agents.base import check_task
 from agents.policy import policy_files, policy_path, shipped_policies
-from agents.registry import CONSTANT_RATE, PLANNERS, RULE_BASED, STATION_AGENTS, list_agents
+from agents.registry import (
+    CONSTANT_RATE,
+    PLANNERS,
+    RULE_BASED,
+    STATION_AGENTS,
+    unknown_agent,
+)
 
 GLOB_CHARS = frozenset("*?[")
 
@@ -66,11 +72,7 @@ def _policy_info(spec: str) -> _Policy:
 
 
 def _unknown(spec: str, task: str) -> ValueError:
-    return ValueError(
-        f"unknown agent {spec!r}: expected one of {[*list_agents(task), *PLANNERS]}, a policy "
-        "folder, a "
-        "training run's best/ folder, a checkpoint zip, a glob of them, or NAME=PATTERN[,...]"
-    )
+    return unknown_agent(spec, task)
 
 
 def _expand(pattern: str) -> list[str]:

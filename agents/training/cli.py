@@ -6,11 +6,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from agents.base import TASKS, parse_env_kwargs
+from agents.base import TASKS, parse_env_kwargs, task_argument
 from agents.evaluation import SUITES, VALIDATION_EPISODES, format_table
 from agents.evaluation.cli import nonnegative_int
 from agents.policy import ALGOS
 from agents.training.loop import train
+from tether_gym.tasks.base import make_config
 
 
 def _positive_int(text: str) -> int:
@@ -31,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
         required=True,
         help="algorithm: stable-baselines3 PPO / SAC, or sb3-contrib TQC",
     )
-    ap.add_argument("--task", choices=TASKS, required=True)
+    ap.add_argument("--task", type=task_argument, choices=TASKS, required=True)
     ap.add_argument(
         "--config", type=Path, help="hyperparameter YAML (default agents/hyperparams/ALGO.yml)"
     )
@@ -83,6 +84,10 @@ def main(argv: list[str] | None = None) -> int:
         overrides = parse_env_kwargs(args.env_kwarg)
     except ValueError as err:
         ap.error(str(err))
+    try:  # a bad option is one line here, not a traceback from the first environment
+        make_config(args.task, **overrides)
+    except (TypeError, ValueError) as err:
+        ap.error(f"--env-kwarg: {err}")
     s = train(
         args.algo,
         args.task,

@@ -34,7 +34,8 @@ def check_range(
         lb = "(" if low_open else "["
         rb = ")" if high_open else "]"
         u = f" {unit}" if unit else ""
-        raise ValueError(f"{name} must be in {lb}{low:g}, {high:g}{rb}{u}, got {value!r}")
+        shown = value.item() if isinstance(value, np.generic) else value  # 101.0, not np.float64
+        raise ValueError(f"{name} must be in {lb}{low:g}, {high:g}{rb}{u}, got {shown!r}")
 
 
 def as_real(name: str, value) -> np.ndarray:

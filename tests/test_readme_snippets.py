@@ -1,0 +1,35 @@
+"""Every python block of the README runs as written, each in a fresh interpreter (a snippet
+that rots fails here, not in a newcomer's first hour)."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+BLOCKS = re.findall(r"^```python\n(.*?)^```", (REPO / "README.md").read_text(), re.M | re.S)
+
+
+def test_the_readme_has_its_snippets():
+    assert len(BLOCKS) >= 4
+
+
+@pytest.mark.parametrize("index", range(len(BLOCKS)))
+def test_readme_python_block_runs(index, tmp_path):
+    env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(REPO)}
+    proc = subprocess.run(
+        [sys.executable, "-c", BLOCKS[index]],
+        cwd=tmp_path,  # outside the checkout: the package comes from PYTHONPATH (this tree)
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert proc.returncode == 0, (
+        f"README python block {index + 1}:\n{BLOCKS[index]}\n{proc.stderr[-3000:]}"
+    )
