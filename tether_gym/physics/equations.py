@@ -349,22 +349,11 @@ def _solve_mass(wk, k, mq, dst):
         dst[a] = v / wk[WK_ROWS + a, a]
 
 
-@njit(cache=True, borrows=True)
-def evaluate_at(
-    prm, nodes, area, cum, wrow, gustf, pa, ia, pb, ib, length, rate, accel, helium, full, out, wk
-):
-    """evaluate_one with the angles at pa[ia:ia + K] and their rates at pb[ib:ib + K] (the
-    compiled callers pass a packed state and offsets: a view per call would cost two atomic
-    reference counts)."""
-    n = int(prm[P_N])
-    pitch = prm[P_PITCH] > 0.5
-    k = n + (1 if pitch else 0)
-    g = prm[P_G]
-    rho_c = prm[P_RHOC]
-    link = length / n
-    link_d = rate / n
-    link_dd = accel / n
-
+@njit(cache=True, inline="always")
+def _link_rows(prm, nodes, area, cum, wk, n, k, pitch, rho_c, length, rate, link, link_d, link_dd):
+    """The segments' lengths (m) and their rates and accelerations, the links' masses (kg) and
+    their rates (kg/s), the cumulative mass at each link's top and the cable's area at each
+    hinge, into their workspace rows."""
     for _i in range(k):
         wk[W_LAMD, _i] = 0.0
     for _i in range(k):
@@ -395,7 +384,11 @@ def evaluate_at(
     if pitch:
         wk[W_M, n] = prm[P_MH]
 
-    # Kinematics (positions, velocities, bias accelerations of segment ends and centres).
+
+@njit(cache=True, inline="always")
+def _kinematics(wk, pa, ia, pb, ib, k):
+    """Positions (m), velocities (m/s) and bias accelerations (m/s^2) of the segments' ends
+    and centres, and the segments' cosines and sines, into their workspace rows."""
     ex = ez = evx = evz = eax = eaz = 0.0
     for j in range(k):
         c = math.cos(pa[ia + j])
@@ -427,17 +420,13 @@ def evaluate_at(
         wk[W_VZ, j] = evz
         wk[W_AX, j] = eax
         wk[W_AZ, j] = eaz
-    qx = wk[W_PX, k - 1]
-    qz = wk[W_PZ, k - 1] + (0.0 if pitch else prm[P_LH])
-    qvx, qvz = wk[W_VX, k - 1], wk[W_VZ, k - 1]
-    qax, qaz = wk[W_AX, k - 1], wk[W_AZ, k - 1]
 
-    # External forces on the links, integrated along each link: at the quadrature points u_q
-    # (fractions of the link from its lower hinge, weights w_q) with the local air, wind,
-    # diameter and velocity (linear along the link). fx, fz: each segment's total force;
-    # gx, gz: its first moment sum_q u_q F_q, which enters the segment's own generalised force
-    # (a point at fraction u moves with the lower hinge plus u times the link's motion). The
-    # paper's centre rule is the single point u = 1/2.
+
+@njit(cache=True, inline="always")
+def _link_air_forces(prm, nodes, area, cum, wrow, gustf, pb, ib, wk, n, k, rho_c, length, link):
+    """The air's force on each link (N) and its first moment along the link into the W_FX,
+    W_FZ, W_GX, W_GZ rows, the weight's arm into W_ARM; returns the largest drag damping rate
+    of a quadrature point (1/s)."""
     for _i in range(k):
         wk[W_FX, _i] = 0.0
     for _i in range(k):
@@ -458,7 +447,6 @@ def evaluate_at(
     for j in range(n):
         c = wk[W_CS, j]
         s = wk[W_SN, j]
-        dpx = wk[W_LAM, j] * c
         dpz = wk[W_LAM, j] * s
         dvx = -wk[W_LAM, j] * pb[ib + j] * s + wk[W_LAMD, j] * c
         dvz = wk[W_LAM, j] * pb[ib + j] * c + wk[W_LAMD, j] * s
@@ -500,11 +488,15 @@ def evaluate_at(
                 drag_rate = rate_j
         if wcm:  # the centre of mass: u_cm = int_0^1 (mass of the link above u) du / m
             wk[W_ARM, j] = m_above / wk[W_M, j]
-    for j in range(k):
-        wk[W_FZ, j] -= wk[W_M, j] * g
-        wk[W_GZ, j] -= wk[W_ARM, j] * wk[W_M, j] * g
+    return drag_rate
 
-    # Balloon.
+
+@njit(cache=True, inline="always")
+def _balloon(prm, wrow, gustf, helium, qz, qvx, qvz, g):
+    """The balloon at altitude qz (m) with velocity (qvx, qvz) (m/s): (helium held, kg; gas
+    volume, m^3; radius, m; wind, m/s; air speed, m/s; air density, kg/m^3; force x, z
+    without inertia, N; effective mass, kg; its drag damping rate, 1/s)."""
+    wdz = prm[P_WDZ]
     tq, pq, rhoq = _atmos(qz)
     he, vol = gas_state(helium, pq, tq, prm[P_VD])
     radius = sphere_radius(vol)
@@ -525,12 +517,14 @@ def evaluate_at(
     fqz = dq * rqz + rhoq * g * vol - (ms + he) * g
     mq = ms + he + prm[P_CA] * rhoq * vol
     rb = 2.0 * dq / mq
-    if rb > drag_rate:
-        drag_rate = rb
+    return he, vol, radius, wq, spd, rhoq, fqx, fqz, mq, rb
 
-    # Generalized forces.
-    eqx = fqx - mq * qax
-    eqz = fqz - mq * qaz
+
+@njit(cache=True, inline="always")
+def _generalized_forces(wk, pb, ib, n, k, pitch, full, eqx, eqz, ms, radius):
+    """The generalized forces G (N m) into the W_RHS row and the segments' moments of inertia
+    (kg m^2) into W_INERTIA, from the balloon's force net of its inertia (eqx, eqz, N); with
+    ``full`` also the force through each segment's centre (N) into W_RX, W_RZ."""
     sfx = eqx
     sfz = eqz
     for j in range(k - 1, -1, -1):
@@ -557,71 +551,140 @@ def evaluate_at(
     if pitch:
         wk[W_INERTIA, n] += (2.0 / 3.0) * ms * radius * radius
 
+
+@njit(cache=True, inline="always")
+def _hinge_forces(wk, out, n, k, pitch, mq, qax, qaz, fqx, fqz):
+    """The N+1 hinge force vectors (N) into out after psi_ddot (out[0:K]): the point
+    accelerations with psi_ddot, then the sums over what is above each hinge."""
+    ex2 = ez2 = 0.0
+    for j in range(k):
+        dx2 = -wk[W_LAM, j] * out[j] * wk[W_SN, j]
+        dz2 = wk[W_LAM, j] * out[j] * wk[W_CS, j]
+        acx = wk[W_CAX, j] + ex2 + 0.5 * dx2
+        acz = wk[W_CAZ, j] + ez2 + 0.5 * dz2
+        ex2 += dx2
+        ez2 += dz2
+        wk[W_GCX, j] = wk[W_M, j] * acx + wk[W_MD, j] * wk[W_CVX, j] - wk[W_FX, j]
+        wk[W_GCZ, j] = wk[W_M, j] * acz + wk[W_MD, j] * wk[W_CVZ, j] - wk[W_FZ, j]
+    gqx = mq * (qax + ex2) - fqx
+    gqz = mq * (qaz + ez2) - fqz
+    topx, topz = gqx, gqz
+    if pitch:
+        topx += wk[W_GCX, n]
+        topz += wk[W_GCZ, n]
+    base = k
+    out[base + 2 * n] = topx
+    out[base + 2 * n + 1] = topz
+    sx, sz = gqx, gqz
+    for j in range(k - 1, -1, -1):
+        sx += wk[W_GCX, j]
+        sz += wk[W_GCZ, j]
+        if j < n:
+            out[base + 2 * j] = sx
+            out[base + 2 * j + 1] = sz
+
+
+@njit(cache=True, inline="always")
+def _full_rest(wk, out, pb, ib, n, k, g, qx, qz, qvx, qvz, he, vol, rhoq, spd, wq, mq, ms):
+    """The rest of a full evaluation after the hinge forces: the kinetic and gravitational
+    energies (J), the cable's area at the hinges, the hinges' positions (m), the balloon's
+    state and the links' masses (kg)."""
+    base = k
+    ke = mq * (qvx * qvx + qvz * qvz)
+    pe = (ms + he) * qz
+    for j in range(k):
+        ke += (
+            wk[W_M, j] * (wk[W_CVX, j] * wk[W_CVX, j] + wk[W_CVZ, j] * wk[W_CVZ, j])
+            + wk[W_INERTIA, j] * pb[ib + j] * pb[ib + j]
+        )
+        pe += wk[W_M, j] * (
+            wk[W_CZ, j] + (wk[W_ARM, j] - 0.5) * wk[W_LAM, j] * wk[W_SN, j]
+        )  # where the weight acts
+    out[base + 2 * (n + 1)] = 0.5 * ke
+    out[base + 2 * (n + 1) + 1] = g * pe
+    for i in range(n + 1):
+        out[base + 2 * (n + 1) + 2 + i] = wk[W_AREA_H, i]
+    off = base + 2 * (n + 1) + 2 + (n + 1)
+    out[off] = 0.0
+    out[off + 1] = 0.0
+    for i in range(n):
+        out[off + 2 * (i + 1)] = wk[W_PX, i]
+        out[off + 2 * (i + 1) + 1] = wk[W_PZ, i]
+    off += 2 * (n + 1)
+    out[off] = qx
+    out[off + 1] = qz
+    out[off + 2] = qvx
+    out[off + 3] = qvz
+    out[off + 4] = he
+    out[off + 5] = vol
+    out[off + 6] = rhoq * g * vol
+    out[off + 7] = 0.5 * rhoq * spd * spd
+    out[off + 8] = wq
+    out[off + 9] = rhoq
+    out[off + 10] = mq
+    for i in range(n):
+        out[off + 11 + i] = wk[W_M, i]
+
+
+@njit(cache=True, borrows=True)
+def evaluate_at(
+    prm, nodes, area, cum, wrow, gustf, pa, ia, pb, ib, length, rate, accel, helium, full, out, wk
+):
+    """evaluate_one with the angles at pa[ia:ia + K] and their rates at pb[ib:ib + K] (the
+    compiled callers pass a packed state and offsets: a view per call would cost two atomic
+    reference counts)."""
+    n = int(prm[P_N])
+    pitch = prm[P_PITCH] > 0.5
+    k = n + (1 if pitch else 0)
+    g = prm[P_G]
+    rho_c = prm[P_RHOC]
+    link = length / n
+    link_d = rate / n
+    link_dd = accel / n
+
+    # Link lengths and masses.
+    _link_rows(prm, nodes, area, cum, wk, n, k, pitch, rho_c, length, rate, link, link_d, link_dd)
+
+    # Kinematics (positions, velocities, bias accelerations of segment ends and centres).
+    _kinematics(wk, pa, ia, pb, ib, k)
+    qx = wk[W_PX, k - 1]
+    qz = wk[W_PZ, k - 1] + (0.0 if pitch else prm[P_LH])
+    qvx, qvz = wk[W_VX, k - 1], wk[W_VZ, k - 1]
+    qax, qaz = wk[W_AX, k - 1], wk[W_AZ, k - 1]
+
+    # External forces on the links, integrated along each link: at the quadrature points u_q
+    # (fractions of the link from its lower hinge, weights w_q) with the local air, wind,
+    # diameter and velocity (linear along the link). fx, fz: each segment's total force;
+    # gx, gz: its first moment sum_q u_q F_q, which enters the segment's own generalised force
+    # (a point at fraction u moves with the lower hinge plus u times the link's motion). The
+    # paper's centre rule is the single point u = 1/2.
+    drag_rate = _link_air_forces(
+        prm, nodes, area, cum, wrow, gustf, pb, ib, wk, n, k, rho_c, length, link
+    )
+    for j in range(k):
+        wk[W_FZ, j] -= wk[W_M, j] * g
+        wk[W_GZ, j] -= wk[W_ARM, j] * wk[W_M, j] * g
+
+    # Balloon.
+    he, vol, radius, wq, spd, rhoq, fqx, fqz, mq, rb = _balloon(
+        prm, wrow, gustf, helium, qz, qvx, qvz, g
+    )
+    ms = prm[P_MS]
+    if rb > drag_rate:
+        drag_rate = rb
+
+    # Generalized forces.
+    eqx = fqx - mq * qax
+    eqz = fqz - mq * qaz
+    _generalized_forces(wk, pb, ib, n, k, pitch, full, eqx, eqz, ms, radius)
+
     # psi_ddot = M^-1 G (M symmetric positive definite).
     _solve_mass(wk, k, mq, out)
 
     if full:
         # Point accelerations with psi_ddot, then the hinge forces (sums over what is above).
-        ex2 = ez2 = 0.0
-        for j in range(k):
-            dx2 = -wk[W_LAM, j] * out[j] * wk[W_SN, j]
-            dz2 = wk[W_LAM, j] * out[j] * wk[W_CS, j]
-            acx = wk[W_CAX, j] + ex2 + 0.5 * dx2
-            acz = wk[W_CAZ, j] + ez2 + 0.5 * dz2
-            ex2 += dx2
-            ez2 += dz2
-            wk[W_GCX, j] = wk[W_M, j] * acx + wk[W_MD, j] * wk[W_CVX, j] - wk[W_FX, j]
-            wk[W_GCZ, j] = wk[W_M, j] * acz + wk[W_MD, j] * wk[W_CVZ, j] - wk[W_FZ, j]
-        gqx = mq * (qax + ex2) - fqx
-        gqz = mq * (qaz + ez2) - fqz
-        topx, topz = gqx, gqz
-        if pitch:
-            topx += wk[W_GCX, n]
-            topz += wk[W_GCZ, n]
-        base = k
-        out[base + 2 * n] = topx
-        out[base + 2 * n + 1] = topz
-        sx, sz = gqx, gqz
-        for j in range(k - 1, -1, -1):
-            sx += wk[W_GCX, j]
-            sz += wk[W_GCZ, j]
-            if j < n:
-                out[base + 2 * j] = sx
-                out[base + 2 * j + 1] = sz
-        ke = mq * (qvx * qvx + qvz * qvz)
-        pe = (ms + he) * qz
-        for j in range(k):
-            ke += (
-                wk[W_M, j] * (wk[W_CVX, j] * wk[W_CVX, j] + wk[W_CVZ, j] * wk[W_CVZ, j])
-                + wk[W_INERTIA, j] * pb[ib + j] * pb[ib + j]
-            )
-            pe += wk[W_M, j] * (
-                wk[W_CZ, j] + (wk[W_ARM, j] - 0.5) * wk[W_LAM, j] * wk[W_SN, j]
-            )  # where the weight acts
-        out[base + 2 * (n + 1)] = 0.5 * ke
-        out[base + 2 * (n + 1) + 1] = g * pe
-        for i in range(n + 1):
-            out[base + 2 * (n + 1) + 2 + i] = wk[W_AREA_H, i]
-        off = base + 2 * (n + 1) + 2 + (n + 1)
-        out[off] = 0.0
-        out[off + 1] = 0.0
-        for i in range(n):
-            out[off + 2 * (i + 1)] = wk[W_PX, i]
-            out[off + 2 * (i + 1) + 1] = wk[W_PZ, i]
-        off += 2 * (n + 1)
-        out[off] = qx
-        out[off + 1] = qz
-        out[off + 2] = qvx
-        out[off + 3] = qvz
-        out[off + 4] = he
-        out[off + 5] = vol
-        out[off + 6] = rhoq * g * vol
-        out[off + 7] = 0.5 * rhoq * spd * spd
-        out[off + 8] = wq
-        out[off + 9] = rhoq
-        out[off + 10] = mq
-        for i in range(n):
-            out[off + 11 + i] = wk[W_M, i]
+        _hinge_forces(wk, out, n, k, pitch, mq, qax, qaz, fqx, fqz)
+        _full_rest(wk, out, pb, ib, n, k, g, qx, qz, qvx, qvz, he, vol, rhoq, spd, wq, mq, ms)
     return he, drag_rate, qx, qz
 
 
