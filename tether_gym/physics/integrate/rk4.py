@@ -46,6 +46,64 @@ def rk4_work_size(k: int, nv: int) -> int:
     return (WK_ROWS + k) * (k + 1) + 5 * nv
 
 
+@njit(cache=True, inline="always")
+def _substep_count(prm, out, y, n, k, dt, forced_h, drag_rate, braking):
+    """How many sub-steps a step of dt s takes: dt / forced_h, or the sub-step rule's (the
+    wave, drag and winch limits) from the start state's full evaluation ``out`` and drag rate
+    (1/s)."""
+    if forced_h > 0.0:
+        n_sub = max(1, round(dt / forced_h))
+    else:
+        link = y[2 * k] / n
+        c_wave = prm[P_CMAX] * math.sqrt(max(start_ratio(prm, out), prm[P_RFLOOR]))
+        h_wave = prm[P_COURANT] * link / c_wave
+        if k > n:
+            lh = max(prm[P_LH], 1e-3)
+            h_wave = min(h_wave, prm[P_COURANT] * 2.0 * math.sqrt(link * lh / 3.0) / c_wave)
+        h_drag = prm[P_DRAGF] / max(drag_rate, 1e-12)
+        h_max = prm[P_HMAX]
+        if braking:
+            h_max = min(h_max, prm[P_HWINCH])
+        h_auto = min(min(h_wave, h_drag), h_max)
+        if not (h_auto > 0.0 and math.isfinite(h_auto)):
+            h_auto = h_max
+        n_sub = max(math.ceil(dt / h_auto - 1e-9), 1)
+    return n_sub
+
+
+@njit(cache=True, inline="always")
+def _rk4_stages(
+    prm, nodes, area, cum, wrow, gustf, y, k, nv, h, rt, a_new, va, out, wk, k1, k2, k3, k4, yt
+):
+    """One classic RK4 sub-step of h s from y, stage 1's psi_ddot in out[:K], at winch rate rt
+    (m/s), acceleration a_new (m/s^2) and venting va (kg/s): the stages into k1..k4, the new
+    state into yt; returns whether it is finite with every link rate below 100 rad/s."""
+    for j in range(k):
+        k1[j] = y[k + j]
+        k1[k + j] = out[j]
+    k1[2 * k] = rt
+    k1[2 * k + 1] = a_new
+    k1[2 * k + 2] = -va
+    for i in range(nv):
+        yt[i] = y[i] + 0.5 * h * k1[i]
+    derivative(prm, nodes, area, cum, wrow, gustf, yt, k, a_new, va, out, k2, wk)
+    for i in range(nv):
+        yt[i] = y[i] + 0.5 * h * k2[i]
+    derivative(prm, nodes, area, cum, wrow, gustf, yt, k, a_new, va, out, k3, wk)
+    for i in range(nv):
+        yt[i] = y[i] + h * k3[i]
+    derivative(prm, nodes, area, cum, wrow, gustf, yt, k, a_new, va, out, k4, wk)
+    ok = True
+    for i in range(nv):
+        yt[i] = y[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        if not math.isfinite(yt[i]):
+            ok = False
+    for j in range(k):
+        if abs(yt[k + j]) >= 100.0:
+            ok = False
+    return ok
+
+
 @njit(cache=True, borrows=True)
 def step_one(
     prm, nodes, area, cum, wrow, gustf, y, cmd, vent, dt, forced_h, res, out, start_drag, work
@@ -79,23 +137,7 @@ def step_one(
     a_max = prm[P_AMAX]
     lmin, lmax = prm[P_LMIN], prm[P_LMAX]
     braking = braking_within_reach(y[2 * k], y[2 * k + 1], cmd, dt, a_max, lmin, lmax)
-    if forced_h > 0.0:
-        n_sub = max(1, round(dt / forced_h))
-    else:
-        link = y[2 * k] / n
-        c_wave = prm[P_CMAX] * math.sqrt(max(start_ratio(prm, out), prm[P_RFLOOR]))
-        h_wave = prm[P_COURANT] * link / c_wave
-        if k > n:
-            lh = max(prm[P_LH], 1e-3)
-            h_wave = min(h_wave, prm[P_COURANT] * 2.0 * math.sqrt(link * lh / 3.0) / c_wave)
-        h_drag = prm[P_DRAGF] / max(drag_rate, 1e-12)
-        h_max = prm[P_HMAX]
-        if braking:
-            h_max = min(h_max, prm[P_HWINCH])
-        h_auto = min(min(h_wave, h_drag), h_max)
-        if not (h_auto > 0.0 and math.isfinite(h_auto)):
-            h_auto = h_max
-        n_sub = max(math.ceil(dt / h_auto - 1e-9), 1)
+    n_sub = _substep_count(prm, out, y, n, k, dt, forced_h, drag_rate, braking)
     h_base = dt / n_sub
     t = 0.0
     count = 0
@@ -136,29 +178,28 @@ def step_one(
         if not (count == 0 and a_new == 0.0):
             evaluate_packed(prm, nodes, area, cum, wrow, gustf, y, k, a_new, True, out, wk)
         peak, slack, grounded = tally(prm, out, y, n, k, peak, slack, grounded)
-        for j in range(k):
-            k1[j] = y[k + j]
-            k1[k + j] = out[j]
-        k1[2 * k] = rt
-        k1[2 * k + 1] = a_new
-        k1[2 * k + 2] = -va
-        for i in range(nv):
-            yt[i] = y[i] + 0.5 * h * k1[i]
-        derivative(prm, nodes, area, cum, wrow, gustf, yt, k, a_new, va, out, k2, wk)
-        for i in range(nv):
-            yt[i] = y[i] + 0.5 * h * k2[i]
-        derivative(prm, nodes, area, cum, wrow, gustf, yt, k, a_new, va, out, k3, wk)
-        for i in range(nv):
-            yt[i] = y[i] + h * k3[i]
-        derivative(prm, nodes, area, cum, wrow, gustf, yt, k, a_new, va, out, k4, wk)
-        ok = True
-        for i in range(nv):
-            yt[i] = y[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-            if not math.isfinite(yt[i]):
-                ok = False
-        for j in range(k):
-            if abs(yt[k + j]) >= 100.0:
-                ok = False
+        ok = _rk4_stages(
+            prm,
+            nodes,
+            area,
+            cum,
+            wrow,
+            gustf,
+            y,
+            k,
+            nv,
+            h,
+            rt,
+            a_new,
+            va,
+            out,
+            wk,
+            k1,
+            k2,
+            k3,
+            k4,
+            yt,
+        )
         if not ok:
             failed = 1.0
             break
