@@ -187,6 +187,95 @@ def _ros_stage_eval(prm, nodes, area, cum, wrow, gustf, ws, m, k, seg, i, tau, a
     return qz
 
 
+@njit(cache=True, inline="always")
+def _ros_iteration_matrix(mat, piv, ja, jb, k, gh):
+    """The iteration matrix of the angle-rate block, I - gamma h B - (gamma h)^2 A, LU-factored
+    in place into mat and piv (gh = gamma h, s); False if singular."""
+    for r in range(k):
+        for c in range(k):
+            mat[r, c] = -gh * jb[r * k + c] - gh * gh * ja[r * k + c]
+        mat[r, r] += 1.0
+    return _lu_factor(mat, piv, k)
+
+
+@njit(cache=True, inline="always")
+def _ros_stage_state(ws, y, s, m, yst, k1, k2, k3):
+    """Stage s's (1 to 3) state, y plus the earlier stages weighted by a_sj, into ws[yst:]."""
+    for j in range(m):
+        if s == 1:
+            ws[yst + j] = y[j] + _RW_A21 * ws[k1 + j]
+        elif s == 2:
+            ws[yst + j] = y[j] + _RW_A31 * ws[k1 + j] + _RW_A32 * ws[k2 + j]
+        else:
+            ws[yst + j] = y[j] + ws[k3 + j]
+
+
+@njit(cache=True, inline="always")
+def _ros_coupling(ws, s, m, u, k1, k2, k3):
+    """u = sum_j g_sj k_j, the J-coupling of stage s's earlier stages, into ws[u:]."""
+    for j in range(m):
+        if s == 0:
+            ws[u + j] = 0.0
+        elif s == 1:
+            ws[u + j] = _RW_G21 * ws[k1 + j]
+        elif s == 2:
+            ws[u + j] = _RW_G31 * ws[k1 + j] + _RW_G32 * ws[k2 + j]
+        else:
+            ws[u + j] = _RW_G41 * ws[k1 + j] + _RW_G42 * ws[k2 + j] + _RW_G43 * ws[k3 + j]
+
+
+@njit(cache=True, inline="always")
+def _ros_stage_solve(ws, ja, jb, mat, piv, k, h, gh, kk, yst, u, fs, rhs2):
+    """Stage vector ws[kk:kk + 2K] (rad, rad/s) from its right side h f(stage) + h J u with
+    J = [[0, I], [A, B]], solved with the factored iteration matrix."""
+    # rhs = h f(stage) + h J u, with J = [[0, I], [A, B]]: (r1, r2).
+    for j in range(k):
+        ws[kk + j] = h * (ws[yst + k + j] + ws[u + k + j])
+        v = ws[fs + j]
+        for c in range(k):
+            v += ja[j * k + c] * ws[u + c] + jb[j * k + c] * ws[u + k + c]
+        ws[kk + k + j] = h * v
+    # (I - gamma h J)(x, v) = (r1, r2): M v = r2 + gamma h A r1, x = r1 + gamma h v.
+    for j in range(k):
+        v = ws[kk + k + j]
+        for c in range(k):
+            v += gh * ja[j * k + c] * ws[kk + c]
+        ws[rhs2 + j] = v
+    _lu_solve(mat, piv, k, ws, rhs2)
+    for j in range(k):
+        ws[kk + k + j] = ws[rhs2 + j]
+        ws[kk + j] += gh * ws[rhs2 + j]
+
+
+@njit(cache=True, inline="always")
+def _ros_new_state(ws, y, m, k, k1, k2, k3, k4, ynew):
+    """The new angles and rates, y + sum_i b_i k_i, into ws[ynew:]; whether they are finite
+    with every link rate below 100 rad/s."""
+    ok = True
+    for j in range(m):
+        v = y[j] + _RW_B1 * ws[k1 + j] + _RW_B2 * ws[k2 + j] + _RW_B3 * ws[k3 + j]
+        v += _RW_B4 * ws[k4 + j]
+        ws[ynew + j] = v
+        if not math.isfinite(v):
+            ok = False
+    for j in range(k):
+        if abs(ws[ynew + k + j]) >= 100.0:
+            ok = False
+    return ok
+
+
+@njit(cache=True, inline="always")
+def _ros_accurate(prm, ws, m, k1, k2, k3, k4):
+    """Whether every embedded error estimate sum_i (b_i - b^_i) k_i (rad, rad/s) is within
+    prm[P_ETOL]."""
+    etol = prm[P_ETOL]
+    for j in range(m):
+        e = _RW_E1 * ws[k1 + j] + _RW_E2 * ws[k2 + j] + _RW_E3 * ws[k3 + j] + _RW_E4 * ws[k4 + j]
+        if not abs(e) <= etol:
+            return False
+    return True
+
+
 @njit(cache=True, borrows=True)
 def _ros_attempt(
     prm,
@@ -221,11 +310,7 @@ def _ros_attempt(
     m = 2 * k
     gh = _RW_GAMMA * h
     # Iteration matrix of the angle-rate block: I - gamma h B - (gamma h)^2 A.
-    for r in range(k):
-        for c in range(k):
-            mat[r, c] = -gh * jb[r * k + c] - gh * gh * ja[r * k + c]
-        mat[r, r] += 1.0
-    if not _lu_factor(mat, piv, k):
+    if not _ros_iteration_matrix(mat, piv, ja, jb, k, gh):
         return ROS_FAILED
     k1, k2, k3 = WS_K1 * m, WS_K2 * m, WS_K3 * m
     yst, u, fs, rhs2 = WS_YST * m, WS_U * m, WS_FS * m, WS_RHS2 * m
@@ -238,13 +323,7 @@ def _ros_attempt(
             for j in range(k):
                 ws[fs + j] = f0[j]
         else:
-            for j in range(m):
-                if s == 1:
-                    ws[yst + j] = y[j] + _RW_A21 * ws[k1 + j]
-                elif s == 2:
-                    ws[yst + j] = y[j] + _RW_A31 * ws[k1 + j] + _RW_A32 * ws[k2 + j]
-                else:
-                    ws[yst + j] = y[j] + ws[k3 + j]
+            _ros_stage_state(ws, y, s, m, yst, k1, k2, k3)
             c = _RW_C2 if s == 1 else (_RW_C3 if s == 2 else 1.0)
             he = max(he_at - va * c * h, 0.0)
             qz = _ros_stage_eval(
@@ -253,55 +332,132 @@ def _ros_attempt(
             if qz <= 0.0:
                 return ROS_GROUND
         # u = sum_j g_sj k_j (the J-coupling of the earlier stages).
-        for j in range(m):
-            if s == 0:
-                ws[u + j] = 0.0
-            elif s == 1:
-                ws[u + j] = _RW_G21 * ws[k1 + j]
-            elif s == 2:
-                ws[u + j] = _RW_G31 * ws[k1 + j] + _RW_G32 * ws[k2 + j]
-            else:
-                ws[u + j] = _RW_G41 * ws[k1 + j] + _RW_G42 * ws[k2 + j] + _RW_G43 * ws[k3 + j]
-        # rhs = h f(stage) + h J u, with J = [[0, I], [A, B]]: (r1, r2).
-        for j in range(k):
-            ws[kk + j] = h * (ws[yst + k + j] + ws[u + k + j])
-            v = ws[fs + j]
-            for c in range(k):
-                v += ja[j * k + c] * ws[u + c] + jb[j * k + c] * ws[u + k + c]
-            ws[kk + k + j] = h * v
+        _ros_coupling(ws, s, m, u, k1, k2, k3)
+        # rhs = h f(stage) + h J u, with J = [[0, I], [A, B]]: (r1, r2); then
         # (I - gamma h J)(x, v) = (r1, r2): M v = r2 + gamma h A r1, x = r1 + gamma h v.
-        for j in range(k):
-            v = ws[kk + k + j]
-            for c in range(k):
-                v += gh * ja[j * k + c] * ws[kk + c]
-            ws[rhs2 + j] = v
-        _lu_solve(mat, piv, k, ws, rhs2)
-        for j in range(k):
-            ws[kk + k + j] = ws[rhs2 + j]
-            ws[kk + j] += gh * ws[rhs2 + j]
-    ok = True
+        _ros_stage_solve(ws, ja, jb, mat, piv, k, h, gh, kk, yst, u, fs, rhs2)
     k4 = WS_K4 * m
     ynew = WS_YNEW * m
-    for j in range(m):
-        v = y[j] + _RW_B1 * ws[k1 + j] + _RW_B2 * ws[k2 + j] + _RW_B3 * ws[k3 + j]
-        v += _RW_B4 * ws[k4 + j]
-        ws[ynew + j] = v
-        if not math.isfinite(v):
-            ok = False
-    for j in range(k):
-        if abs(ws[ynew + k + j]) >= 100.0:
-            ok = False
-    if not ok:
+    if not _ros_new_state(ws, y, m, k, k1, k2, k3, k4, ynew):
         return ROS_FAILED
     # The error estimate: a lagged Jacobian far from the present one (the winch stopped at the
     # drum's end after a pay-out, say) can leave a W-method's long step unstable without a
     # non-finite number; such a step is redone, not taken.
-    etol = prm[P_ETOL]
-    for j in range(m):
-        e = _RW_E1 * ws[k1 + j] + _RW_E2 * ws[k2 + j] + _RW_E3 * ws[k3 + j] + _RW_E4 * ws[k4 + j]
-        if not abs(e) <= etol:
-            return ROS_INACCURATE
+    if not _ros_accurate(prm, ws, m, k1, k2, k3, k4):
+        return ROS_INACCURATE
     return ROS_OK
+
+
+@njit(cache=True, inline="always")
+def _ros_first_stage(prm, y, k, seg, i, acc_i, first, carry_ok, carry, ready, ready_acc, out, wk):
+    """Whether ``out`` holds a full evaluation of the present state that may serve as segment
+    i's first stage (the carried one, first segment only, or the check at the end of the last
+    ramp), moved to the segment's acceleration acc_i (m/s^2) if it had another."""
+    if first and carry_ok:
+        have_f = True
+        f_acc = carry[C_ACCEL]
+    else:
+        have_f = ready and seg[i, winch.S_L0] == y[2 * k] and seg[i, winch.S_V0] == y[2 * k + 1]
+        f_acc = ready_acc
+    if have_f and f_acc != acc_i:
+        shift_accel(prm, y, k, out, acc_i - f_acc, wk)
+    return have_f
+
+
+@njit(cache=True, inline="always")
+def _ros_nominal_step(prm, seg, i, dur, acc, forced_h):
+    """The nominal step (s) of segment i, dur s long at winch acceleration acc (m/s^2): equal
+    steps within the step cap, the swing limit or ``forced_h``."""
+    cap = prm[P_HSTEP] if acc == 0.0 else prm[P_HRAMP]
+    # Resolve the balloon's swing about the winch on a short cable (period about
+    # 2 pi sqrt(L / g): the net lift per unit of moving mass is close to g there).
+    l_short = min(seg[i, winch.S_L0], seg[i, winch.S_L1])
+    cap = min(cap, 2.0 * math.pi * math.sqrt(l_short / prm[P_G]) / prm[P_SWING])
+    if forced_h > 0.0:
+        cap = forced_h
+    h_nom = dur / max(math.ceil(dur / cap - 1e-9), 1.0)
+    return h_nom
+
+
+@njit(cache=True, inline="always")
+def _ros_jacobian_if_stale(
+    prm, nodes, area, cum, wrow, gustf, y, k, ln, ld, acc, he_now, f0, ja, jb, wk, tmp, carry,
+    jpsi, jvalid,
+):  # fmt: skip
+    """Refresh the carried Jacobian when it is invalid, too old, or taken at a length (m) or
+    angles (rad) too far from the present ones: (valid, fresh, evaluations made)."""
+    evals = 0
+    fresh = False
+    stale = not jvalid or carry[C_JAGE] >= prm[P_JAGE]
+    stale = stale or abs(ln - carry[C_JLEN]) > prm[P_JLEN] * carry[C_JLEN]
+    for j in range(k):
+        stale = stale or abs(y[j] - jpsi[j]) > prm[P_JPSI]
+    if stale:
+        jvalid = _jacobian(
+            prm,
+            nodes,
+            area,
+            cum,
+            wrow,
+            gustf,
+            y,
+            k,
+            ln,
+            ld,
+            acc,
+            he_now,
+            f0,
+            ja,
+            jb,
+            wk,
+            tmp,
+        )
+        evals = 2 * k
+        carry[C_JLEN] = ln
+        carry[C_JAGE] = 0.0
+        for j in range(k):
+            jpsi[j] = y[j]
+        fresh = True
+    return jvalid, fresh, evals
+
+
+@njit(cache=True, inline="always")
+def _ros_take_step(ws, y, seg, i, tau, h, dur, m, k):
+    """Take an accepted step of h s: its new angles and rates and the winch's exact L and dL/dt
+    into y; returns the time into the segment (s) after it."""
+    tau += h
+    if dur - tau <= 1e-12 * dur:
+        tau = dur
+    for j in range(m):
+        y[j] = ws[WS_YNEW * m + j]
+    ln, ld = winch.kinematics(seg, i, tau)
+    y[2 * k] = ln
+    y[2 * k + 1] = ld
+    return tau
+
+
+@njit(cache=True, inline="always")
+def _ros_end_state(
+    prm, nodes, area, cum, wrow, gustf, y, n, k, he0, va, t_stop, failed, have_f, acc, out, wk,
+    evals, peak, slack, grounded,
+):  # fmt: skip
+    """Unless the step failed: the final helium (kg), its full evaluation (unless ``out`` has
+    it) with the tally, and the duct venting. Returns (duct excess, kg; evaluations; peak,
+    slack, grounded)."""
+    excess = 0.0
+    if not failed:
+        y[2 * k + 2] = max(he0 - va * t_stop, 0.0)
+        if not have_f:
+            he, _drag, _qx, _qz = evaluate_packed(
+                prm, nodes, area, cum, wrow, gustf, y, k, acc, True, out, wk
+            )
+            evals += 1
+        else:
+            he = out[full_size(n, k) - 11 - n + 4]  # the evaluation's helium held
+        peak, slack, grounded = tally(prm, out, y, n, k, peak, slack, grounded)
+        excess = max(y[2 * k + 2] - he, 0.0)
+        y[2 * k + 2] -= excess
+    return excess, evals, peak, slack, grounded
 
 
 @njit(cache=True, borrows=True)
@@ -356,7 +512,6 @@ def ros_step_one(
     first = True
     ready = False  # out holds the full evaluation of the present state at ready_acc
     ready_acc = 0.0
-    f_acc = 0.0
     f0 = scratch[o_f0:o_mat]
     evals = 0
     steps = 0
@@ -382,25 +537,13 @@ def ros_step_one(
         # A full evaluation of the present state may serve as the segment's first stage:
         # the carried one (first segment only) or the check at the end of the last ramp,
         # moved to this segment's acceleration (exact: see shift_accel).
-        if first and carry_ok:
-            have_f = True
-            f_acc = carry[C_ACCEL]
-        else:
-            have_f = ready and seg[i, winch.S_L0] == y[2 * k] and seg[i, winch.S_V0] == y[2 * k + 1]
-            f_acc = ready_acc
-        if have_f and f_acc != acc_i:
-            shift_accel(prm, y, k, out, acc_i - f_acc, wk)
+        have_f = _ros_first_stage(
+            prm, y, k, seg, i, acc_i, first, carry_ok, carry, ready, ready_acc, out, wk
+        )
         first = False
         ready = False
         acc = acc_i
-        cap = prm[P_HSTEP] if acc == 0.0 else prm[P_HRAMP]
-        # Resolve the balloon's swing about the winch on a short cable (period about
-        # 2 pi sqrt(L / g): the net lift per unit of moving mass is close to g there).
-        l_short = min(seg[i, winch.S_L0], seg[i, winch.S_L1])
-        cap = min(cap, 2.0 * math.pi * math.sqrt(l_short / prm[P_G]) / prm[P_SWING])
-        if forced_h > 0.0:
-            cap = forced_h
-        h_nom = dur / max(math.ceil(dur / cap - 1e-9), 1.0)
+        h_nom = _ros_nominal_step(prm, seg, i, dur, acc, forced_h)
         tau = 0.0
         halvings = 0
         while dur - tau > 1e-12 * dur and not failed:
@@ -434,37 +577,11 @@ def ros_step_one(
             peak, slack, grounded = tally(prm, out, y, n, k, peak, slack, grounded)
             for j in range(k):
                 f0[j] = out[j]
-            fresh = False
-            stale = not jvalid or carry[C_JAGE] >= prm[P_JAGE]
-            stale = stale or abs(ln - carry[C_JLEN]) > prm[P_JLEN] * carry[C_JLEN]
-            for j in range(k):
-                stale = stale or abs(y[j] - jpsi[j]) > prm[P_JPSI]
-            if stale:
-                jvalid = _jacobian(
-                    prm,
-                    nodes,
-                    area,
-                    cum,
-                    wrow,
-                    gustf,
-                    y,
-                    k,
-                    ln,
-                    ld,
-                    acc,
-                    he_now,
-                    f0,
-                    ja,
-                    jb,
-                    wk,
-                    tmp,
-                )
-                evals += 2 * k
-                carry[C_JLEN] = ln
-                carry[C_JAGE] = 0.0
-                for j in range(k):
-                    jpsi[j] = y[j]
-                fresh = True
+            jvalid, fresh, n_jac = _ros_jacobian_if_stale(
+                prm, nodes, area, cum, wrow, gustf, y, k, ln, ld, acc, he_now, f0, ja, jb, wk,
+                tmp, carry, jpsi, jvalid,
+            )  # fmt: skip
+            evals += n_jac
             status = ROS_FAILED
             if jvalid:
                 status = _ros_attempt(
@@ -512,14 +629,7 @@ def ros_step_one(
                 if not fresh:
                     jvalid = False  # refresh before the retry
                 continue
-            tau += h
-            if dur - tau <= 1e-12 * dur:
-                tau = dur
-            for j in range(m):
-                y[j] = ws[WS_YNEW * m + j]
-            ln, ld = winch.kinematics(seg, i, tau)
-            y[2 * k] = ln
-            y[2 * k + 1] = ld
+            tau = _ros_take_step(ws, y, seg, i, tau, h, dur, m, k)
             steps += 1
             carry[C_JAGE] += 1.0
             have_f = False
@@ -555,19 +665,10 @@ def ros_step_one(
             ready = True
             ready_acc = acc
     carry[C_JVALID] = 1.0 if jvalid else 0.0
-    excess = 0.0
-    if not failed:
-        y[2 * k + 2] = max(he0 - va * t_stop, 0.0)
-        if not have_f:
-            he, _drag, _qx, _qz = evaluate_packed(
-                prm, nodes, area, cum, wrow, gustf, y, k, acc, True, out, wk
-            )
-            evals += 1
-        else:
-            he = out[full_size(n, k) - 11 - n + 4]  # the evaluation's helium held
-        peak, slack, grounded = tally(prm, out, y, n, k, peak, slack, grounded)
-        excess = max(y[2 * k + 2] - he, 0.0)
-        y[2 * k + 2] -= excess
+    excess, evals, peak, slack, grounded = _ros_end_state(
+        prm, nodes, area, cum, wrow, gustf, y, n, k, he0, va, t_stop, failed, have_f, acc, out,
+        wk, evals, peak, slack, grounded,
+    )  # fmt: skip
     res[R_STEPS] = steps
     res[R_PEAK] = peak
     res[R_ACCEL] = acc
