@@ -387,7 +387,10 @@ def enable_cache(dispatcher) -> None:
     if KernelCache is None:  # pragma: no cover - another numba layout
         dispatcher.enable_caching()
         return
-    _combined_stamp(dispatcher.py_func.__code__.co_filename)  # frozen now, at import
+    source = dispatcher.py_func.__code__.co_filename
+    if not os.path.isfile(source):  # a notebook cell, ``python -c``: no file to stamp or
+        return  # to cache beside, so compiled in each process (numba would raise instead)
+    _combined_stamp(source)  # frozen now, at import
     try:
         dispatcher._cache = KernelCache(dispatcher.py_func)
     except Exception as exc:  # numba: "cannot cache function ...: no locator available"

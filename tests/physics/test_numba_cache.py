@@ -417,3 +417,25 @@ def test_the_stamped_files_are_derived_from_the_source():
     kernels = ("equations.py", "advance.py", "diagnostics.py", "integrate/ros34pw2.py")
     for name in ("atmosphere.py", "balloon.py", "layout.py", "winch.py", *kernels):
         assert os.path.join(str(root), "physics", name) in files, name
+
+
+def test_a_compiled_function_from_a_notebook_cell_compiles_without_a_cache():
+    """``cache=True`` on a function with no source file (a notebook cell, ``python -c``)
+    compiled in the process instead of failing to stamp '<string>' (the README's task snippet
+    failed so)."""
+    code = textwrap.dedent(
+        """
+        from tether_gym.physics.kernels import njit
+
+        @njit(cache=True)
+        def twice(x):
+            return 2.0 * x
+
+        assert twice(2.0) == 4.0
+        print("ok")
+        """
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=300
+    )
+    assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr[-2000:]
