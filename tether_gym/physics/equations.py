@@ -249,11 +249,10 @@ def _interp_clamped(x, xp, fp):
     return slope * (x - xp[j]) + fp[j]
 
 
-@njit(cache=True, borrows=True)
-def _density(prm, dz, z):
-    """chain.density_at: the tabulated US76 density at z, kg/m^3."""
-    off = int(prm[P_RHOOFF])
-    g = int(prm[P_RHON])
+@njit(cache=True, inline="always")
+def _on_grid(table, off, g, dz, z):
+    """table[off : off + g], sampled every dz metres from z = 0, linearly interpolated at z
+    and clamped to the grid: the one lookup of the air density and the wind."""
     fz = z / dz
     if fz < 0.0:
         fz = 0.0
@@ -262,21 +261,19 @@ def _density(prm, dz, z):
         fz = top
     i = int(fz)
     f = fz - i
-    return prm[off + i] + f * (prm[off + i + 1] - prm[off + i])
+    return table[off + i] + f * (table[off + i + 1] - table[off + i])
+
+
+@njit(cache=True, borrows=True)
+def _density(prm, dz, z):
+    """chain.density_at: the tabulated US76 density at z, kg/m^3."""
+    return _on_grid(prm, int(prm[P_RHOOFF]), int(prm[P_RHON]), dz, z)
 
 
 @njit(cache=True, borrows=True)
 def _wind(row, dz, z):
-    g = row.size
-    fz = z / dz
-    if fz < 0.0:
-        fz = 0.0
-    top = g - 1.000001
-    if fz > top:
-        fz = top
-    i = int(fz)
-    f = fz - i
-    return row[i] + f * (row[i + 1] - row[i])
+    """The mean wind speed of a registered profile's row at z, m/s."""
+    return _on_grid(row, 0, row.size, dz, z)
 
 
 @njit(cache=True, borrows=True)
