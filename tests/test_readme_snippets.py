@@ -33,3 +33,15 @@ def test_readme_python_block_runs(index, tmp_path):
     assert proc.returncode == 0, (
         f"README python block {index + 1}:\n{BLOCKS[index]}\n{proc.stderr[-3000:]}"
     )
+
+
+def test_the_quick_start_prints_what_the_readme_says(tmp_path, capsys):
+    from tether_gym.quickstart import main
+
+    text = (REPO / "README.md").read_text()
+    after = text.split("`python scripts/quickstart.py` does", 1)[1]
+    shown = re.search(r"```\n(.*?)```", after, re.S).group(1).strip().splitlines()
+    assert main(["--out", str(tmp_path)]) in (0, None)
+    printed = capsys.readouterr().out.strip().splitlines()
+    assert printed[: len(shown)] == shown
+    assert (tmp_path / "deploy_frame.png").stat().st_size > 10_000

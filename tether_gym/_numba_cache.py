@@ -27,11 +27,14 @@ used. ``NUMBA_CACHE_LOCATOR_CLASSES`` still overrides the locators.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import pickle
 import stat
+import sys
 import tempfile
+import threading
 import warnings
 import zlib
 
@@ -378,6 +381,37 @@ def _build():
 
 
 KernelCache = _build()
+
+
+_NOTICED: set[str] = set()
+
+
+@contextlib.contextmanager
+def compile_notice(what: str, expected: str, after_s: float = 2.0):
+    """Around a first call that may compile: if it is still running after ``after_s`` seconds
+    (the cache is empty or stale), say once per process on stderr what is compiling and how
+    long it takes, so a newcomer's first minute is not a silent one. A cached call ends long
+    before and prints nothing."""
+    if what in _NOTICED:
+        yield
+        return
+    _NOTICED.add(what)
+
+    def say() -> None:
+        print(
+            f"tether_gym: compiling {what} (first use on this machine or after an update, "
+            f"{expected}; cached for later runs)",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    timer = threading.Timer(after_s, say)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
 
 
 def enable_cache(dispatcher) -> None:

@@ -47,18 +47,14 @@ def main(argv: list[str] | None = None) -> int:
     env = gym.make("tether_gym/Deploy-v2", wind_percentile=args.percentile, render_mode="rgb_array")
     obs, info = env.reset(seed=args.seed)
     total, steps, peak = 0.0, 0, 0.0
-    frame = None
     while True:
         obs, reward, terminated, truncated, info = env.step(rule_of_thumb(obs))
         total += reward
         steps += 1
         peak = max(peak, info["tension_ratio_peak"])
-        if steps == 150:
-            frame = env.render()
         if terminated or truncated:
             break
-    if frame is None:
-        frame = env.render()
+    frame = env.render()  # the episode's end: the balloon on station (or where it failed)
     print(f"Deploy-v2, Summer I p{args.percentile:g} wind, seed {args.seed}")
     print(f"  steps {steps} ({info['time_s']:.0f} s simulated), return {total:.1f}")
     print(f"  success {info['is_success']}, cable broken {info['broken']}")

@@ -439,3 +439,38 @@ def test_a_compiled_function_from_a_notebook_cell_compiles_without_a_cache():
         [sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=300
     )
     assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr[-2000:]
+
+
+def test_a_slow_first_call_says_it_is_compiling(capsys):
+    import time
+
+    with _numba_cache.compile_notice("the test kernels", "a moment", after_s=0.05):
+        time.sleep(0.5)
+    assert "tether_gym: compiling the test kernels (first use" in capsys.readouterr().err
+    with _numba_cache.compile_notice("the test kernels", "a moment", after_s=0.05):
+        time.sleep(0.5)  # once per process
+    with _numba_cache.compile_notice("other kernels", "a moment", after_s=5.0):
+        pass  # a cached call: over before the notice is due
+    assert capsys.readouterr().err == ""
+
+
+@pytest.mark.slow  # compiles every kernel in a fresh cache: a minute or two
+def test_the_first_deploy_step_on_an_empty_cache_says_so(tmp_path):
+    """On an empty cache the first reset prints the compile notice (it takes tens of
+    seconds); the same process's later episodes print nothing more."""
+    code = textwrap.dedent(
+        """
+        import gymnasium as gym, tether_gym
+        env = gym.make("tether_gym/Retrieve-v2")
+        for seed in (0, 1):
+            env.reset(seed=seed)
+            env.step(env.action_space.sample())
+        """
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, env=env, timeout=900
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    notices = [line for line in proc.stderr.splitlines() if "tether_gym: compiling" in line]
+    assert 1 <= len(notices) <= 2 and "Retrieve-v2" in notices[0], proc.stderr[-2000:]

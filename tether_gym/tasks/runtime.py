@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from tether_gym._numba_cache import compile_notice
 from tether_gym.physics import (
     GustModel,
     SimState,
@@ -31,6 +32,10 @@ from tether_gym.tasks import kernel as _kernel
 from tether_gym.tasks.base import RESET_OPTIONS, TaskConfig, make_config
 from tether_gym.tasks.observation import observation_dim
 from tether_gym.tasks.registry import TaskSpec, get_task
+
+COMPILE_TIME = "about half a minute to a minute on 2 cores"
+"""What the compile notice says a first reset or step takes on an empty cache (measured: 41 s
+before the first Deploy step on this project's 2-core machine, 8 s more for another task)."""
 
 ROW_STATE = (
     "_y",
@@ -155,6 +160,7 @@ class TetherTask:
         b = batch_size
         k = self.sim.params.n_segments
         self._started = False
+        self._stepped = False  # the first step may compile (see compile_notice)
         self._y = np.zeros((b, 2 * k + 3))
         self._aux = np.zeros((b, 4))
         self._widx = np.zeros(b, dtype=np.int64)
@@ -396,6 +402,12 @@ class TetherTask:
         self, index: Sequence[int], rngs: Sequence[np.random.Generator], options: dict | None
     ) -> None:
         """Start new episodes for the systems at ``index`` (each with its own generator)."""
+        with compile_notice(f"the physics kernels for {self.spec.env_id}", COMPILE_TIME):
+            self._reset(index, rngs, options)
+
+    def _reset(
+        self, index: Sequence[int], rngs: Sequence[np.random.Generator], options: dict | None
+    ) -> None:
         self._check_reset_options(options)
         index = np.asarray(index, dtype=np.intp)
         if index.size == 0:  # e.g. an all-False reset_mask: nothing to start
@@ -581,12 +593,20 @@ class TetherTask:
             self._truncated,
             self._carry,
         )
+        if self._stepped:
+            self._run_step(args)
+        else:  # the first step may compile (an empty cache): say so if it takes a while
+            with compile_notice(f"{self.spec.env_id}'s step", COMPILE_TIME):
+                self._run_step(args)
+            self._stepped = True
+        return self._outputs(copy)
+
+    def _run_step(self, args: tuple) -> None:
         if self._parallel:
             with kernels.PARALLEL_LOCK:  # one parallel region at a time in a process
                 self._k.step_parallel(*args)
         else:
             self._k.step_serial(*args)
-        return self._outputs(copy)
 
     def _drift(self, dt: float, rngs: Sequence[np.random.Generator]) -> None:
         """Advance each system's drifting percentile (one normal draw from its generator) and
