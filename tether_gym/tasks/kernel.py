@@ -410,7 +410,33 @@ class Kernels:
         self.fingerprint = fingerprint
 
 
-def make_kernels(potential, judge) -> Kernels:
+def _reward_link(term, column: int, rest):
+    """``rest`` after one task reward term: the term's value into its info column, added to
+    the running total (left to right, so the sum's rounding is that of writing it out)."""
+
+    @njit(inline="always")
+    def link(tp, d, y, k, e, row, total):
+        r = term(tp, d, y, k, e)
+        row[column] = r
+        return rest(tp, d, y, k, e, row, total + r)
+
+    return link
+
+
+@njit(inline="always")
+def _no_more_terms(tp, d, y, k, e, row, total):
+    return total
+
+
+def _task_rewards(rewards):
+    """One compiled call that adds a task's ``(column, term)`` reward terms in order."""
+    chained = _no_more_terms
+    for column, term in reversed(rewards):
+        chained = _reward_link(term, column, chained)
+    return chained
+
+
+def make_kernels(potential, judge, rewards=()) -> Kernels:
     """The task's kernels, the generic step closed over its two compiled functions.
 
     Args:
@@ -421,8 +447,14 @@ def make_kernels(potential, judge) -> Kernels:
             goal is reached (success unless the cable broke, the integration diverged or the
             balloon came down), and the task's own reward term (0.0 for none), which it may
             report in its info columns of ``row``; it may update its episode rows of ``e``.
+        rewards: the task's own reward terms as ``(info column, term)`` pairs, compiled
+            ``term(tp, d, y, k, e) -> float``, added after the common terms in order (see
+            :class:`~tether_gym.tasks.TaskSpec`).
     """
-    fingerprint = _fingerprint(potential, judge, "make_kernels v1")
+    task_rewards = _task_rewards(tuple(rewards))
+    fingerprint = _fingerprint(
+        potential, judge, *(term for _, term in rewards), tuple(c for c, _ in rewards), "v2"
+    )
 
     @_task_njit()
     def reset_rows(tp, index, diag, ys, aux, ep, info, obs):
@@ -483,10 +515,16 @@ def make_kernels(potential, judge) -> Kernels:
         r_break = -tp[T_W_BREAK] if broken else 0.0
         r_ground = -tp[T_W_BREAK] if grounded else 0.0
         r_success = tp[T_W_SUCCESS] if success else 0.0
-        reward[b] = (
+        reward[b] = task_rewards(
+            tp,
+            d,
+            y,
+            k,
+            e,
+            row,
             (r_progress + r_tension + r_q + r_helium + r_break + r_ground + r_success + r_time)
             + r_cable
-            + r_task
+            + r_task,
         )
         terminated[b] = term
         truncated[b] = (not term) and e[E_ELAPSED] >= tp[T_EPISODE_S] - 1e-9

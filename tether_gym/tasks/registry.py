@@ -21,7 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from tether_gym.layout import Layout
+from tether_gym.layout import Layout, col
 
 __all__ = [
     "TaskSpec",
@@ -59,6 +59,11 @@ class TaskSpec:
             each reset unless ``on_reset`` sets them.
         info: the task's own info scalars, step-only (after ``_kernel.INFO``); a reset
             reports them as 0.
+        rewards: the task's own reward terms, ``(name, term)`` pairs: compiled
+            ``term(tp, d, y, k, e) -> float`` after each step (the state after it, as
+            ``potential`` sees it), added to the common terms in this order and reported in
+            ``info["reward_<name>"]`` (a column added to ``info`` here). A common term is
+            switched off by its weight in ``reward_weights``.
         start_length: ``start_length(config, drum_capacity_m) -> m``, the cable deployed at
             the start (equilibrium there) unless ``initial_cable_length_m`` is given.
         default_episode_s: the time limit without ``max_episode_s``, s.
@@ -90,6 +95,7 @@ class TaskSpec:
     param_values: Callable[[Any], Any] | None = None
     episode: Layout | None = None
     info: Layout | None = None
+    rewards: tuple[tuple[str, Any], ...] = ()
     start_length: Callable[[Any, float], float] = lambda config, full_length: full_length
     default_episode_s: float = 20_000.0
     initial_helium_min: float = 0.5
@@ -127,6 +133,7 @@ class TaskSpec:
                     f"TaskSpec.{attr} must be a Layout that starts after the common one "
                     f"(_kernel.{attr.upper() if attr != 'params' else 'PARAMS'}.after(...))"
                 )
+        self._add_reward_columns()
         if self.params.size() and self.param_values is None:
             raise ValueError("TaskSpec.param_values is needed with task parameters")
         clash = set(self.info.names) & set(_kernel.INFO.names)
@@ -135,13 +142,38 @@ class TaskSpec:
                 f"TaskSpec.info: step-only columns with names of their own, got {sorted(clash)}"
             )
 
+    def _add_reward_columns(self) -> None:
+        """Check ``rewards`` and give each term its info column, ``reward_<name>``."""
+        if not isinstance(self.rewards, tuple):
+            raise TypeError("TaskSpec.rewards must be a tuple of (name, compiled term) pairs")
+        names = []
+        for pair in self.rewards:
+            if not (isinstance(pair, tuple) and len(pair) == 2):
+                raise TypeError(f"TaskSpec.rewards: expected (name, term) pairs, got {pair!r}")
+            name, term = pair
+            if not isinstance(name, str) or not name.isidentifier():
+                raise ValueError(
+                    f"TaskSpec.rewards: a term's name must be an identifier, got {name!r}"
+                )
+            if not hasattr(term, "py_func"):
+                raise TypeError(f"TaskSpec.rewards: term {name!r} must be compiled (njit)")
+            names.append(f"reward_{name}")
+        if not names:
+            return
+        columns = tuple(col(n, "", f"the task's reward term {n[7:]!r}") for n in names)
+        info = Layout(
+            self.info.title, self.info.prefix, self.info.fields + columns, self.info.start
+        )
+        object.__setattr__(self, "info", info)  # Layout refuses a name given twice
+
     @property
     def kernels(self):
         """The task's compiled step (built on first use; see ``_kernel.make_kernels``)."""
         if not self._kernels:
             from tether_gym.tasks import kernel as _kernel
 
-            self._kernels.append(_kernel.make_kernels(self.potential, self.judge))
+            rewards = tuple((self.info.index(f"reward_{n}"), term) for n, term in self.rewards)
+            self._kernels.append(_kernel.make_kernels(self.potential, self.judge, rewards))
         return self._kernels[0]
 
 
