@@ -45,11 +45,13 @@ def run_episodes(
     percentile: float,
     seeds: Sequence[int],
     env_kwargs: dict[str, Any] | None = None,
+    progress: Callable[[int, int, int, int], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Play the first episode of ``len(seeds)`` sub-environments; one record per seed.
 
     ``make_agent()`` builds the agent; a ``stateless`` agent acts on the whole batch, otherwise
-    every episode gets its own instance reset with the episode's seed.
+    every episode gets its own instance reset with the episode's seed. ``progress(step,
+    max_steps, episodes_done, episodes)``, if given, is called after every step.
     """
     check_task(task)
     n = len(seeds)
@@ -66,6 +68,7 @@ def run_episodes(
         for a, s in zip(agents, seeds, strict=True):
             a.reset(seed=int(s))
     helium0 = np.asarray(info["helium_mass_kg"], dtype=float).copy()
+    max_steps = int(getattr(env.unwrapped, "max_episode_steps", 0) or 0)
     done = np.zeros(n, dtype=bool)
     rec = {
         "return": np.zeros(n),
@@ -120,6 +123,8 @@ def run_episodes(
             vented = np.asarray(info["helium_vented_kg"], dtype=float)
             rec["helium_used_pct"][ended] = 100.0 * vented[ended] / helium0[ended]
             done |= ended
+        if progress is not None:
+            progress(int(rec["steps"].max()), max_steps, int(done.sum()), n)
     env.close()
     out = []
     for i, s in enumerate(seeds):

@@ -14,6 +14,29 @@ from agents.evaluation.seeds import chosen_episodes, default_percentiles, suite_
 from agents.evaluation.summary import INTERVAL_METRICS, METRICS, compare, summarise
 from agents.registry import make_agent
 
+PROGRESS_EVERY_S = 5.0
+"""How often a running evaluation reports its progress (a line on the log)."""
+
+
+class Progress:
+    """``run_episodes``' progress as a line on the log every PROGRESS_EVERY_S seconds: the
+    agent and percentile, the step of the longest episode of its limit, the episodes done."""
+
+    def __init__(self, log: Callable[[str], None], what: str) -> None:
+        self.log, self.what = log, what
+        self.t0 = self.last = time.perf_counter()
+
+    def __call__(self, step: int, max_steps: int, done: int, total: int) -> None:
+        now = time.perf_counter()
+        if now - self.last < PROGRESS_EVERY_S or done == total:
+            return
+        self.last = now
+        of = f"/{max_steps}" if max_steps else ""
+        self.log(
+            f"    {self.what}: step {step}{of}, {done}/{total} episodes done "
+            f"({now - self.t0:.0f} s)"
+        )
+
 
 def evaluate(
     agents: Sequence[str | AgentEntry],
@@ -76,6 +99,9 @@ def evaluate(
                     p,
                     seeds,
                     kwargs,
+                    progress=Progress(log, f"{entry.name} p{p:g} {run['label']}".strip())
+                    if log
+                    else None,
                 )
                 for e in eps:
                     e["run"] = run["label"]

@@ -362,3 +362,17 @@ def test_the_station_keeper_is_evaluated_by_name(capsys):
     args = ["--task", "station", "--suite", "tiny", "--percentiles", "75", "--quiet"]
     assert main(["--agent", "tension-feedback", "random", "--max-episode-s", "600", *args]) == 0
     assert "| tension-feedback | 75 | 2 |" in capsys.readouterr().out
+
+
+def test_a_running_evaluation_reports_its_progress(monkeypatch):
+    """No silent wait: every PROGRESS_EVERY_S seconds a line with the step and the episodes
+    done (here every step, the interval set to 0)."""
+    from agents.evaluation import runner
+
+    monkeypatch.setattr(runner, "PROGRESS_EVERY_S", 0.0)
+    lines: list[str] = []
+    evaluate(["constant-fast"], "deploy", [75.0], suite="tiny",
+             env_kwargs={"max_episode_s": 100.0}, reps=100, log=lines.append)  # fmt: skip
+    progress = [line for line in lines if "episodes done" in line]
+    assert progress and "constant-fast p75: step " in progress[0], lines
+    assert "/10, " in progress[0]  # 100 s at 10 s steps: the limit is shown
