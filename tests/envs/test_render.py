@@ -160,3 +160,11 @@ def test_reused_renderer_draws_the_frames_a_fresh_one_draws():
         retrieve.step(np.array([-1.0, 0.5], np.float32))
     deploy.close()
     retrieve.close()
+
+
+def test_human_mode_without_a_display_is_refused_with_what_to_do(monkeypatch):
+    import matplotlib
+
+    monkeypatch.setattr(matplotlib, "get_backend", lambda: "agg")
+    with pytest.raises(ValueError, match="needs a display.*render_mode='rgb_array'"):
+        gym.make("tether_gym/Deploy-v2", render_mode="human")

@@ -237,6 +237,8 @@ class TetherEnv(gym.Env):
                 f"render_mode must be one of {self.metadata['render_modes']} or None, "
                 f"got {render_mode!r}"
             )
+        if render_mode == "human":
+            _check_display()
         self.render_mode = render_mode
         self._options = dict(options)
         self.task = TetherTask(1, task=_task_of(type(self), options), **options)
@@ -333,6 +335,27 @@ class TetherEnv(gym.Env):
 
             plt.close(self._window[0])
             self._window = None
+
+
+def _check_display() -> None:
+    """``render_mode="human"`` draws in a matplotlib window: refuse it at construction, with
+    what to do instead, where matplotlib has no interactive backend (no display), rather than
+    draw nowhere and pause every step."""
+    import matplotlib
+
+    backend = matplotlib.get_backend().lower()
+    try:
+        from matplotlib.backends import BackendFilter, backend_registry
+
+        quiet = backend_registry.list_builtin(BackendFilter.NON_INTERACTIVE)
+    except ImportError:  # matplotlib < 3.9
+        quiet = matplotlib.rcsetup.non_interactive_bk
+    if backend in {b.lower() for b in quiet}:
+        raise ValueError(
+            f"render_mode='human' needs a display, but matplotlib's backend is {backend!r} "
+            "(non-interactive: no display, or MPLBACKEND set so); use render_mode='rgb_array' "
+            "and save or show the frames yourself"
+        )
 
 
 def _task_doc(name: str) -> str:
