@@ -304,6 +304,28 @@ def _vector_noisy_steps_per_s(num_envs: int, steps: int) -> float:
     return num_envs * steps / (_now() - t0)
 
 
+def _warm_up(num_envs: int) -> None:
+    """Untimed: a few steps of each task in the single and the vector env, so that every
+    measurement below times warm steps (the first steps of a process load the compiled kernels
+    from the cache and solve each wind's station altitude once: ~6x slower, which made the
+    quick run's one-episode ratios read low)."""
+    import gymnasium as gym
+
+    import tether_gym  # noqa: F401
+
+    for task in ("tether_gym/Deploy-v2", "tether_gym/Retrieve-v2"):
+        env = gym.make(task, **_ENV_KW)
+        env.reset(seed=0)
+        for _ in range(20):
+            env.step(np.array([0.5, -1.0], np.float32))
+        venv = gym.make_vec(
+            task, num_envs=num_envs, vectorization_mode="vector_entry_point", **_ENV_KW
+        )
+        venv.reset(seed=0)
+        for _ in range(3):
+            venv.step(np.tile(np.array([0.5, -1.0], np.float32), (num_envs, 1)))
+
+
 def _import_time() -> float:
     code = "import time; t=time.perf_counter(); import tether_gym; print(time.perf_counter()-t)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -375,6 +397,8 @@ def main(argv: list[str] | None = None) -> int:
     res["clock"] = "process CPU time, 1 numba thread" if args.cpu_time else "wall time"
     res["import_s"] = _import_time()
     res["first_step_s"] = _first_step_latency()
+    n_vec = 64 if q else 1024
+    _warm_up(n_vec)
     cart = _cartpole_steps_per_s(0.5 if q else 3.0)
     res["cartpole_steps_per_s"] = cart
     # Best of three rounds (three whole episodes of each task per round, seeds 0-8), as
@@ -387,8 +411,7 @@ def main(argv: list[str] | None = None) -> int:
     res["single_env"] = single
     res["single_env_rounds_steps_per_s"] = [r["both"]["steps_per_s"] for r in rounds]
     res["single_env_vs_cartpole"] = single["both"]["steps_per_s"] / cart
-    n_vec = 64 if q else 1024
-    vec = _vector_steps_per_s(n_vec, 5 if q else 150)
+    vec = _vector_steps_per_s(n_vec, 30 if q else 150)
     res["vector_num_envs"] = n_vec
     res["vector_steps_per_s"] = vec
     res["vector_1024_vs_cartpole"] = vec / cart
@@ -401,7 +424,7 @@ def main(argv: list[str] | None = None) -> int:
     res["ppo_fps_cartpole"] = cp_fps
     res["ppo_fps_deploy"] = tg_fps
     res["ppo_fps_vs_cartpole"] = tg_fps / cp_fps
-    noisy = _vector_noisy_steps_per_s(n_vec, 5 if q else 330)
+    noisy = _vector_noisy_steps_per_s(n_vec, 30 if q else 330)
     res["vector_noisy_steps_per_s"] = noisy
     res["vector_noisy_vs_cartpole"] = noisy / cart
     acc = _reference_accuracy(q)
