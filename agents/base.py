@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from tether_gym.envs import observation_names
+from tether_gym.physics import BalloonConfig, WinchConfig
 from tether_gym.tasks import get_task, task_names
 
 
@@ -45,10 +46,11 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-# The winch and valve limits behind the action scaling (tether_gym's paper configuration).
-MAX_PAYOUT_MPS = 15.0
-MAX_REEL_IN_MPS = 5.0
-MAX_VENT_KGPS = 1.0
+# The winch and valve limits behind the action scaling: the default WinchConfig and
+# BalloonConfig (one home: a change there moves the agents with the environments).
+MAX_PAYOUT_MPS = WinchConfig().max_payout_rate_mps
+MAX_REEL_IN_MPS = WinchConfig().max_reel_in_rate_mps
+MAX_VENT_KGPS = BalloonConfig().max_vent_rate_kg_s
 
 
 def check_task(task: str) -> str:
