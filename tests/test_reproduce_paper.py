@@ -608,3 +608,15 @@ def test_ten_mps_gives_the_flattest_and_lowest_q_up_to_40000_ft(model):
     msg = f"rates {rates} m/s: q max {np.round(q_max, 2)} psf, std/mean {np.round(spread, 3)}"
     assert q_max[1] < min(q_max[0], q_max[2]), msg
     assert spread[1] < min(spread[0], spread[2]), msg
+
+
+def test_each_batch_of_runs_says_when_it_starts_and_ends(capsys):
+    """No silent wait: without a terminal (no bar) each batch prints a line as it starts and
+    one with its wall time as it ends."""
+    from tether_gym.paper.cases import build_cases, paper_config
+    from tether_gym.paper.runner import Runner
+
+    case = next(c for c in build_cases(True) if c.kind == "launch" and c.n_links == 3)
+    Runner(paper_config(3), 20.0, True).run([case], "test batch")
+    err = capsys.readouterr().err
+    assert "  test batch: 1 runs ..." in err and "  test batch: done in " in err

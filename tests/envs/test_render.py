@@ -166,5 +166,5 @@ def test_human_mode_without_a_display_is_refused_with_what_to_do(monkeypatch):
     import matplotlib
 
     monkeypatch.setattr(matplotlib, "get_backend", lambda: "agg")
-    with pytest.raises(ValueError, match="needs a display.*render_mode='rgb_array'"):
+    with pytest.raises(ValueError, match=r"needs a display.*render_mode='rgb_array'"):
         gym.make("tether_gym/Deploy-v2", render_mode="human")

@@ -29,13 +29,25 @@ from pathlib import Path
 from tether_gym.paper.report import reproduce
 
 
+def _progress_mode() -> bool | str:
+    """A tqdm bar per batch on a terminal with tqdm installed, else a line per batch."""
+    if sys.stderr.isatty():
+        try:
+            import tqdm  # noqa: F401
+        except ImportError:
+            return True
+        return "bar"
+    return True
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True, help="output folder")
     ap.add_argument("--quick", action="store_true", help="reduced set, dt 20 s")
     ap.add_argument("--docs", type=Path, default=None, help="also write README figures here")
     args = ap.parse_args(argv)
-    progress = (not args.quick) and sys.stderr.isatty()
+    progress = _progress_mode()
+    print(f"reproducing the paper's cases{' (quick)' if args.quick else ''} ...", file=sys.stderr)
     report = reproduce(args.out, quick=args.quick, docs=args.docs, progress=progress)
     n = len(report["cases"])
     print(f"{'mode':>8}: {report['mode']}, {n} runs, {report['runtime_s']:.0f} s")

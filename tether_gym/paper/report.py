@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -348,7 +349,7 @@ def write_markdown(path: Path, report: dict) -> None:
     path.write_text("\n".join(lines), encoding="utf-8")
 
 
-def run(quick: bool = False, progress: bool = False) -> Study:
+def run(quick: bool = False, progress: bool | str = False) -> Study:
     """Run every case and the static computations; the findings are computed from the
     result (:func:`tether_gym.paper.findings.findings`)."""
     t0 = time.perf_counter()
@@ -367,7 +368,7 @@ def run(quick: bool = False, progress: bool = False) -> Study:
 
 
 def reproduce(
-    out: Path, quick: bool = False, docs: Path | None = None, progress: bool = False
+    out: Path, quick: bool = False, docs: Path | None = None, progress: bool | str = False
 ) -> dict:
     """Run the study, write report.json, REPORT.md and the figures into ``out`` (and the
     README figures into ``docs``); returns the report."""
@@ -387,7 +388,11 @@ def write(study: Study, out: Path, docs: Path | None = None) -> dict:
     for f in fnd:
         assert f["verdict"] in VERDICTS
 
+    t_figs = time.perf_counter()
     figs = make_figures(out, docs, traces, quick)
+    print(
+        f"  figures: {len(figs)} written in {time.perf_counter() - t_figs:.0f} s", file=sys.stderr
+    )
     fig_branches(out / BRANCH_FIGURE, branches, traces, docs_for(docs, BRANCH_FIGURE))
     figs[BRANCH_FIGURE] = (
         "static equilibria against deployed length, every branch (75/90/95 % winds), winch "

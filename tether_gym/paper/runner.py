@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
@@ -34,7 +35,9 @@ from .metrics import metrics
 class Runner:
     """Runs cases that share a configuration in one batch of the simulator."""
 
-    def __init__(self, cfg: SystemConfig, dt: float, progress: bool) -> None:
+    def __init__(self, cfg: SystemConfig, dt: float, progress: bool | str) -> None:
+        """``progress``: "bar" for a tqdm bar per batch, True for a line at each batch's start
+        and end (on stderr), False for silence."""
         self.cfg = cfg
         self.dt = dt
         self.progress = progress
@@ -95,10 +98,12 @@ class Runner:
         active = np.arange(len(cases))
         record(sim.diagnostics(state), active)
         bar = None
-        if self.progress:
+        if self.progress == "bar":
             from tqdm import tqdm
 
             bar = tqdm(total=int(np.ceil(dur.max() / dt)), desc=desc, unit="step", leave=True)
+        elif self.progress:
+            print(f"  {desc}: {len(cases)} runs ...", file=sys.stderr, flush=True)
         while active.size:
             la = launch[active]
             length = state.cable_length
@@ -145,6 +150,8 @@ class Runner:
         if bar is not None:
             bar.close()
         self.wall_s[desc] = time.perf_counter() - t_wall
+        if self.progress and bar is None:
+            print(f"  {desc}: done in {self.wall_s[desc]:.0f} s", file=sys.stderr, flush=True)
 
         out = {}
         for i, c in enumerate(cases):
@@ -175,7 +182,7 @@ class Runner:
         return out
 
 
-def run_study(quick: bool, progress: bool) -> tuple[dict[str, Trace], dict]:
+def run_study(quick: bool, progress: bool | str) -> tuple[dict[str, Trace], dict]:
     """Every case of :func:`build_cases`, one batch per chain model (load rule, N), and the
     wind-profile launches again with half the control interval."""
     dt = 20.0 if quick else 10.0
