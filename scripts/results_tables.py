@@ -1,11 +1,13 @@
-"""The README's result tables, generated from the committed result files (never typed by hand).
+"""The result tables of the README and the docs, generated from the committed result files
+(never typed by hand).
 
     python scripts/results_tables.py            # print every table
-    python scripts/results_tables.py --write    # rewrite the README's marked blocks
+    python scripts/results_tables.py --write    # rewrite the marked blocks of every page
 
-Each block of README.md between ``<!-- results:NAME -->`` and ``<!-- /results -->`` is the
-table of ``docs/results/NAME.json.gz`` (see :data:`TABLES`), with the command and the date that
-made the file. ``tests/test_results_tables.py`` fails when a block differs from its file, so a
+Each block of README.md and of the docs' pages (``docs/*.md``) between ``<!-- results:NAME -->``
+and ``<!-- /results -->`` is the table :data:`TABLES` makes of its file in ``docs/results/``,
+with the command and the date that made the file. ``tests/test_results_tables.py`` fails when a
+block differs from its file, so a
 table cannot drift from the measurements behind it. The files are written by the commands they
 record (``scripts/evaluate.py --json docs/results/NAME.json.gz``, ``scripts/
 outcome_convergence.py --json ...``: a ``.gz`` path is stored compact and gzipped).
@@ -27,6 +29,13 @@ sys.path.insert(0, str(ROOT))
 
 RESULTS = ROOT / "docs" / "results"
 README = ROOT / "README.md"
+
+
+def pages() -> list[Path]:
+    """The files whose marked blocks are generated: the README and the docs' pages."""
+    return [README, *sorted((ROOT / "docs").glob("*.md"))]
+
+
 BLOCK = re.compile(r"(<!-- results:(?P<name>[\w.-]+) -->\n)(?P<body>.*?)(<!-- /results -->)", re.S)
 
 
@@ -58,6 +67,34 @@ def _evaluation(task: str) -> Callable[[dict[str, Any]], str]:
     return table
 
 
+def _summary(doc: dict[str, Any]) -> str:
+    """One row per agent and task over all percentiles: the README's short table."""
+    lines = [
+        "| task | agent | episodes | success | breaks | return IQM |",
+        "|---|---|---|---|---|---|",
+    ]
+    for task in ("deploy", "retrieve"):
+        t = doc["tasks"][task]
+        for name, res in t["agents"].items():
+            s = res["all"]["summary"]
+            ok, br, r = s["success"], s["breaks"], s["intervals"]["return"]
+            lines.append(
+                f"| {task} | {name} | {s['n_episodes']} | {ok['rate']:.0%} "
+                f"[{ok['low'] * 100:.0f}, {ok['high'] * 100:.0f}] | {br['rate']:.0%} "
+                f"[{br['low'] * 100:.0f}, {br['high'] * 100:.0f}] | {r['iqm']:.1f} "
+                f"[{r['iqm_low']:.1f}, {r['iqm_high']:.1f}] |"
+            )
+    pcts = ", ".join(
+        f"{task} {' / '.join(f'p{p:g}' for p in doc['tasks'][task]['percentiles'])}"
+        for task in ("deploy", "retrieve")
+    )
+    head = (
+        f"Every wind percentile together ({pcts}), gusts on, 95 % intervals (Wilson for rates, "
+        "stratified bootstrap for the IQM):"
+    )
+    return f"{head}\n\n" + "\n".join(lines) + f"\n\n{_provenance(doc)}"
+
+
 def _convergence(doc: dict[str, Any]) -> str:
     from agents.convergence import format_agreement
 
@@ -65,12 +102,13 @@ def _convergence(doc: dict[str, Any]) -> str:
 
 
 TABLES: dict[str, tuple[str, Callable[[dict[str, Any]], str]]] = {
+    "baselines-summary": ("baselines", _summary),
     "baselines-deploy": ("baselines", _evaluation("deploy")),
     "baselines-retrieve": ("baselines", _evaluation("retrieve")),
     "baselines-station": ("station", _evaluation("station")),
     "outcome-convergence": ("outcome_convergence", _convergence),
 }
-"""README block name -> (result file, its formatter)."""
+"""Block name -> (result file, its formatter)."""
 
 
 def render(name: str) -> str:
@@ -85,7 +123,7 @@ def rewrite(text: str) -> str:
     def sub(m: re.Match) -> str:
         name = m.group("name")
         if name not in TABLES:
-            raise KeyError(f"README block {name!r} has no table (known: {sorted(TABLES)})")
+            raise KeyError(f"result block {name!r} has no table (known: {sorted(TABLES)})")
         return m.group(1) + render(name) + m.group(4)
 
     return BLOCK.sub(sub, text)
@@ -93,11 +131,15 @@ def rewrite(text: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--write", action="store_true", help="rewrite README.md's marked blocks")
+    ap.add_argument("--write", action="store_true", help="rewrite every page's marked blocks")
     args = ap.parse_args(argv)
     if args.write:
-        README.write_text(rewrite(README.read_text(encoding="utf-8")), encoding="utf-8")
-        print(f"rewrote the result blocks of {README}")
+        for page in pages():
+            text = page.read_text(encoding="utf-8")
+            new = rewrite(text)
+            if new != text:
+                page.write_text(new, encoding="utf-8")
+                print(f"rewrote the result blocks of {page.relative_to(ROOT)}")
         return 0
     for name in TABLES:
         print(f"<!-- results:{name} -->\n{render(name)}")

@@ -1,4 +1,5 @@
-"""The README's contributing guide names files that exist (a moved module must move its line)."""
+"""The contributing guide (docs/contributing.md) names files that exist (a moved module
+must move its line)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def test_every_file_the_contributing_guide_names_exists():
-    text = (REPO / "README.md").read_text(encoding="utf-8")
+    text = (REPO / "docs" / "contributing.md").read_text(encoding="utf-8")
     guide = text.split("## Contributing: where a change goes", 1)[1].split("\n## ", 1)[0]
     rows = [line for line in guide.splitlines() if line.startswith("| a new")]
     assert len(rows) == 4, rows  # integrator, reward term, task, baseline agent
@@ -24,6 +25,6 @@ def test_every_file_the_contributing_guide_names_exists():
                 target = folder / path
             else:
                 continue
-            assert target.exists(), f"README's contributing guide names {path}: not found"
+            assert target.exists(), f"the contributing guide names {path}: not found"
             named += 1
     assert named >= 12

@@ -1,5 +1,6 @@
-"""Every python block of the README runs as written, each in a fresh interpreter (a snippet
-that rots fails here, not in a newcomer's first hour)."""
+"""Every python block of the README and of the docs' pages runs as written, each in a fresh
+interpreter (a snippet that rots fails here, not in a newcomer's first hour); the README stays
+a front door of at most 250 lines."""
 
 from __future__ import annotations
 
@@ -12,18 +13,24 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-BLOCKS = re.findall(r"^```python\n(.*?)^```", (REPO / "README.md").read_text(), re.M | re.S)
+PAGES = [REPO / "README.md", *sorted((REPO / "docs").rglob("*.md"))]
+BLOCKS = [
+    (page.relative_to(REPO), block)
+    for page in PAGES
+    for block in re.findall(r"^```python\n(.*?)^```", page.read_text(), re.M | re.S)
+]
 
 
-def test_the_readme_has_its_snippets():
+def test_the_pages_have_their_snippets():
     assert len(BLOCKS) >= 4
+    assert len((REPO / "README.md").read_text().splitlines()) <= 250
 
 
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
 def test_readme_python_block_runs(index, tmp_path):
     env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(REPO)}
     proc = subprocess.run(
-        [sys.executable, "-c", BLOCKS[index]],
+        [sys.executable, "-c", BLOCKS[index][1]],
         cwd=tmp_path,  # outside the checkout: the package comes from PYTHONPATH (this tree)
         env=env,
         capture_output=True,

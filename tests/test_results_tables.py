@@ -1,7 +1,7 @@
-"""The README's result tables are the committed result files' tables, never typed by hand:
-every ``<!-- results:NAME -->`` block equals what ``scripts/results_tables.py`` renders from
-``docs/results/``. A stale table (the file regenerated, the README not) fails here; the fix is
-``python scripts/results_tables.py --write``."""
+"""The result tables of the README and the docs' pages are the committed result files' tables,
+never typed by hand: every ``<!-- results:NAME -->`` block equals what
+``scripts/results_tables.py`` renders from ``docs/results/``. A stale table (the file
+regenerated, the page not) fails here; the fix is ``python scripts/results_tables.py --write``."""
 
 from __future__ import annotations
 
@@ -22,12 +22,18 @@ def _tables():
     return mod
 
 
-def test_every_readme_result_block_is_generated_from_its_file():
+def test_every_result_block_is_generated_from_its_file():
     mod = _tables()
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    names = [m.group("name") for m in mod.BLOCK.finditer(text)]
-    assert sorted(names) == sorted(mod.TABLES), names  # every table shown, none unknown
-    assert mod.rewrite(text) == text, "stale: run python scripts/results_tables.py --write"
+    shown = []
+    for page in mod.pages():
+        text = page.read_text(encoding="utf-8")
+        shown += [m.group("name") for m in mod.BLOCK.finditer(text)]
+        assert mod.rewrite(text) == text, (
+            f"{page.name} stale: run scripts/results_tables.py --write"
+        )
+    assert sorted(set(shown)) == sorted(mod.TABLES), shown  # every table shown, none unknown
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert "<!-- results:baselines-summary -->" in readme  # the front door's short table
 
 
 def test_a_changed_file_or_block_is_caught(tmp_path):
