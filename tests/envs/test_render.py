@@ -162,9 +162,17 @@ def test_reused_renderer_draws_the_frames_a_fresh_one_draws():
     retrieve.close()
 
 
-def test_human_mode_without_a_display_is_refused_with_what_to_do(monkeypatch):
+def test_human_mode_without_a_display_says_so_once_and_never_waits(monkeypatch):
+    import time
+
     import matplotlib
 
     monkeypatch.setattr(matplotlib, "get_backend", lambda: "agg")
-    with pytest.raises(ValueError, match=r"needs a display.*render_mode='rgb_array'"):
-        gym.make("tether_gym/Deploy-v2", render_mode="human")
+    env = gym.make("tether_gym/Deploy-v2", render_mode="human")
+    with pytest.warns(UserWarning, match=r"no display here.*render_mode='rgb_array'"):
+        env.reset(seed=0)
+    t0 = time.perf_counter()
+    for _ in range(5):
+        env.step(env.action_space.sample())  # no 0.1 s pause a step, no second warning
+    assert time.perf_counter() - t0 < 0.5
+    env.close()

@@ -237,8 +237,7 @@ class TetherEnv(gym.Env):
                 f"render_mode must be one of {self.metadata['render_modes']} or None, "
                 f"got {render_mode!r}"
             )
-        if render_mode == "human":
-            _check_display()
+        self._headless = render_mode == "human" and not _has_display()
         self.render_mode = render_mode
         self._options = dict(options)
         self.task = TetherTask(1, task=_task_of(type(self), options), **options)
@@ -296,6 +295,15 @@ class TetherEnv(gym.Env):
             return None
         if not self._started:
             raise RuntimeError("call reset() before render(): there is no state to draw yet")
+        if self.render_mode == "human" and self._headless:
+            if not getattr(self, "_headless_warned", False):
+                self._headless_warned = True
+                gym.logger.warn(
+                    "render_mode='human' has no display here (matplotlib's backend is "
+                    f"{__import__('matplotlib').get_backend()!r}): nothing is shown and no step "
+                    "waits; use render_mode='rgb_array' and save or show the frames yourself"
+                )
+            return None
         if self._renderer is None:
             from tether_gym.envs.render import Renderer
 
@@ -337,10 +345,9 @@ class TetherEnv(gym.Env):
             self._window = None
 
 
-def _check_display() -> None:
-    """``render_mode="human"`` draws in a matplotlib window: refuse it at construction, with
-    what to do instead, where matplotlib has no interactive backend (no display), rather than
-    draw nowhere and pause every step."""
+def _has_display() -> bool:
+    """Whether matplotlib has an interactive backend here (``render_mode="human"`` draws in
+    a matplotlib window; without a display it would draw nowhere and pause every step)."""
     import matplotlib
 
     backend = matplotlib.get_backend().lower()
@@ -350,12 +357,7 @@ def _check_display() -> None:
         quiet = backend_registry.list_builtin(BackendFilter.NON_INTERACTIVE)
     except ImportError:  # matplotlib < 3.9
         quiet = matplotlib.rcsetup.non_interactive_bk
-    if backend in {b.lower() for b in quiet}:
-        raise ValueError(
-            f"render_mode='human' needs a display, but matplotlib's backend is {backend!r} "
-            "(non-interactive: no display, or MPLBACKEND set so); use render_mode='rgb_array' "
-            "and save or show the frames yourself"
-        )
+    return backend not in {b.lower() for b in quiet}
 
 
 def _task_doc(name: str) -> str:
