@@ -162,17 +162,19 @@ def test_reused_renderer_draws_the_frames_a_fresh_one_draws():
     retrieve.close()
 
 
-def test_human_mode_without_a_display_says_so_once_and_never_waits(monkeypatch):
+def test_human_mode_without_a_display_never_waits(monkeypatch):
+    """No display: nothing is drawn and no step waits the frame interval (it paused 0.1 s a
+    step drawing nowhere). No warning either: Gymnasium's env checker builds the env in every
+    render mode and must stay quiet headless."""
     import time
 
     import matplotlib
 
     monkeypatch.setattr(matplotlib, "get_backend", lambda: "agg")
     env = gym.make("tether_gym/Deploy-v2", render_mode="human")
-    with pytest.warns(UserWarning, match=r"no display here.*render_mode='rgb_array'"):
-        env.reset(seed=0)
+    env.reset(seed=0)
     t0 = time.perf_counter()
     for _ in range(5):
-        env.step(env.action_space.sample())  # no 0.1 s pause a step, no second warning
-    assert time.perf_counter() - t0 < 0.5
+        env.step(env.action_space.sample())
+    assert time.perf_counter() - t0 < 0.4 and env.render() is None
     env.close()

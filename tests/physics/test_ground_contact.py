@@ -125,3 +125,18 @@ def test_a_step_under_the_error_limit_is_unchanged():
     a, _ = sim.step(st, 5.0, 0.0, 10.0)
     b, _ = loose.step(st, 5.0, 0.0, 10.0)
     assert np.array_equal(a.psi, b.psi) and np.array_equal(a.psi_dot, b.psi_dot)
+
+
+def test_venting_away_the_lift_on_a_short_cable_is_out_of_lift_not_a_divergence():
+    """Found by the slow fuzz: on a 10 m cable, 600 s steps venting 1 kg/s leave the balloon
+    without lift inside the third step; the integration fails on the way down. That is out of
+    lift (the episode's failure, with its penalty), not a numerical divergence (which carried
+    no penalty)."""
+    sim = Simulator(SystemConfig.paper(wind_percentile=50.0, n_links=2))
+    state = sim.equilibrium(10.0)
+    for _ in range(3):
+        state, d = sim.step(state, 0.0, 1.0, 600.0)
+        assert not d.diverged[0]
+        if d.slack[0]:
+            break
+    assert d.slack[0] and not d.broken[0]

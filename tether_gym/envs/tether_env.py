@@ -296,14 +296,7 @@ class TetherEnv(gym.Env):
         if not self._started:
             raise RuntimeError("call reset() before render(): there is no state to draw yet")
         if self.render_mode == "human" and self._headless:
-            if not getattr(self, "_headless_warned", False):
-                self._headless_warned = True
-                gym.logger.warn(
-                    "render_mode='human' has no display here (matplotlib's backend is "
-                    f"{__import__('matplotlib').get_backend()!r}): nothing is shown and no step "
-                    "waits; use render_mode='rgb_array' and save or show the frames yourself"
-                )
-            return None
+            return None  # no display: nothing to show, so no frame drawn and no wait a step
         if self._renderer is None:
             from tether_gym.envs.render import Renderer
 

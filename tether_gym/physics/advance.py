@@ -12,6 +12,7 @@ import numpy as np
 
 from tether_gym._numba import njit, prange
 from tether_gym.physics._threads import PARALLEL_LOCK
+from tether_gym.physics.balloon import gas_state
 from tether_gym.physics.diagnostics import (
     A_DIVERGED,
     A_DUCTS,
@@ -19,12 +20,15 @@ from tether_gym.physics.diagnostics import (
     A_VALVE,
     D_ACCEL,
     D_BROKEN,
+    D_NET_LIFT,
     D_NEVAL,
     D_NSUB,
+    D_SLACK,
     D_VENT_RATE,
+    D_Z,
     diagnose_one,
 )
-from tether_gym.physics.equations import WK_ROWS, evaluate_packed, full_size, workspace
+from tether_gym.physics.equations import WK_ROWS, _atmos, evaluate_packed, full_size, workspace
 from tether_gym.physics.integrate.carry import (
     C_ACCEL,
     C_DRAG,
@@ -47,7 +51,7 @@ from tether_gym.physics.integrate.carry import (
 )
 from tether_gym.physics.integrate.rk4 import rk4_work_size, step_one
 from tether_gym.physics.integrate.ros34pw2 import ros_step_one, scratch_layout
-from tether_gym.physics.params import P_INTEG, P_N, P_PITCH, P_RIN, P_ROUT, P_VMAX
+from tether_gym.physics.params import P_G, P_INTEG, P_MS, P_N, P_PITCH, P_RIN, P_ROUT, P_VD, P_VMAX
 
 AVAILABLE = True
 """numba is a hard dependency (kept for callers that test for it)."""
@@ -167,10 +171,31 @@ def advance_into(
     diagnose_one(prm, out, y, res[R_PEAK], res[R_SLACK] > 0.5, res[R_GROUNDED] > 0.5, drow)
     if failed:
         drow[D_BROKEN] = 0.0
+        if _lift_lost(prm, y, drow, vent, dt):
+            aux[A_DIVERGED] = 0.0
+            drow[D_SLACK] = 1.0
     drow[D_NSUB] = res[R_STEPS] if alive else 0.0
     drow[D_NEVAL] = res[R_EVALS] if alive else 0.0
     drow[D_ACCEL] = accel
     drow[D_VENT_RATE] = vent_rate
+
+
+@njit(cache=True, inline="always")
+def _lift_lost(prm, y, drow, vent, dt):
+    """Whether a failed step's balloon has lost its lift: heavier than the air it displaces at
+    the step's start (``drow`` is that state's diagnostic row), or once the step's venting
+    (``vent`` kg/s for ``dt`` s) has let out its helium. It is then coming down on a cable that
+    goes slack, which the rigid-link model cannot follow, and the integration fails on the
+    way: out of lift (as a hinge in compression), not a numerical failure (found by the slow
+    fuzz: a 10 m cable, 600 s steps venting 1 kg/s)."""
+    if drow[D_NET_LIFT] < 0.0:
+        return True
+    he = y[y.size - 1] - vent * dt
+    if he < 0.0:
+        he = 0.0
+    t, p, rho = _atmos(drow[D_Z])
+    held, vol = gas_state(he, p, t, prm[P_VD])
+    return rho * prm[P_G] * vol - (prm[P_MS] + held) * prm[P_G] < 0.0
 
 
 @njit(cache=True, borrows=True)
