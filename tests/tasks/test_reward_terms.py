@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from tether_gym import tasks
+from tether_gym.tasks import kernel
 
 PLUGIN = """
 from dataclasses import dataclass
@@ -63,17 +64,8 @@ SPEC = register_task(
 )
 """
 
-COMMON = (
-    "reward_progress",
-    "reward_tension",
-    "reward_dynamic_pressure",
-    "reward_helium",
-    "reward_break",
-    "reward_ground",
-    "reward_success",
-    "reward_time",
-    "reward_cable_on_ground",
-)
+COMMON = tuple(n for n in kernel.INFO.names if n.startswith("reward_"))
+"""The common reward terms' info columns (declared once, in the INFO layout)."""
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +87,7 @@ def test_task_terms_are_added_in_order_and_reported(climb):
     seen_above = False
     for _ in range(20):
         _, reward, terminated, truncated, info = env.step(np.array([1.0, -1.0], np.float32))
-        n = env.unwrapped.task._tp[tasks.kernel.T_INV_N]
+        n = env.unwrapped.task._tp[kernel.T_INV_N]
         above = 2.0 * n if info["altitude_m"] > 400.0 else 0.0
         assert info["reward_above"] == above
         seen_above = seen_above or above > 0.0
