@@ -175,6 +175,10 @@ _DOC_COMMON = """
     both name the parameter and what it accepts.
 
     ## Version History
+    - v2, amended 2026-12-22 (the same ids): a step whose integration fails after the balloon
+      has lost its lift (heavier than its air at the step's start, or once the step's venting
+      is counted) ends out of lift (``ground_contact``, with ``reward_ground``), not
+      ``diverged`` with no penalty (found by the fuzz: a 10 m cable vented empty in 600 s steps).
     - v2 (2026-12-18): episodes end where the cable's physics says, whatever the link count.
       Ground contact is the cable leaving the winch at or below the horizontal (the winch
       hinge's force), a state with a cost (``reward_cable_on_ground``, budget 10;
