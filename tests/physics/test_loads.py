@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from reference import numpy_oracle
 
-from tether_gym.physics import Simulator, SystemConfig, atmosphere
+from tether_gym.physics import Simulator, SystemConfig, atmosphere, lookups
 
 _PSI = np.radians([25.0, 40.0, 60.0])  # a chain through the jet, not in equilibrium
 _PSI_DOT = np.array([0.01, -0.02, 0.015])  # rad/s
@@ -110,7 +110,6 @@ def test_tabulated_density_for_the_cable_loads_is_within_its_stated_error() -> N
     """The cable's loads read US76 density from a 25 m table (the oracle's density_at, and the
     kernel's copy of it in the parameter vector): within 1.5e-4 of the full formulas from 0 to
     59 km, and the kernel's interpolation equals the numpy one."""
-    from tether_gym.physics import equations
     from tether_gym.physics.atmosphere import temperature_pressure_density
 
     sim = Simulator(SystemConfig.paper(wind_percentile=75))
@@ -119,5 +118,5 @@ def test_tabulated_density_for_the_cable_loads_is_within_its_stated_error() -> N
     table = numpy_oracle.density_at(sim.params, z)
     assert np.max(np.abs(table / exact - 1.0)) < 1.5e-4  # the worst next to the layer kinks
     prm = sim.kernel_tables()[0]
-    kernel = np.array([equations._density(prm, sim.params.wind_dz, float(v)) for v in z[::97]])
+    kernel = np.array([lookups.density(prm, sim.params.wind_dz, float(v)) for v in z[::97]])
     np.testing.assert_allclose(kernel, table[::97], rtol=1e-14, atol=0.0)

@@ -28,7 +28,7 @@ from tether_gym.physics.diagnostics import (
     D_Z,
     diagnose_one,
 )
-from tether_gym.physics.equations import WK_ROWS, _atmos, evaluate_packed, full_size, workspace
+from tether_gym.physics.equations import WK_ROWS, evaluate_packed, full_size, workspace
 from tether_gym.physics.integrate.carry import (
     C_ACCEL,
     C_DRAG,
@@ -51,6 +51,7 @@ from tether_gym.physics.integrate.carry import (
 )
 from tether_gym.physics.integrate.rk4 import rk4_work_size, step_one
 from tether_gym.physics.integrate.ros34pw2 import ros_step_one, scratch_layout
+from tether_gym.physics.lookups import atmos
 from tether_gym.physics.params import P_G, P_INTEG, P_MS, P_N, P_PITCH, P_RIN, P_ROUT, P_VD, P_VMAX
 
 AVAILABLE = True
@@ -193,7 +194,7 @@ def _lift_lost(prm, y, drow, vent, dt):
     he = y[y.size - 1] - vent * dt
     if he < 0.0:
         he = 0.0
-    t, p, rho = _atmos(drow[D_Z])
+    t, p, rho = atmos(drow[D_Z])
     held, vol = gas_state(he, p, t, prm[P_VD])
     return rho * prm[P_G] * vol - (prm[P_MS] + held) * prm[P_G] < 0.0
 

@@ -1,7 +1,8 @@
-"""The chain's equations of motion, compiled: lookups of air, wind and cable, then
-:func:`evaluate_one` (as stated in :mod:`tether_gym.physics.chain`; the package's only
-implementation, tested against the test suite's numpy oracle, ``tests/reference/numpy_oracle.py``),
-the full evaluation (hinge forces, balloon state) and the state derivative both integrators use."""
+"""The chain's equations of motion, compiled: :func:`evaluate_one` (as stated in
+:mod:`tether_gym.physics.chain`; the package's only implementation, tested against the test
+suite's numpy oracle, ``tests/reference/numpy_oracle.py``), the full evaluation (hinge forces,
+balloon state) and the state derivative both integrators use. The air, wind and cable lookups
+they make are in :mod:`tether_gym.physics.lookups`."""
 
 from __future__ import annotations
 
@@ -11,17 +12,10 @@ import numpy as np
 
 from tether_gym._numba import njit
 from tether_gym.physics.atmosphere import (
-    _GMR,
-    _LAYER_BASE_H,
-    _LAYER_BASE_P,
-    _LAYER_BASE_T,
-    _LAYER_EXPONENT,
-    _LAYER_LAPSE,
-    R0_EARTH,
-    R_AIR,
     sutherland_viscosity,
 )
-from tether_gym.physics.balloon import _LOG_SPHERE_RE, _SPHERE_CD, gas_state, sphere_radius
+from tether_gym.physics.balloon import gas_state, sphere_radius
+from tether_gym.physics.lookups import _SCD, _SRE, atmos, cable_at, density, interp_clamped, wind
 from tether_gym.physics.params import (
     P_CA,
     P_CD,
@@ -38,8 +32,6 @@ from tether_gym.physics.params import (
     P_QMAX,
     P_QSPACING,
     P_RHOC,
-    P_RHON,
-    P_RHOOFF,
     P_SIGMA,
     P_SMOOTH,
     P_VD,
@@ -47,16 +39,6 @@ from tether_gym.physics.params import (
     P_WDZ,
     gauss_offset,
 )
-
-_BASE_H = np.array(_LAYER_BASE_H)
-_LAPSE = np.array(_LAYER_LAPSE)
-_BASE_T = np.array(_LAYER_BASE_T)
-_BASE_P = np.array(_LAYER_BASE_P)
-_EXPONENT = np.array(_LAYER_EXPONENT)
-_R0 = R0_EARTH
-_R_AIR = R_AIR
-_SRE = np.ascontiguousarray(_LOG_SPHERE_RE)
-_SCD = np.ascontiguousarray(_SPHERE_CD)
 
 WK_ROWS = 35
 # Rows of evaluate_one's workspace (one vector of K, or N + 1, per quantity; indexed in place:
@@ -193,89 +175,6 @@ def braking_within_reach(length, rate, cmd, dt, a_max, lmin, lmax):
     )
 
 
-@njit(cache=True, inline="always")
-def _atmos(z):
-    h = _R0 * z / (_R0 + z)
-    i = 0
-    for k in range(1, _BASE_H.size):
-        if h >= _BASE_H[k]:
-            i = k
-    dh = h - _BASE_H[i]
-    tb = _BASE_T[i]
-    pb = _BASE_P[i]
-    t = tb + _LAPSE[i] * dh
-    if _LAPSE[i] == 0.0:
-        p = pb * math.exp(-_GMR * dh / tb)
-    else:
-        p = pb * (tb / t) ** _EXPONENT[i]
-    return t, p, p / (_R_AIR * t)
-
-
-@njit(cache=True, borrows=True)
-def _cable(nodes, area, cum, rho_c, s):
-    """Area and cumulative mass at arc length s (piecewise-linear area)."""
-    if s < 0.0:
-        s = 0.0
-    if s > nodes[-1]:
-        s = nodes[-1]
-    lo, hi = 0, nodes.size - 1
-    while hi - lo > 1:  # last node <= s
-        mid = (lo + hi) >> 1
-        if nodes[mid] <= s:
-            lo = mid
-        else:
-            hi = mid
-    i = lo
-    if i > nodes.size - 2:
-        i = nodes.size - 2
-    d = s - nodes[i]
-    slope = (area[i + 1] - area[i]) / (nodes[i + 1] - nodes[i])
-    return area[i] + slope * d, cum[i] + rho_c * (area[i] * d + 0.5 * slope * d * d)
-
-
-@njit(cache=True, borrows=True)
-def _interp_clamped(x, xp, fp):
-    """np.interp(x, xp, fp) for a short increasing table (the same formula, without the
-    ~180 ns numba's np.interp costs per scalar call)."""
-    if x <= xp[0]:
-        return fp[0]
-    top = xp.size - 1
-    if x >= xp[top]:
-        return fp[top]
-    j = 0
-    while xp[j + 1] <= x:
-        j += 1
-    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
-    return slope * (x - xp[j]) + fp[j]
-
-
-@njit(cache=True, inline="always")
-def _on_grid(table, off, g, dz, z):
-    """table[off : off + g], sampled every dz metres from z = 0, linearly interpolated at z
-    and clamped to the grid: the one lookup of the air density and the wind."""
-    fz = z / dz
-    if fz < 0.0:
-        fz = 0.0
-    top = g - 1.000001
-    if fz > top:
-        fz = top
-    i = int(fz)
-    f = fz - i
-    return table[off + i] + f * (table[off + i + 1] - table[off + i])
-
-
-@njit(cache=True, borrows=True)
-def _density(prm, dz, z):
-    """chain.density_at: the tabulated US76 density at z, kg/m^3."""
-    return _on_grid(prm, int(prm[P_RHOOFF]), int(prm[P_RHON]), dz, z)
-
-
-@njit(cache=True, borrows=True)
-def _wind(row, dz, z):
-    """The mean wind speed of a registered profile's row at z, m/s."""
-    return _on_grid(row, 0, row.size, dz, z)
-
-
 @njit(cache=True, borrows=True)
 def evaluate_one(
     prm, nodes, area, cum, wrow, gustf, psi, psid, length, rate, accel, helium, full, out, wk
@@ -367,12 +266,12 @@ def _link_rows(prm, nodes, area, cum, wk, n, k, pitch, rho_c, length, rate, link
     for _i in range(k):
         wk[W_MD, _i] = 0.0
     # cumulative mass (from the balloon end) at each link's top
-    a_prev, c_prev = _cable(nodes, area, cum, rho_c, length)  # hinge 0 at s = L
+    a_prev, c_prev = cable_at(nodes, area, cum, rho_c, length)  # hinge 0 at s = L
     frac_prev = 1.0
     wk[W_AREA_H, 0] = a_prev
     for i in range(n):
         frac = (n - i - 1) / n
-        a_top, c_top = _cable(nodes, area, cum, rho_c, length * frac)
+        a_top, c_top = cable_at(nodes, area, cum, rho_c, length * frac)
         wk[W_AREA_H, i + 1] = a_top
         wk[W_M, i] = c_prev - c_top
         wk[W_MD, i] = rate * (rho_c * a_prev * frac_prev - rho_c * a_top * frac)
@@ -462,10 +361,10 @@ def _link_air_forces(prm, nodes, area, cum, wrow, gustf, pb, ib, wk, n, k, rho_c
                 uq = prm[off + t - q_a]
                 wq = f_b * prm[off + q_b + t - q_a]
             zq = hz + uq * dpz
-            a_q, c_q = _cable(nodes, area, cum, rho_c, s_lo - uq * link)
+            a_q, c_q = cable_at(nodes, area, cum, rho_c, s_lo - uq * link)
             d_q = math.sqrt(4.0 * a_q / math.pi)
-            rho = _density(prm, wdz, zq)
-            wnd = _wind(wrow, wdz, zq) * gustf
+            rho = density(prm, wdz, zq)
+            wnd = wind(wrow, wdz, zq) * gustf
             rx = wnd - (hvx + uq * dvx)
             rz = -(hvz + uq * dvz)
             ut = rx * c + rz * s
@@ -494,10 +393,10 @@ def _balloon(prm, wrow, gustf, helium, qz, qvx, qvz, g):
     volume, m^3; radius, m; wind, m/s; air speed, m/s; air density, kg/m^3; force x, z
     without inertia, N; effective mass, kg; its drag damping rate, 1/s)."""
     wdz = prm[P_WDZ]
-    tq, pq, rhoq = _atmos(qz)
+    tq, pq, rhoq = atmos(qz)
     he, vol = gas_state(helium, pq, tq, prm[P_VD])
     radius = sphere_radius(vol)
-    wq = _wind(wrow, wdz, qz) * gustf
+    wq = wind(wrow, wdz, qz) * gustf
     rqx = wq - qvx
     rqz = -qvz
     spd = math.sqrt(rqx * rqx + rqz * rqz)
@@ -505,7 +404,7 @@ def _balloon(prm, wrow, gustf, helium, qz, qvx, qvz, g):
         mu = sutherland_viscosity(tq)
         re = rhoq * spd * 2.0 * radius / mu
         lre = math.log(re if re > 1.0 else 1.0)
-        cd = _interp_clamped(lre, _SRE, _SCD)
+        cd = interp_clamped(lre, _SRE, _SCD)
     else:
         cd = prm[P_CD]
     dq = 0.5 * rhoq * cd * math.pi * radius * radius * spd
