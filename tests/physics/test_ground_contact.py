@@ -132,11 +132,26 @@ def test_venting_away_the_lift_on_a_short_cable_is_out_of_lift_not_a_divergence(
     without lift inside the third step; the integration fails on the way down. That is out of
     lift (the episode's failure, with its penalty), not a numerical divergence (which carried
     no penalty)."""
-    sim = Simulator(SystemConfig.paper(wind_percentile=50.0, n_links=2))
+    import dataclasses
+
+    from tether_gym.physics import balloon_static_force
+
+    cfg = SystemConfig.paper(wind_percentile=50.0, n_links=2)
+    sim = Simulator(cfg)
     state = sim.equilibrium(10.0)
     for _ in range(3):
+        start = state
         state, d = sim.step(state, 0.0, 1.0, 600.0)
         assert not d.diverged[0]
         if d.slack[0]:
             break
     assert d.slack[0] and not d.broken[0]
+
+    # The independent force balance (the static balloon of the tether design): the step began
+    # with the balloon lighter than its air, and its venting (600 kg) left it heavier.
+    def net_lift(helium_kg: float) -> float:
+        b = dataclasses.replace(cfg.balloon, helium_mass_kg=helium_kg)
+        return balloon_static_force(b, cfg.wind, float(d.altitude[0]), cfg.gravity)[1]
+
+    he = float(start.helium_mass[0])
+    assert net_lift(he) > 0.0 > net_lift(he - 600.0)
