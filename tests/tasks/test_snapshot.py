@@ -36,3 +36,14 @@ def test_a_restored_row_steps_as_the_original(task):
         assert np.array_equal(model.observe()[2], source.observe()[1])
     # The snapshot is a copy: stepping the source did not change it.
     assert not np.array_equal(snap.arrays["y"], source.snapshot(1).arrays["y"])
+
+
+def test_a_foreign_snapshot_is_refused_by_name():
+    three = TetherTask(1, task="deploy", n_links=3)
+    four = TetherTask(1, task="deploy", n_links=4)
+    for task in (three, four):
+        task.reset([0], [np.random.default_rng(0)], None)
+    with pytest.raises(ValueError, match="snap: its y row has shape"):
+        four.restore(three.snapshot(0))
+    with pytest.raises(TypeError, match="snap must be a RowSnapshot"):
+        four.restore({"y": np.zeros(3)})

@@ -292,6 +292,15 @@ class TetherTask:
     def restore(self, snap: RowSnapshot) -> None:
         """Put a snapshot into every row (each already reset in the snapshot's wind): the
         rows then step exactly as the snapshot's row would have."""
+        if not isinstance(snap, RowSnapshot):
+            raise TypeError(f"snap must be a RowSnapshot (TetherTask.snapshot), got {snap!r}")
+        for name in ROW_STATE:
+            row = getattr(self, name)[0]
+            if snap.arrays[name[1:]].shape != row.shape:
+                raise ValueError(
+                    f"snap: its {name[1:]} row has shape {snap.arrays[name[1:]].shape}, this "
+                    f"task's {row.shape} (a snapshot of another task, link count or options)"
+                )
         for name in ROW_STATE:
             getattr(self, name)[:] = snap.arrays[name[1:]]
 
