@@ -3,10 +3,10 @@
     python scripts/evaluate.py --agent constant-slow constant-intermediate constant-fast \
         tension-limited random ppo --task deploy --percentiles 75 90 95 --suite small --seed 0 \
         --json out/deploy.json --csv out/deploy.csv --plot docs/agents_comparison.png
-    python scripts/evaluate.py --agent tension-limited 'runs/ppo-deploy-s*' --task deploy \
+    python scripts/evaluate.py --agent tension-limited 'runs/ppo-deploy-seed*' --task deploy \
         --suite full --baseline tension-limited
-    python scripts/evaluate.py --agent runs/ppo-deploy/checkpoints/model_500000_steps.zip \
-        runs/ppo-deploy/best --task deploy
+    python scripts/evaluate.py --agent runs/ppo-deploy-seed0/checkpoints/model_500000_steps.zip \
+        runs/ppo-deploy-seed0/best --task deploy
 
 Suites: tiny (2), small (10), full (100) paired episodes per percentile from the test split
 (--seed picks a block of it; 0 is the reported one); agents.evaluation.split_seeds gives the

@@ -45,7 +45,11 @@ def main(argv: list[str] | None = None) -> int:
         default=0,
         help="training seed (the model's; environments from the train split, seed * 10,000)",
     )
-    ap.add_argument("--out", type=Path, help="output folder (default runs/ALGO-TASK)")
+    ap.add_argument(
+        "--out",
+        type=Path,
+        help="output folder, whose name names the policy in tables (default runs/ALGO-TASK-seedN)",
+    )
     ap.add_argument("--resume", type=Path, help="checkpoint zip or training folder to continue")
     ap.add_argument("--n-envs", type=int, help="parallel environments (default: the YAML's n_envs)")
     ap.add_argument(
@@ -94,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         config=args.config,
         timesteps=None if args.timesteps is None else int(args.timesteps),
         seed=args.seed,
-        out=args.out or Path("runs") / f"{args.algo}-{args.task}",
+        out=args.out or Path("runs") / f"{args.algo}-{args.task}-seed{args.seed}",
         resume=args.resume,
         n_envs=args.n_envs,
         eval_freq=args.eval_freq,

@@ -23,7 +23,7 @@ from agents.evaluation import (
     train_env_seed,
     validation_seeds,
 )
-from agents.policy import algorithm_class
+from agents.policy import algorithm_class, shipped_policies
 from agents.training.callbacks import (
     CheckpointWithState,
     EpisodeInfoCallback,
@@ -122,11 +122,20 @@ def run_config(
     )
 
 
-def run_meta(algo: str, task: str, seed: int, cfg: RunConfig) -> dict[str, Any]:
-    """agent.json's fields known before training: what the policy is and how it was made."""
+def run_name(out: Path) -> str:
+    """A trained policy's name in the tables: its run folder's (``runs/ppo-deploy-seed3`` ->
+    ``ppo-deploy-seed3``); the folder as given where that name is a shipped policy's, so that
+    a new run is never shown under the name of the policy it is compared with."""
+    return str(out) if out.name in shipped_policies() else out.name
+
+
+def run_meta(algo: str, task: str, seed: int, cfg: RunConfig, out: Path) -> dict[str, Any]:
+    """agent.json's fields known before training: what the policy is and how it was made
+    (``recipe``: the hyperparameter block it was trained with)."""
     lagrangian = cfg.lagrangian
     return {
-        "name": f"{algo}{'-lagrangian' if lagrangian is not None else ''}-{task}",
+        "name": run_name(out),
+        "recipe": f"{algo}{'-lagrangian' if lagrangian is not None else ''}-{task}",
         "algo": algo,
         "task": task,
         "env_id": ENV_IDS[task],
@@ -294,7 +303,7 @@ def train(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cfg = run_config(algo, task, config, timesteps, n_envs, env_overrides)
-    meta = run_meta(algo, task, seed, cfg)
+    meta = run_meta(algo, task, seed, cfg, out)
 
     prior = training_state(resume) if resume is not None else None
     venv = make_env(

@@ -211,14 +211,14 @@ def test_checkpoints_and_best_are_evaluable(tmp_path, small_config, capsys):
           card_suite=None, verbose=0)  # fmt: skip
     ckpt = sorted((out / "checkpoints").glob("model_*_steps.zip"))[0]
     steps = int(ckpt.name.split("_")[1])
-    assert agents.load_policy(ckpt).name == f"ppo-deploy@{steps}"
-    assert agents.load_policy(out / "best").name == "ppo-deploy@best"
+    assert agents.load_policy(ckpt).name == f"run@{steps}"  # the run folder's name
+    assert agents.load_policy(out / "best").name == "run@best"
     rc = evaluation.main(["--agent", str(ckpt), str(out / "best"), str(out), "--task", "deploy",
                           "--percentiles", "75", "--suite", "tiny", "--max-episode-s", "300",
                           "--reps", "200", "--quiet"])  # fmt: skip
     assert rc == 0
     table = capsys.readouterr().out
-    for name in (f"ppo-deploy@{steps}", "ppo-deploy@best", "ppo-deploy"):
+    for name in (f"run@{steps}", "run@best", "run"):
         assert f"| {name} | 75 | 2 |" in table, table
 
 
@@ -251,7 +251,7 @@ def test_an_interrupted_run_saves_its_model(tmp_path, small_config):
     meta = json.loads((out / "agent.json").read_text())
     assert meta["interrupted"] and meta["timesteps"] == 64 and meta["requested_timesteps"] == 10_000
     assert "stopped early" in (out / "MODEL_CARD.md").read_text()
-    assert agents.load_policy(out).name == "ppo-deploy"
+    assert agents.load_policy(out).name == "stop"
 
 
 def _default_sigint() -> None:
@@ -332,7 +332,7 @@ def test_lagrangian_block_trains_with_a_multiplier_and_loads(tmp_path):
     train("ppo", "deploy", config=conf, timesteps=192, n_envs=2, out=out, eval_freq=0,
           checkpoint_freq=0, env_overrides=overrides, card_suite=None, verbose=0)  # fmt: skip
     meta = json.loads((out / "agent.json").read_text())
-    assert meta["name"] == "ppo-lagrangian-deploy"
+    assert meta["name"] == "lag" and meta["recipe"] == "ppo-lagrangian-deploy"
     lag = meta["lagrangian"]
     assert lag["cost_limit"] == 0.0 and lag["history"], lag
     costs = [c for c, _ in lag["history"]]
@@ -340,3 +340,12 @@ def test_lagrangian_block_trains_with_a_multiplier_and_loads(tmp_path):
     assert lag["final_multiplier"] == pytest.approx(min(0.1 * sum(costs), 5.0))
     agent = agents.load_policy(out)
     assert agent.task == "deploy"
+
+
+def test_a_new_run_is_named_by_its_folder_never_as_a_shipped_policy():
+    """A freshly trained policy is labelled by its run folder in the tables; a folder named
+    like a shipped policy keeps its path, so the two cannot share a row label."""
+    from agents.training.loop import run_name
+
+    assert run_name(Path("runs/ppo-deploy-seed3")) == "ppo-deploy-seed3"
+    assert run_name(Path("runs/ppo-deploy")) == str(Path("runs/ppo-deploy"))
