@@ -35,6 +35,7 @@ EPISODE_KEYS = (
     "final_cable_km",
     "helium_used_pct",
     "cost_steps",
+    "station_time_s",
 )
 NUMERIC_KEYS = tuple(k for k in EPISODE_KEYS if k != "outcome")
 
@@ -85,6 +86,7 @@ def run_episodes(
         "final_altitude_km": np.zeros(n),
         "final_cable_km": np.zeros(n),
         "helium_used_pct": np.zeros(n),
+        "station_time_s": np.zeros(n),
     }
     while not done.all():
         if agents is None:
@@ -120,6 +122,7 @@ def run_episodes(
             rec["time_to_goal_s"][ended & succ] = t[ended & succ]
             rec["final_altitude_km"][ended] = np.asarray(info["altitude_m"])[ended] / 1000.0
             rec["final_cable_km"][ended] = np.asarray(info["cable_length_m"])[ended] / 1000.0
+            rec["station_time_s"][ended] = np.asarray(info["station_time_s"])[ended]
             vented = np.asarray(info["helium_vented_kg"], dtype=float)
             rec["helium_used_pct"][ended] = 100.0 * vented[ended] / helium0[ended]
             done |= ended

@@ -4,7 +4,7 @@ the comparison with the baseline."""
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 
@@ -12,10 +12,10 @@ def _pct(r: dict[str, Any]) -> str:
     return f"{r['rate']:.0%} [{100 * r['low']:.0f}, {100 * r['high']:.0f}]"
 
 
-def _ci(d: dict[str, Any] | None, fmt: str, which: str = "mean") -> str:
+def _ci(d: dict[str, Any] | None, fmt: str, which: str = "mean", scale: float = 1.0) -> str:
     if d is None:
         return "-"
-    v, lo, hi = d[which], d[f"{which}_low"], d[f"{which}_high"]
+    v, lo, hi = (scale * d[k] for k in (which, f"{which}_low", f"{which}_high"))
     return f"{fmt.format(v)} [{fmt.format(lo)}, {fmt.format(hi)}]"
 
 
@@ -25,45 +25,60 @@ def _fmt(fmt: str, v) -> str:
     return fmt.format(v)
 
 
-TABLE_HEAD = (
-    "agent",
-    "wind pct",
-    "n",
-    "success",
-    "breaks",
-    "return mean",
-    "return IQM",
-    "peak T/S (unbroken)",
-    "peak T/S max (unbroken)",
-    "peak q (Pa)",
+def _peak_ts(s: dict[str, Any]) -> tuple[str, str]:
+    if s["n_unbroken"] == 0:
+        return "all broken", "all broken"
+    return (
+        _ci(s["intervals"]["peak_tension_ratio"], "{:.3f}"),
+        _fmt("{:.3f}", s["worst_peak_tension_ratio"]),
+    )
+
+
+# A table's columns: (heading, cell of a row's summary). The station task has no success (it
+# lasts to the time limit), so its table shows the time on station in place of the success
+# and the time to goal.
+Column = tuple[str, Callable[[dict[str, Any]], str]]
+_SUCCESS: Column = ("success", lambda s: _pct(s["success"]))
+_TIME_TO_GOAL: Column = (
     "time to goal (s)",
-    "drift (km)",
-    "helium used (%)",
+    lambda s: _ci(s["intervals"]["time_to_goal_s"], "{:.0f}"),
+)
+_ON_STATION: Column = (
+    "time on station (h)",
+    lambda s: _ci(s["intervals"].get("station_time_s"), "{:.2f}", scale=1 / 3600),
+)
+_COMMON_HEAD: tuple[Column, ...] = (
+    ("breaks", lambda s: _pct(s["breaks"])),
+    ("return mean", lambda s: _ci(s["intervals"]["return"], "{:.1f}")),
+    ("return IQM", lambda s: _ci(s["intervals"]["return"], "{:.1f}", "iqm")),
+    ("peak T/S (unbroken)", lambda s: _peak_ts(s)[0]),
+    ("peak T/S max (unbroken)", lambda s: _peak_ts(s)[1]),
+    ("peak q (Pa)", lambda s: _fmt("{:.0f}", s["mean_peak_dynamic_pressure_pa"])),
+)
+_COMMON_TAIL: tuple[Column, ...] = (
+    ("drift (km)", lambda s: _fmt("{:.1f}", s["mean_max_downrange_km"])),
+    ("helium used (%)", lambda s: _ci(s["intervals"]["helium_used_pct"], "{:.1f}")),
 )
 
 
-def _row(name: str, p: str, s: dict[str, Any]) -> list[str]:
-    iv = s["intervals"]
-    if s["n_unbroken"] == 0:
-        ts, ts_max = "all broken", "all broken"
-    else:
-        ts = _ci(iv["peak_tension_ratio"], "{:.3f}")
-        ts_max = _fmt("{:.3f}", s["worst_peak_tension_ratio"])
-    return [
-        name,
-        p,
-        str(s["n_episodes"]),
-        _pct(s["success"]),
-        _pct(s["breaks"]),
-        _ci(iv["return"], "{:.1f}"),
-        _ci(iv["return"], "{:.1f}", "iqm"),
-        ts,
-        ts_max,
-        _fmt("{:.0f}", s["mean_peak_dynamic_pressure_pa"]),
-        _ci(iv["time_to_goal_s"], "{:.0f}"),
-        _fmt("{:.1f}", s["mean_max_downrange_km"]),
-        _ci(iv["helium_used_pct"], "{:.1f}"),
-    ]
+def columns(task: str | None) -> tuple[Column, ...]:
+    """The columns of ``task``'s table after agent, wind percentile and episode count."""
+    if task == "station":
+        return (_ON_STATION, *_COMMON_HEAD, *_COMMON_TAIL)
+    return (_SUCCESS, *_COMMON_HEAD, _TIME_TO_GOAL, *_COMMON_TAIL)
+
+
+def table_head(task: str | None) -> tuple[str, ...]:
+    """The headings of ``task``'s table."""
+    return ("agent", "wind pct", "n", *(h for h, _ in columns(task)))
+
+
+TABLE_HEAD = table_head("deploy")
+"""The headings of a deployment or retrieval table (:func:`table_head` gives any task's)."""
+
+
+def _row(name: str, p: str, s: dict[str, Any], task: str | None = None) -> list[str]:
+    return [name, p, str(s["n_episodes"]), *(cell(s) for _, cell in columns(task))]
 
 
 def table_rows(doc: dict[str, Any], overall: bool = True) -> list[list[str]]:
@@ -71,9 +86,9 @@ def table_rows(doc: dict[str, Any], overall: bool = True) -> list[list[str]]:
     rows = []
     for name, res in doc["agents"].items():
         for p, entry in res["percentiles"].items():
-            rows.append(_row(name, p, entry["summary"]))
+            rows.append(_row(name, p, entry["summary"], doc.get("task")))
         if overall and len(res["percentiles"]) > 1 and "all" in res:
-            rows.append(_row(name, "all", res["all"]["summary"]))
+            rows.append(_row(name, "all", res["all"]["summary"], doc.get("task")))
     return rows
 
 
@@ -86,7 +101,7 @@ def format_table(doc: dict[str, Any], overall: bool = True) -> str:
     """A markdown table: one row per agent and percentile, the 95 % intervals in brackets
     (Wilson for the rates, stratified bootstrap for the rest); peak T/S over the episodes that
     did not break; time to goal over the successful ones."""
-    return _markdown(TABLE_HEAD, table_rows(doc, overall))
+    return _markdown(table_head(doc.get("task")), table_rows(doc, overall))
 
 
 def format_runs_table(doc: dict[str, Any]) -> str | None:
@@ -95,10 +110,10 @@ def format_runs_table(doc: dict[str, Any]) -> str | None:
     for name, res in doc["agents"].items():
         for label, run in (res.get("per_run") or {}).items():
             for p, entry in run["percentiles"].items():
-                rows.append(_row(f"{name} {label}", p, entry["summary"]))
+                rows.append(_row(f"{name} {label}", p, entry["summary"], doc.get("task")))
             if len(run["percentiles"]) > 1:
-                rows.append(_row(f"{name} {label}", "all", run["all"]["summary"]))
-    return _markdown(TABLE_HEAD, rows) if rows else None
+                rows.append(_row(f"{name} {label}", "all", run["all"]["summary"], doc.get("task")))
+    return _markdown(table_head(doc.get("task")), rows) if rows else None
 
 
 def format_comparison(doc: dict[str, Any]) -> str | None:

@@ -115,8 +115,13 @@ def evaluate(
             }
             if log:
                 r = summary["intervals"]["return"]
+                done = (
+                    f"on station {summary['intervals']['station_time_s']['mean'] / 3600:.2f} h"
+                    if task == "station"
+                    else f"success {summary['success_rate']:.0%}"
+                )
                 log(
-                    f"  {entry.name:<22} p{p:g}: success {summary['success_rate']:.0%}, "
+                    f"  {entry.name:<22} p{p:g}: {done}, "
                     f"breaks {summary['break_rate']:.0%}, return {r['mean']:.1f} "
                     f"[{r['mean_low']:.1f}, {r['mean_high']:.1f}] ({summary['wall_s']:.1f} s)"
                 )

@@ -36,6 +36,7 @@ INTERVAL_METRICS = (
     ("helium_used_pct", "helium_used_pct", "all"),
     ("final_altitude_km", "final_altitude_km", "all"),
     ("cost_steps", "cost_steps", "all"),
+    ("station_time_s", "station_time_s", "all"),
 )
 
 
@@ -54,7 +55,7 @@ def _counted(episodes: Sequence[dict[str, Any]], key: str, which: str) -> np.nda
         or (which == "unbroken" and not e["broken"])
         or (which == "success" and e["success"])
     ]
-    v = np.array([e[key] for e in keep], dtype=float)
+    v = np.array([e.get(key, np.nan) for e in keep], dtype=float)
     return v[np.isfinite(v)]
 
 
@@ -77,7 +78,8 @@ def summarise(
     episodes = [e for s in strata for e in s]
     if not episodes:
         raise ValueError("summarise: no episodes")
-    col = {k: np.array([e[k] for e in episodes], dtype=float) for k in NUMERIC_KEYS}
+    # e.get: a record written before a key existed (station_time_s) counts as NaN.
+    col = {k: np.array([e.get(k, np.nan) for e in episodes], dtype=float) for k in NUMERIC_KEYS}
     unbroken = col["peak_tension_ratio"][~col["broken"].astype(bool)]
     n = len(episodes)
     out: dict[str, Any] = {

@@ -59,7 +59,7 @@ def _summary_csv_row(s: dict[str, Any]) -> list[Any]:
     row = [s[m] for m in METRICS]
     row += [s["success"]["low"], s["success"]["high"], s["breaks"]["low"], s["breaks"]["high"]]
     for name, _, _ in INTERVAL_METRICS:
-        d = s["intervals"][name]
+        d = s["intervals"].get(name)
         keys = ("mean", "mean_low", "mean_high", "iqm", "iqm_low", "iqm_high", "n")
         row += [(d[k] if d else "") for k in keys]
     return row
@@ -99,6 +99,12 @@ def write_csv(docs: Sequence[dict[str, Any]], path: Path) -> Path:
                 for p, entry in res["percentiles"].items():
                     for e in entry["episodes"]:
                         w.writerow(
-                            [doc["task"], name, e.get("run", ""), p, *[e[k] for k in EPISODE_KEYS]]
+                            [
+                                doc["task"],
+                                name,
+                                e.get("run", ""),
+                                p,
+                                *[e.get(k, "") for k in EPISODE_KEYS],
+                            ]
                         )
     return episodes

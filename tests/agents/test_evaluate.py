@@ -157,6 +157,21 @@ def test_summary_leaves_breaking_steps_out_of_the_tension_statistics():
     assert "all broken" in format_report(doc) and "2.000" not in format_report(doc)
 
 
+def test_the_station_table_reports_time_on_station_not_success():
+    """Station never succeeds (it lasts to the time limit): its table shows the time on station
+    in hours where the other tasks show success and the time to goal; a record written before
+    the key existed counts as unknown, not as zero."""
+    eps = [{**_episode(i, 50.0, 0.5), "station_time_s": h * 3600.0} for i, h in enumerate((4, 5))]
+    doc = {"task": "station", "agents": {"k": {"percentiles": {"90": {"summary": summarise(eps)}}}}}
+    table = format_report(doc)
+    head = table.splitlines()[0]
+    assert "time on station (h)" in head and "success" not in head and "time to goal" not in head
+    assert "| k | 90 | 2 | 4.50 [" in table, table
+    deploy = format_report({**doc, "task": "deploy"}).splitlines()[0]
+    assert "success" in deploy and "time on station" not in deploy
+    assert summarise([_episode(0, 1.0, 0.5)])["intervals"]["station_time_s"] is None
+
+
 def test_batched_episodes_equal_single_env_episodes():
     """Sub-env i of the batched evaluation plays the single env's episode with seeds[i]."""
     seeds = [5, 11]
