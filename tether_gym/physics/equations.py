@@ -193,14 +193,14 @@ def evaluate_one(
         wrow,
         gustf,
         psi,
-        0,
+        np.int64(0),
         psid,
-        0,
+        np.int64(0),
         length,
         rate,
         accel,
         helium,
-        full,
+        np.bool_(full),
         out,
         wk,
     )
@@ -528,7 +528,12 @@ def evaluate_at(
 ):
     """evaluate_one with the angles at pa[ia:ia + K] and their rates at pb[ib:ib + K] (the
     compiled callers pass a packed state and offsets: a view per call would cost two atomic
-    reference counts)."""
+    reference counts).
+
+    Callers pass the offsets as ``np.int64`` and ``full`` as ``np.bool_``, never as literals:
+    numba compiles a separate copy of this function for each literal argument (a literal 0
+    or True is its own type), and each copy took 6-9 s on an empty cache (three were made
+    before the first Deploy step, measured 2026-12-22)."""
     n = int(prm[P_N])
     pitch = prm[P_PITCH] > 0.5
     k = n + (1 if pitch else 0)
@@ -674,14 +679,14 @@ def evaluate_packed(prm, nodes, area, cum, wrow, gustf, y, k, accel, full, out, 
         wrow,
         gustf,
         y,
-        0,
+        np.int64(0),
         y,
         k,
         y[2 * k],
         y[2 * k + 1],
         accel,
         y[2 * k + 2],
-        full,
+        np.bool_(full),
         out,
         wk,
     )

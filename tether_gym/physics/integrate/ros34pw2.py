@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from tether_gym._numba import njit
 from tether_gym.physics import winch
 from tether_gym.physics.diagnostics import tally
@@ -162,7 +164,10 @@ def _jacobian(prm, nodes, area, cum, wrow, gustf, y, k, ln, ld, acc, he, f0, ja,
         save = y[j]
         eps = 1e-7 * max(1.0, abs(save))
         y[j] = save + eps
-        evaluate_at(prm, nodes, area, cum, wrow, gustf, y, 0, y, k, ln, ld, acc, he, False, tmp, wk)
+        evaluate_at(
+            prm, nodes, area, cum, wrow, gustf, y, np.int64(0), y, k, ln, ld, acc, he,
+            np.bool_(False), tmp, wk,
+        )  # fmt: skip
         y[j] = save
         jac = ja if j < k else jb
         c = j if j < k else j - k
@@ -182,7 +187,23 @@ def _ros_stage_eval(prm, nodes, area, cum, wrow, gustf, ws, m, k, seg, i, tau, a
     o = WS_YST * m
     fs = ws[WS_FS * m :]
     _he, _drag, _qx, qz = evaluate_at(
-        prm, nodes, area, cum, wrow, gustf, ws, o, ws, o + k, ln, ld, acc, he, False, fs, wk
+        prm,
+        nodes,
+        area,
+        cum,
+        wrow,
+        gustf,
+        ws,
+        o,
+        ws,
+        o + k,
+        ln,
+        ld,
+        acc,
+        he,
+        np.bool_(False),
+        fs,
+        wk,
     )
     return qz
 
@@ -561,14 +582,14 @@ def ros_step_one(
                     wrow,
                     gustf,
                     y,
-                    0,
+                    np.int64(0),
                     y,
                     k,
                     ln,
                     ld,
                     acc,
                     he_now,
-                    True,
+                    np.bool_(True),
                     out,
                     wk,
                 )
@@ -649,14 +670,14 @@ def ros_step_one(
                 wrow,
                 gustf,
                 y,
-                0,
+                np.int64(0),
                 y,
                 k,
                 y[2 * k],
                 y[2 * k + 1],
                 acc,
                 max(he0 - va * t_seg, 0.0),
-                True,
+                np.bool_(True),
                 out,
                 wk,
             )
