@@ -15,6 +15,7 @@ python3 -m venv "$tmp/venv"
 py="$tmp/venv/bin/python"
 "$py" -m pip install -q "$wheel"
 cd "$tmp"
+"$tmp/venv/bin/tether-warmup" Deploy-v2 2>&1 | tail -n 1  # the entry point, and the compile
 "$py" - <<'PY'
 import importlib.util
 import sys

@@ -384,6 +384,17 @@ KernelCache = _build()
 
 
 _NOTICED: set[str] = set()
+_SILENCED = threading.Event()  # set while a caller shows its own progress (the warm-up)
+
+
+@contextlib.contextmanager
+def notices_silenced():
+    """Within: no compile notice (for a caller that shows its own progress bar)."""
+    _SILENCED.set()
+    try:
+        yield
+    finally:
+        _SILENCED.clear()
 
 
 @contextlib.contextmanager
@@ -392,7 +403,7 @@ def compile_notice(what: str, expected: str, after_s: float = 2.0):
     (the cache is empty or stale), say once per process on stderr what is compiling and how
     long it takes, so a newcomer's first minute is not a silent one. A cached call ends long
     before and prints nothing."""
-    if what in _NOTICED:
+    if what in _NOTICED or _SILENCED.is_set():
         yield
         return
     _NOTICED.add(what)
@@ -400,7 +411,8 @@ def compile_notice(what: str, expected: str, after_s: float = 2.0):
     def say() -> None:
         print(
             f"tether_gym: compiling {what} (first use on this machine or after an update, "
-            f"{expected}; cached for later runs)",
+            f"{expected}; cached for later runs; `python -m tether_gym.warmup` compiles "
+            "everything up front)",
             file=sys.stderr,
             flush=True,
         )

@@ -27,15 +27,16 @@ from tether_gym.physics import (
     WindProfile,
     kernels,
 )
-from tether_gym.physics.validate import check_range
+from tether_gym.physics.validate import check_range, did_you_mean
 from tether_gym.tasks import kernel as _kernel
 from tether_gym.tasks.base import RESET_OPTIONS, TaskConfig, make_config
 from tether_gym.tasks.observation import observation_dim
 from tether_gym.tasks.registry import TaskSpec, get_task
 
 COMPILE_TIME = "about half a minute to a minute on 2 cores"
-"""What the compile notice says a first reset or step takes on an empty cache (measured: 41 s
-before the first Deploy step on this project's 2-core machine, 8 s more for another task)."""
+"""What the compile notice says a first reset or step takes on an empty cache (measured
+2026-12-22: 60 s before the first Deploy-v2 step on this project's 2-core machine, make and
+reset 14 s, the first step 46 s; 9 s more for another task)."""
 
 ROW_STATE = (
     "_y",
@@ -384,7 +385,8 @@ class TetherTask:
         unknown = [key for key in options if key not in RESET_OPTIONS]
         if unknown:
             raise ValueError(
-                f"unknown reset option {unknown[0]!r}: options accepts {list(RESET_OPTIONS)}"
+                f"unknown reset option {unknown[0]!r}{did_you_mean(unknown[0], RESET_OPTIONS)}: "
+                f"options accepts {list(RESET_OPTIONS)}"
             )
         if "wind_percentile" in options:
             p = options["wind_percentile"]
