@@ -9,7 +9,6 @@ winch -1 reels in at 5 m/s and +1 pays out at 15 m/s, and vent 1 opens the valve
 from __future__ import annotations
 
 import argparse
-import difflib
 import json
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
@@ -18,6 +17,7 @@ import numpy as np
 
 from tether_gym.envs import observation_names
 from tether_gym.physics import BalloonConfig, WinchConfig
+from tether_gym.physics.validate import did_you_mean
 from tether_gym.tasks import get_task, task_names
 
 
@@ -58,8 +58,7 @@ def check_task(task: str) -> str:
     with the closest name."""
     names = task_names()
     if not isinstance(task, str) or task not in names:
-        near = difflib.get_close_matches(str(task).lower(), names, n=1, cutoff=0.5)
-        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        hint = did_you_mean(str(task).lower(), names, cutoff=0.5)
         raise ValueError(f"task must be one of {names}, got {task!r}{hint}")
     return task
 

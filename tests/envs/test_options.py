@@ -266,3 +266,14 @@ def test_retrieve_from_the_documented_lowest_helium_in_the_strongest_wind():
         assert info["cable_length_m"] == pytest.approx(env.task.full_length)
     env = DeployEnv(initial_helium=INITIAL_HELIUM_MIN["deploy"], wind_percentile=99.0)
     env.reset(seed=0)
+
+
+def test_a_misspelt_option_gets_the_closest_name():
+    """A near miss of an option name, in the constructor or in reset, says which was meant."""
+    with pytest.raises(TypeError, match=r"did you mean 'wind_percentile'\?"):
+        DeployEnv(wind_percentil=90)
+    with pytest.raises(ValueError, match=r"did you mean 'initial_helium'\?"):
+        DeployEnv(**FAST).reset(seed=0, options={"initial_heluim": 1.0})
+    with pytest.raises(TypeError) as info:  # nothing close: the list alone
+        DeployEnv(colour="red")
+    assert "did you mean" not in str(info.value) and "wind_percentile" in str(info.value)

@@ -18,7 +18,13 @@ from tether_gym.physics import (
     WindProfile,
     available_sites,
 )
-from tether_gym.physics.validate import as_real, check_bool, check_int_range, check_range
+from tether_gym.physics.validate import (
+    as_real,
+    check_bool,
+    check_int_range,
+    check_range,
+    did_you_mean,
+)
 from tether_gym.physics.wind import WindDrift, percentile_range
 from tether_gym.tasks import kernel
 from tether_gym.tasks.registry import get_task, task_names
@@ -237,7 +243,8 @@ def make_config(task: str = "deploy", **options: Any) -> TaskConfig:
         # argument the constructor reports as "unexpected keyword argument '...'".
         raise TypeError(
             f"got an unexpected keyword argument {unknown[0]!r}: it is not an option of task "
-            f"{spec.name!r} ({spec.env_id}); its options are {names}"
+            f"{spec.name!r} ({spec.env_id}){did_you_mean(unknown[0], names)}; its options are "
+            f"{names}"
         )
     return spec.config(task=spec.name, **options)
 
