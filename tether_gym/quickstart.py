@@ -13,6 +13,7 @@ import gymnasium as gym
 import numpy as np
 
 import tether_gym  # noqa: F401  (registers the environments)
+from tether_gym.cli import wind_percentile
 from tether_gym.units import FT, LBF
 
 
@@ -24,21 +25,10 @@ def rule_of_thumb(obs: np.ndarray) -> np.ndarray:
     return np.array([payout, -1.0], dtype=np.float32)
 
 
-def _percentile(text: str) -> float:
-    """An argparse ``type``: a wind percentile in [50, 99]."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in [50, 99], got {text!r}") from None
-    if not 50.0 <= value <= 99.0:
-        raise argparse.ArgumentTypeError(f"the wind percentile must be in [50, 99], got {value:g}")
-    return value
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
-        "--percentile", type=_percentile, default=75.0, help="Summer I wind percentile, 50-99"
+        "--percentile", type=wind_percentile, default=75.0, help="Summer I wind percentile, 50-99"
     )
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("out"), help="folder for the frame")

@@ -16,6 +16,7 @@ from agents.evaluation.report import format_report
 from agents.evaluation.runner import evaluate
 from agents.evaluation.seeds import SUITES, chosen_episodes
 from agents.evaluation.writers import write_csv, write_json
+from tether_gym.cli import wind_percentile
 from tether_gym.tasks.base import make_config
 
 
@@ -26,16 +27,6 @@ def nonnegative_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
     if v < 0:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {v}")
-    return v
-
-
-def _percentile(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in [50, 99], got {text!r}") from None
-    if not 50.0 <= v <= 99.0:
-        raise argparse.ArgumentTypeError(f"wind percentile must be in [50, 99], got {v:g}")
     return v
 
 
@@ -72,7 +63,7 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--percentiles",
         nargs="+",
-        type=_percentile,
+        type=wind_percentile,
         help="Summer I wind percentiles (default: deploy 75 90 95, retrieve 75 90)",
     )
     ap.add_argument(
