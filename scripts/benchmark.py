@@ -241,6 +241,9 @@ def _reference_accuracy(quick: bool) -> dict:
     sim = Simulator(cfg)
     cap = cfg.drum_capacity_m
     out = {}
+    # Untimed: the simulator's kernels loaded (or compiled) and DOP853's first call made,
+    # so the first case does not carry them.
+    _reference_case(sim, sim.equilibrium(200.0), [10.0] * 2, [0.0] * 2)
     n_launch = 30 if quick else int((cap - 200.0) / 100.0) + 31
     out["launch"] = _reference_case(
         sim, sim.equilibrium(200.0), [10.0] * n_launch, [0.0] * n_launch
@@ -368,7 +371,12 @@ def _render_frame_ms(frames: int) -> float:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a reduced run (under a minute)")
-    ap.add_argument("--json", type=str, default=None, help="write the figures to this file")
+    ap.add_argument(
+        "--json",
+        type=str,
+        default=None,
+        help="write the figures to this file (docs/results/benchmark.json: the docs' table)",
+    )
     ap.add_argument(
         "--cpu-time",
         action="store_true",
@@ -392,7 +400,10 @@ def main(argv: list[str] | None = None) -> int:
 
         numba.set_num_threads(1)
 
+    given = sys.argv[1:] if argv is None else list(argv)
     res: dict = {"date": date.today().isoformat(), "machine": _machine(), "quick": q}
+    res["command"] = " ".join(["python scripts/benchmark.py", *given])
+    res["load_before"] = _load_average()
     res["n_links"] = args.n_links
     res["clock"] = "process CPU time, 1 numba thread" if args.cpu_time else "wall time"
     res["import_s"] = _import_time()
@@ -500,6 +511,17 @@ def main(argv: list[str] | None = None) -> int:
             json.dump(res, fh, indent=2, default=float)
         print(f"wrote {args.json}")
     return 0
+
+
+def _load_average() -> float | None:
+    """The 1-minute load average at the start (None where the system does not say): the
+    ratios are side by side, but a loaded machine moves the vector rows."""
+    import os
+
+    try:
+        return float(os.getloadavg()[0])
+    except (AttributeError, OSError):
+        return None
 
 
 def _machine() -> str:

@@ -1,5 +1,6 @@
 """The result tables of the README and the docs, generated from the committed result files
-(never typed by hand).
+(never typed by hand), and the benchmark's table (``docs/results/benchmark.json``, written by
+``scripts/benchmark.py --json``).
 
     python scripts/results_tables.py            # print every table
     python scripts/results_tables.py --write    # rewrite the marked blocks of every page
@@ -40,8 +41,11 @@ BLOCK = re.compile(r"(<!-- results:(?P<name>[\w.-]+) -->\n)(?P<body>.*?)(<!-- /r
 
 
 def load(name: str) -> dict[str, Any]:
-    """A committed result file's document."""
-    with gzip.open(RESULTS / f"{name}.json.gz", "rt", encoding="utf-8") as fh:
+    """A committed result file's document (``NAME.json.gz``, or a small ``NAME.json``)."""
+    gz = RESULTS / f"{name}.json.gz"
+    if not gz.exists():
+        return json.loads((RESULTS / f"{name}.json").read_text(encoding="utf-8"))
+    with gzip.open(gz, "rt", encoding="utf-8") as fh:
         return json.load(fh)
 
 
@@ -101,7 +105,83 @@ def _convergence(doc: dict[str, Any]) -> str:
     return f"{format_agreement(doc['tasks'])}\n\n{_provenance(doc)}"
 
 
+def _measured(row: dict[str, Any]) -> str:
+    v, key = row["measured"], row["key"]
+    if key.endswith("_rel_err"):
+        return f"{v:.1e}"
+    if key == "import_s":
+        return f"{v:.2f} s"
+    if key == "render_frame_ms":
+        return f"{v:.1f} ms"
+    return f"{v:.3f}x" if key == "single_env_vs_cartpole" else f"{v:.2f}x"
+
+
+def _benchmark(doc: dict[str, Any]) -> str:
+    """The benchmark's table (``scripts/benchmark.py --json``): each measure, its target,
+    the value measured and whether it met it; the raw rates under it."""
+    load = doc.get("load_before")
+    where = f"{doc['machine']}, {doc['clock']}" + (
+        f", load {load:.1f} at the start" if load is not None else ""
+    )
+    lines = [
+        f"{'Quick run' if doc['quick'] else 'Full run'} on {where}; every ratio from this one "
+        "run, side by side:",
+        "",
+        "| measure | target | measured | met |",
+        "| --- | --- | --- | --- |",
+    ]
+    for row in doc["table"]:
+        met = "yes" if row["met"] else "**no**"
+        lines.append(f"| {row['measure']} | {row['target']} | {_measured(row)} | {met} |")
+    single, vep = doc["single_env"]["both"], doc["vector_episodes"]["both"]
+    lines += [
+        "",
+        f"CartPole-v1 {doc['cartpole_steps_per_s']:,.0f} steps/s; a tether_gym environment "
+        f"through `gym.make` {single['steps_per_s']:,.0f} steps/s (whole episodes of both "
+        f"tasks); the native vector environment ({doc['vector_num_envs']:,} environments) "
+        f"{doc['vector_steps_per_s']:,.0f} environment steps/s from launch, "
+        f"{vep['env_steps_per_s']:,.0f} over whole episodes and "
+        f"{doc['vector_noisy_steps_per_s']:,.0f} under a command that changes every step; "
+        f"SB3 PPO {doc['ppo_fps_deploy']:,.0f} frames/s on Deploy-v2 against "
+        f"{doc['ppo_fps_cartpole']:,.0f} on CartPole-v1. The first step of a fresh process "
+        f"(kernels cached) {doc['first_step_s']:.2f} s.",
+    ]
+    return "\n".join(lines) + f"\n\n{_provenance(doc)}"
+
+
+REFERENCE_CASES = {
+    "launch": "full launch, 200 m at 10 m/s to the drum, 300 s held",
+    "retrieval": "full retrieval at 2 m/s, 20 % valved",
+    "random": "random commands from 200 m",
+}
+"""The benchmark's reference cases (``scripts/benchmark.py``'s ``_reference_accuracy``)."""
+
+
+def _benchmark_reference(doc: dict[str, Any]) -> str:
+    """The default integration against DOP853 (rtol 1e-10) per case, and the evaluations of
+    the equations per 10 s step by phase."""
+    ref = doc["reference"]
+    lines = [
+        "| case | steps | peak winch tension | final altitude | worst 10 s tension sample "
+        "| evaluations per step (DOP853's) | faster than DOP853 |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for key, label in REFERENCE_CASES.items():
+        c = ref[key]
+        lines.append(
+            f"| {label} | {c['steps']} | {c['peak_tension_rel_err']:.1e} | "
+            f"{c['final_altitude_rel_err']:.1e} | {c['worst_sample_rel_err']:.1e} | "
+            f"{c['evaluations_per_step']:.1f} ({c['reference_evaluations_per_step']:.0f}) | "
+            f"{c['speedup']:.0f}x |"
+        )
+    phases = ", ".join(f"{k} {v:.1f}" for k, v in ref["evaluations_per_step"].items())
+    lines += ["", f"Evaluations per 10 s step by phase: {phases}."]
+    return "\n".join(lines) + f"\n\n{_provenance(doc)}"
+
+
 TABLES: dict[str, tuple[str, Callable[[dict[str, Any]], str]]] = {
+    "benchmark": ("benchmark", _benchmark),
+    "benchmark-reference": ("benchmark", _benchmark_reference),
     "baselines-summary": ("baselines", _summary),
     "baselines-deploy": ("baselines", _evaluation("deploy")),
     "baselines-retrieve": ("baselines", _evaluation("retrieve")),

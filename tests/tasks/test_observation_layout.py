@@ -53,7 +53,7 @@ def test_the_info_table_lists_every_info_key(env_id):
     import re
 
     from tether_gym.tasks import get_task
-    from tether_gym.tasks.kernel import info_table
+    from tether_gym.tasks.info import info_table
 
     env = gym.make(env_id)
     _, reset_info = env.reset(seed=0)

@@ -17,7 +17,7 @@ from gymnasium import spaces
 from gymnasium.envs.registration import EnvSpec
 
 from tether_gym.tasks import get_task
-from tether_gym.tasks.kernel import info_table
+from tether_gym.tasks.info import info_table
 from tether_gym.tasks.observation import observation_bounds, observation_table
 from tether_gym.tasks.runtime import TetherTask, check_actions
 
