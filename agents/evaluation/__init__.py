@@ -56,10 +56,12 @@ from agents.evaluation.report import (
     format_comparison,
     format_report,
     format_runs_table,
+    format_scores,
     format_table,
     table_rows,
 )
 from agents.evaluation.runner import evaluate
+from agents.evaluation.scores import REFERENCES, normalized_scores
 from agents.evaluation.seeds import (
     DEFAULT_PERCENTILES,
     FALLBACK_PERCENTILES,
@@ -88,6 +90,7 @@ __all__ = [
     "NUMERIC_KEYS",
     "OUTCOMES",
     "PLOT_PANELS",
+    "REFERENCES",
     "SPLITS",
     "SUITES",
     "SUITE_BLOCK",
@@ -103,8 +106,10 @@ __all__ = [
     "format_comparison",
     "format_report",
     "format_runs_table",
+    "format_scores",
     "format_table",
     "main",
+    "normalized_scores",
     "plot",
     "resolve_agents",
     "run_episodes",

@@ -88,6 +88,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--baseline", help="agent the others are compared with (default: the first)")
     ap.add_argument(
+        "--references",
+        nargs=2,
+        metavar=("RULE", "PLANNER"),
+        help="the normalized score's 0 and 100 (default per task, e.g. tension-limited-tuned "
+        "and mpc); the leaderboard is printed when both are among the agents",
+    )
+    ap.add_argument(
         "--reps", type=int, default=stats.DEFAULT_REPS, help="bootstrap replicates (seeded)"
     )
     ap.add_argument("--no-gusts", action="store_true", help="steady mean wind (seeds all alike)")
@@ -235,6 +242,7 @@ def main(argv: list[str] | None = None) -> int:
                 baseline=args.baseline,
                 reps=args.reps,
                 episodes=args.episodes,
+                references=tuple(args.references) if args.references else None,
             )
         except (TypeError, ValueError) as err:  # a bad option, or a policy's layout
             ap.error(str(err))

@@ -131,9 +131,47 @@ def format_comparison(doc: dict[str, Any]) -> str | None:
     return title + "\n\n" + _markdown(head, rows)
 
 
+def _score(d: dict[str, Any] | None) -> str:
+    if d is None:
+        return "no headroom"
+    return f"{d['score']:.0f} [{d['low']:.0f}, {d['high']:.0f}]"
+
+
+def format_scores(doc: dict[str, Any]) -> str | None:
+    """The leaderboard: every agent's normalized score (0 = the best rule, 100 = the
+    clairvoyant planner; mean return, paired bootstrap intervals) per wind percentile and
+    over all, best first, under the headroom each cell measured; None without the scores."""
+    sc = doc.get("scores")
+    if not sc:
+        return None
+    cells = {**sc["percentiles"], **({"all": sc["all"]} if "all" in sc else {})}
+    order = "all" if "all" in cells else next(iter(cells))
+    names = list(cells[order]["agents"])
+
+    def key(name: str) -> float:
+        d = cells[order]["agents"][name]
+        return -d["score"] if d is not None else 0.0
+
+    head = ["agent", *[f"p{p}" if p != "all" else "all" for p in cells]]
+    rows = [[n, *[_score(c["agents"][n]) for c in cells.values()]] for n in sorted(names, key=key)]
+    room = "; ".join(
+        f"{'p' + p if p != 'all' else 'all'} {c['headroom']['mean']:.1f} "
+        f"[{c['headroom']['low']:.1f}, {c['headroom']['high']:.1f}]"
+        + ("" if c["apart"] else " (the references' own intervals overlap)")
+        for p, c in cells.items()
+    )
+    title = (
+        f"Normalized score (0 = {sc['low']}, 100 = {sc['high']}, on the {sc['metric']}; 95 % "
+        f"paired stratified-bootstrap intervals). Headroom, {sc['high']} - {sc['low']}: {room}."
+    )
+    return title + "\n\n" + _markdown(head, rows)
+
+
 def format_report(doc: dict[str, Any]) -> str:
-    """The main table, the per-run table and the comparison, as markdown."""
-    parts = [format_table(doc)]
+    """The leaderboard (where the references were evaluated), the main table, the per-run
+    table and the comparison, as markdown."""
+    scores = format_scores(doc)
+    parts = ([scores] if scores else []) + [format_table(doc)]
     runs = format_runs_table(doc)
     if runs:
         parts.append("Per training run:\n\n" + runs)

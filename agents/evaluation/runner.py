@@ -10,6 +10,7 @@ from agents import stats
 from agents.base import ENV_IDS, check_task
 from agents.evaluation.episodes import run_episodes
 from agents.evaluation.names import AgentEntry, resolve_agents
+from agents.evaluation.scores import normalized_scores
 from agents.evaluation.seeds import chosen_episodes, default_percentiles, suite_seeds
 from agents.evaluation.summary import INTERVAL_METRICS, METRICS, compare, summarise
 from agents.registry import make_agent
@@ -50,12 +51,15 @@ def evaluate(
     baseline: str | None = None,
     reps: int = stats.DEFAULT_REPS,
     episodes: Sequence[int] | None = None,
+    references: tuple[str, str] | None = None,
 ) -> dict[str, Any]:
     """Evaluate agents side by side on the suite's paired test episodes (or on the test-split
     seeds ``episodes``, e.g. those another agent broke in); returns the JSON
     document (every episode, per-percentile and all-percentile summaries with intervals, per-run
     summaries of agents with several training runs, and the probability of improvement of
-    every agent over ``baseline``, default the first agent, on the return).
+    every agent over ``baseline``, default the first agent, on the return), and the normalized
+    scores (:func:`~agents.evaluation.scores.normalized_scores`) between ``references`` (the
+    best rule and the clairvoyant planner; default the task's) where both were evaluated.
 
     ``agents`` are specs (see :func:`resolve_agents`; one that does not apply to ``task`` is a
     ValueError here) or resolved entries.
@@ -155,4 +159,6 @@ def evaluate(
         "agents": results,
     }
     doc["comparisons"] = compare(doc, baseline, reps=reps)
+    low, high = references if references is not None else (None, None)
+    doc["scores"] = normalized_scores(doc, low, high, reps=reps)
     return doc
