@@ -1,0 +1,136 @@
+"""Evaluations made apart, on the same paired episodes, as one document: the ladder of a task.
+
+    python -m agents.evaluation.merge docs/results/baselines.json.gz ladder-mpc.json.gz \
+        --task deploy --percentiles 95 --json docs/results/ladder-deploy.json.gz
+
+The planners cost minutes an episode and the rules a fraction of a second, so a ladder's rungs
+are evaluated by separate commands (in parallel, or on other days) and merged here. Every part
+must have played the same test seeds in the same environment setting; the merged document
+keeps the percentiles asked for (default: those every part has), recomputes the summaries
+over them, the comparison with the first agent and the normalized scores, and records every
+part's command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import gzip
+import json
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from agents import stats
+from agents.evaluation.scores import normalized_scores
+from agents.evaluation.summary import compare, summarise
+from agents.evaluation.writers import write_json
+
+
+def _load(path: Path) -> dict[str, Any]:
+    opener = gzip.open if path.suffix == ".gz" else open
+    with opener(path, "rt", encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def _pcts_key(p: float | str) -> str:
+    return f"{float(p):g}"
+
+
+def _restricted(res: dict[str, Any], pcts: list[str], reps: int) -> dict[str, Any]:
+    """An agent's results on ``pcts`` only, its all-percentile summaries recomputed."""
+    out = copy.deepcopy(res)
+    out["percentiles"] = {p: out["percentiles"][p] for p in pcts}
+    cells = [out["percentiles"][p]["episodes"] for p in pcts]
+    out["all"] = {"summary": summarise([e for c in cells for e in c], cells, reps=reps)}
+    for label, run in (out.get("per_run") or {}).items():
+        run["percentiles"] = {p: run["percentiles"][p] for p in pcts}
+        mine = [[e for e in c if e.get("run", "") == label] for c in cells]
+        run["all"] = {"summary": summarise([e for c in mine for e in c], mine, reps=reps)}
+    return out
+
+
+def _check_same(parts: list[dict[str, Any]], pcts: list[str]) -> None:
+    first = parts[0]
+    for other in parts[1:]:
+        for key in ("task", "env_kwargs", "seeds"):
+            if other[key] != first[key]:
+                raise ValueError(
+                    f"the parts differ in {key!r} ({first[key]!r} vs {other[key]!r}): a ladder "
+                    "compares the same episodes"
+                )
+    for doc in parts:
+        for name, res in doc["agents"].items():
+            missing = [p for p in pcts if p not in res["percentiles"]]
+            if missing:
+                raise ValueError(f"agent {name!r} has no episodes at percentile(s) {missing}")
+
+
+def merge(
+    parts: Sequence[dict[str, Any]],
+    percentiles: Sequence[float] | None = None,
+    reps: int = stats.DEFAULT_REPS,
+) -> dict[str, Any]:
+    """One task document from ``parts`` (task documents of the same task, seeds and setting;
+    an agent in several keeps its first), on ``percentiles`` (default: every part's)."""
+    parts = list(parts)
+    if not parts:
+        raise ValueError("merge: no documents")
+    common = [p for p in parts[0]["agents"][next(iter(parts[0]["agents"]))]["percentiles"]]
+    for doc in parts:
+        for res in doc["agents"].values():
+            common = [p for p in common if p in res["percentiles"]]
+    pcts = [_pcts_key(p) for p in percentiles] if percentiles else common
+    _check_same(parts, pcts)
+    agents: dict[str, Any] = {}
+    for doc in parts:
+        for name, res in doc["agents"].items():
+            agents.setdefault(name, _restricted(res, pcts, reps))
+    out = {k: v for k, v in parts[0].items() if k not in ("agents", "comparisons", "scores")}
+    out["percentiles"] = [float(p) for p in pcts]
+    out["agents"] = agents
+    out["merged_from"] = [d.get("command", "") for d in parts]
+    out["comparisons"] = compare(out, None, reps=reps)
+    out["scores"] = normalized_scores(out, reps=reps)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line (see the module's docstring)."""
+    ap = argparse.ArgumentParser(prog="python -m agents.evaluation.merge", description=__doc__)
+    ap.add_argument("parts", nargs="+", type=Path, help="evaluation JSON files (--json)")
+    ap.add_argument("--task", required=True, help="the task to merge")
+    ap.add_argument("--percentiles", nargs="+", type=float, help="default: every part's")
+    ap.add_argument("--reps", type=int, default=stats.DEFAULT_REPS)
+    ap.add_argument("--json", type=Path, required=True, help="the merged file")
+    args = ap.parse_args(argv)
+    missing = [str(p) for p in args.parts if not p.exists()]
+    if missing:
+        ap.error(f"no such file: {', '.join(missing)}")
+    files = [_load(p) for p in args.parts]
+    try:
+        parts = [f["tasks"][args.task] for f in files]
+    except KeyError:
+        ap.error(f"a part has no {args.task!r} evaluation")
+    try:
+        doc = merge(parts, args.percentiles, reps=args.reps)
+    except ValueError as err:
+        ap.error(str(err))
+    command = "python -m agents.evaluation.merge " + " ".join(
+        [*map(str, args.parts), "--task", args.task]
+        + (["--percentiles", *(f"{p:g}" for p in args.percentiles)] if args.percentiles else [])
+        + ["--json", str(args.json)]
+    )
+    doc["command"] = command
+    write_json(
+        {"command": command, "date": time.strftime("%Y-%m-%d"), "tasks": {args.task: doc}},
+        args.json,
+    )
+    pcts = ", ".join(f"p{p:g}" for p in doc["percentiles"])
+    print(f"wrote {args.json}: {args.task}, {len(doc['agents'])} agents, {pcts}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,58 @@
+"""Evaluations made apart and merged equal the evaluation made at once (same episodes, same
+summaries), restricted to the percentiles asked for; parts that played other episodes are
+refused."""
+
+from __future__ import annotations
+
+import gzip
+import json
+
+import pytest
+
+from agents.evaluation import evaluate
+from agents.evaluation.merge import main, merge
+
+KW = {"max_episode_s": 1500.0}
+AGENTS = ["tension-limited-tuned", "constant-15mps"]
+
+
+def _eval(agents, pcts=(75, 90), suite="tiny"):
+    return evaluate(agents, "deploy", list(pcts), suite, 0, KW, reps=200)
+
+
+def test_merged_parts_equal_one_evaluation():
+    joint = _eval(AGENTS)
+    merged = merge([_eval(AGENTS[:1]), _eval(AGENTS[1:])], reps=200)
+    assert list(merged["agents"]) == AGENTS
+    for name in AGENTS:
+        for p in ("75", "90"):
+            a, b = merged["agents"][name]["percentiles"][p], joint["agents"][name]["percentiles"][p]
+            assert json.dumps(a["episodes"]) == json.dumps(b["episodes"])  # NaN alike
+        assert json.dumps(merged["agents"][name]["all"]["summary"]) == json.dumps(
+            joint["agents"][name]["all"]["summary"]
+        )
+    assert merged["comparisons"]["agents"] == joint["comparisons"]["agents"]
+    one = merge([joint], percentiles=[90], reps=200)
+    assert one["percentiles"] == [90.0] and list(one["agents"][AGENTS[0]]["percentiles"]) == ["90"]
+    assert (
+        one["agents"][AGENTS[0]]["all"]["summary"]["mean_return"]
+        == (joint["agents"][AGENTS[0]]["percentiles"]["90"]["summary"]["mean_return"])
+    )
+
+
+def test_parts_of_other_episodes_are_refused(tmp_path):
+    with pytest.raises(ValueError, match="'seeds'"):
+        merge([_eval(AGENTS[:1], pcts=(90,)), _eval(AGENTS[1:], pcts=(90,), suite="small")])
+    part = tmp_path / "a.json.gz"
+    with gzip.open(part, "wt") as fh:
+        json.dump({"tasks": {"deploy": _eval(AGENTS, pcts=(90,))}}, fh)
+    out = tmp_path / "m.json.gz"
+    assert main([str(part), "--task", "deploy", "--json", str(out)]) == 0
+    with gzip.open(out, "rt") as fh:
+        doc = json.load(fh)
+    assert (
+        doc["tasks"]["deploy"]["merged_from"] == [""]
+        and "agents.evaluation.merge" in (doc["command"])
+    )
+    with pytest.raises(SystemExit):
+        main([str(part), "--task", "retrieve", "--json", str(out)])
