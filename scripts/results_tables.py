@@ -99,6 +99,28 @@ def _summary(doc: dict[str, Any]) -> str:
     return f"{head}\n\n" + "\n".join(lines) + f"\n\n{_provenance(doc)}"
 
 
+def _ladder(task: str) -> Callable[[dict[str, Any]], str]:
+    """A task's ladder (``python -m agents.evaluation.merge``): the leaderboard of normalized
+    scores, the full table, and the command of every part it was merged from."""
+
+    def table(doc: dict[str, Any]) -> str:
+        from agents.base import ENV_IDS
+        from agents.evaluation import format_report
+
+        t = doc["tasks"][task]
+        pcts = ", ".join(f"p{p:g}" for p in t["percentiles"])
+        head = (
+            f"{ENV_IDS[task]}, {pcts}, the test split's paired episodes of suite {t['suite']} "
+            f"(seed {t['seed']}, {len(t['seeds'])} per percentile), gusts on:"
+        )
+        parts = "\n".join(f"- `{c}`" for c in t.get("merged_from", []) if c)
+        return (
+            f"{head}\n\n{format_report(t)}\n\nMerged from:\n\n{parts}\n\n{_provenance(doc)}"
+        )
+
+    return table
+
+
 def _convergence(doc: dict[str, Any]) -> str:
     from agents.convergence import format_agreement
 
@@ -187,6 +209,7 @@ TABLES: dict[str, tuple[str, Callable[[dict[str, Any]], str]]] = {
     "baselines-retrieve": ("baselines", _evaluation("retrieve")),
     "baselines-station": ("station", _evaluation("station")),
     "outcome-convergence": ("outcome_convergence", _convergence),
+    "ladder-deploy": ("ladder-deploy", _ladder("deploy")),
 }
 """Block name -> (result file, its formatter)."""
 
