@@ -114,9 +114,7 @@ def _ladder(task: str) -> Callable[[dict[str, Any]], str]:
             f"(seed {t['seed']}, {len(t['seeds'])} per percentile), gusts on:"
         )
         parts = "\n".join(f"- `{c}`" for c in t.get("merged_from", []) if c)
-        return (
-            f"{head}\n\n{format_report(t)}\n\nMerged from:\n\n{parts}\n\n{_provenance(doc)}"
-        )
+        return f"{head}\n\n{format_report(t)}\n\nMerged from:\n\n{parts}\n\n{_provenance(doc)}"
 
     return table
 
