@@ -381,4 +381,8 @@ def test_steps_in_another_thread_are_not_guarded_and_work():
 
 
 if __name__ == "__main__":
+    # Python's own handler, whatever the parent left: a child started from a background job of
+    # a non-interactive shell (`cmd &` in a CI script) inherits SIGINT ignored, and Python then
+    # keeps it ignored, so every SIGINT would be lost (the test is of the default handler).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     _child(sys.argv[1])
