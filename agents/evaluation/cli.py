@@ -188,6 +188,12 @@ def _plan(ap: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, li
                 f"--baseline {args.baseline!r} is not among the {task} agents "
                 f"{[e.name for e in entries]}"
             )
+        for ref in args.references or ():
+            if entries and ref not in [e.name for e in entries]:
+                ap.error(
+                    f"--references: {ref!r} is not among the {task} agents "
+                    f"{[e.name for e in entries]} (both references must be evaluated)"
+                )
     if not plan:
         ap.error("no agent given applies to the task(s) asked for: " + "; ".join(notes))
     for note in notes:

@@ -114,3 +114,13 @@ def test_the_evaluator_prints_and_writes_the_leaderboard(tmp_path, capsys):
     cell = doc["scores"]["percentiles"]["75"]
     assert set(cell["agents"]) == {"tension-limited-tuned", "constant-15mps"}
     assert "| constant-15mps |" in text.split("Normalized score")[1]
+
+
+def test_a_reference_that_was_not_evaluated_is_one_line(capsys):
+    from agents.evaluation import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--agent", "tension-limited-tuned", "--task", "deploy", "--references",
+              "tension-limited-tuned", "mcp", "--suite", "tiny", "--quiet"])  # fmt: skip
+    assert exc.value.code == 2
+    assert "--references: 'mcp' is not among the deploy agents" in capsys.readouterr().err
