@@ -12,7 +12,8 @@ Measures (see issue "Speed"):
      full launch, a full retrieval and a random-command episode: peak winch tension, final
      altitude, every 10 s tension sample, the speed-up; evaluations per step by phase;
   5. ``import tether_gym`` time and the first step's latency (compilation included);
-  6. the median time of an ``rgb_array`` frame (``env.render()``) of Deploy-v2.
+  6. the median time of an ``rgb_array`` frame (``env.render()``) of each task (the slowest
+     against the target).
 
     python scripts/benchmark.py [--quick] [--json PATH] [--cpu-time] [--n-links N]
 
@@ -56,7 +57,7 @@ TARGETS = {
     "reference_final_altitude_rel_err": 1e-3,
     "reference_worst_sample_rel_err": 1e-2,
     "import_s": 1.0,
-    "render_frame_ms": 15.0,
+    "render_frame_ms": 10.0,
 }
 
 
@@ -345,27 +346,36 @@ def _first_step_latency() -> float:
     return float(out.stdout.strip())
 
 
-def _render_frame_ms(frames: int) -> float:
-    """Median wall time of ``env.render()`` over ``frames`` rgb_array frames, each after a step
-    (the figure is set up by a first frame outside the timing), in ms."""
+RENDER_TASKS = ("Deploy-v2", "Retrieve-v2", "Station-v2")
+RENDER_ACTIONS = {"Deploy-v2": (1.0, -1.0), "Retrieve-v2": (-1.0, -1.0), "Station-v2": (0.0, -1.0)}
+
+
+def _render_frame_ms(frames: int) -> dict[str, float]:
+    """Per task, the median wall time of ``env.render()`` over ``frames`` rgb_array frames,
+    each after a step (the figure is set up by a first frame outside the timing), in ms."""
     import gymnasium as gym
 
     import tether_gym  # noqa: F401
 
-    env = gym.make("tether_gym/Deploy-v2", render_mode="rgb_array")
-    env.reset(seed=0)
-    action = np.array([1.0, -1.0], np.float32)
-    for _ in range(5):
-        env.step(action)
-    env.render()
-    times = []
-    for _ in range(frames):
-        env.step(action)
-        t0 = _now()
+    medians = {}
+    for task in RENDER_TASKS:
+        env = gym.make(f"tether_gym/{task}", render_mode="rgb_array", **_ENV_KW)
+        env.reset(seed=0)
+        action = np.array(RENDER_ACTIONS[task], np.float32)
+        for _ in range(5):
+            env.step(action)
         env.render()
-        times.append(_now() - t0)
-    env.close()
-    return float(np.median(times) * 1e3)
+        times = []
+        for _ in range(frames):
+            _obs, _r, terminated, truncated, _info = env.step(action)
+            if terminated or truncated:
+                env.reset()
+            t0 = _now()
+            env.render()
+            times.append(_now() - t0)
+        env.close()
+        medians[task] = float(np.median(times) * 1e3)
+    return medians
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -444,7 +454,8 @@ def main(argv: list[str] | None = None) -> int:
     res["reference_final_altitude_rel_err"] = acc["final_altitude_rel_err"]
     res["reference_worst_sample_rel_err"] = acc["worst_sample_rel_err"]
     res["reference_speedup"] = acc["speedup"]
-    res["render_frame_ms"] = _render_frame_ms(10 if q else 50)
+    res["render_frames_ms"] = _render_frame_ms(10 if q else 50)
+    res["render_frame_ms"] = max(res["render_frames_ms"].values())
 
     rows = [
         ("single env (gym.make) vs CartPole-v1", "single_env_vs_cartpole", ">=", "{:.3f}x"),
@@ -466,7 +477,7 @@ def main(argv: list[str] | None = None) -> int:
         ("final altitude vs DOP853", "reference_final_altitude_rel_err", "<=", "{:.1e}"),
         ("worst 10 s tension sample vs DOP853", "reference_worst_sample_rel_err", "<=", "{:.1e}"),
         ("import tether_gym", "import_s", "<=", "{:.2f} s"),
-        ("rgb_array frame, Deploy-v2 (median)", "render_frame_ms", "<=", "{:.1f} ms"),
+        ("rgb_array frame, slowest task (median)", "render_frame_ms", "<=", "{:.1f} ms"),
     ]
     print(
         f"tether_gym benchmark, {res['date']}, {res['machine']}{' (quick)' if q else ''}, "

@@ -166,6 +166,10 @@ def _benchmark(doc: dict[str, Any]) -> str:
         f"{doc['ppo_fps_cartpole']:,.0f} on CartPole-v1. The first step of a fresh process "
         f"(kernels cached) {doc['first_step_s']:.2f} s.",
     ]
+    frames = doc.get("render_frames_ms")
+    if frames:
+        each = ", ".join(f"{task} {ms:.1f} ms" for task, ms in frames.items())
+        lines[-1] += f" An rgb_array frame (median): {each}."
     return "\n".join(lines) + f"\n\n{_provenance(doc)}"
 
 

@@ -144,6 +144,7 @@ def test_reused_renderer_draws_the_frames_a_fresh_one_draws():
             t.sim.wind_profile(int(t.state.wind_index[0])),
             t.config.dynamic_pressure_limit_pa,
             float(t.helium0[0]),
+            t.sim.cfg.balloon.design_radius_m,
         )
 
     deploy = gym.make(DEPLOY, **FAST)

@@ -201,9 +201,10 @@ class BatchedBase:
         t = self.task
         diag = t.last_diag
         q_limit = t.config.dynamic_pressure_limit_pa
+        scale = t.sim.cfg.balloon.design_radius_m
         return [
             self._renderer.frame(
-                diag, i, t.sim.wind_profile(int(t._widx[i])), q_limit, float(t.helium0[i])
+                diag, i, t.sim.wind_profile(int(t._widx[i])), q_limit, float(t.helium0[i]), scale
             )
             for i in index
         ]

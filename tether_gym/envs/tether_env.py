@@ -312,6 +312,7 @@ class TetherEnv(gym.Env):
             t.sim.wind_profile(int(t.state.wind_index[0])),
             t.config.dynamic_pressure_limit_pa,
             float(t.helium0[0]),
+            t.sim.cfg.balloon.design_radius_m,
         )
         if self.render_mode == "rgb_array":
             return frame
