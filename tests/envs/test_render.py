@@ -179,3 +179,36 @@ def test_human_mode_without_a_display_never_waits(monkeypatch):
         env.step(env.action_space.sample())
     assert time.perf_counter() - t0 < 0.4 and env.render() is None
     env.close()
+
+
+def test_a_drifting_wind_reuses_the_background():
+    """Station's wind drifts between percentiles every step: the background (axes, ticks) is
+    drawn per axis range, not per wind profile, so 30 frames draw at most a couple."""
+    env = gym.make("tether_gym/Station-v2", render_mode="rgb_array")
+    env.reset(seed=0)
+    renderer = None
+    profiles = set()
+    for _ in range(30):
+        env.step(np.array([0.0, -1.0], np.float32))
+        check_frame(env.render(), "station")
+        renderer = env.unwrapped._renderer
+        t = env.unwrapped.task
+        profiles.add(id(t.sim.wind_profile(int(t.state.wind_index[0]))))
+    assert len(profiles) > 3, f"the wind did not drift ({len(profiles)} profiles): no test"
+    assert len(renderer._backgrounds) <= 2, f"{len(renderer._backgrounds)} backgrounds drawn"
+    env.close()
+
+
+def test_the_inset_shows_the_balloon_grow():
+    """The inset is drawn to the design radius's scale: the balloon's circle grows with its
+    volume as it rises (to a fixed 3-radius view it looked the same size at every altitude)."""
+    env = gym.make(DEPLOY, render_mode="rgb_array")
+    env.reset(seed=0)
+    sizes = []
+    for _ in range(3):
+        for _ in range(40):
+            env.step(np.array([1.0, -1.0], np.float32))
+        env.render()
+        sizes.append(env.unwrapped._renderer._circle.get_radius())
+    assert sizes[0] < sizes[1] < sizes[2] <= 1.0, sizes
+    env.close()
