@@ -27,6 +27,7 @@ from __future__ import annotations
 import csv
 import importlib.util
 import json
+import logging
 import os
 import signal
 import socket
@@ -316,7 +317,12 @@ def _connect(ray: Any, cfg: SweepConfig) -> None:
     if ray.is_initialized():
         return
     if not cfg.address:
-        ray.init(num_cpus=cfg.num_cpus, include_dashboard=False, log_to_driver=False)
+        ray.init(
+            num_cpus=cfg.num_cpus,
+            include_dashboard=False,
+            log_to_driver=False,
+            logging_level=logging.WARNING,  # not "Started a local Ray instance" and the like
+        )
         return
     if cfg.address == "auto":  # the address Ray would pick (RAY_ADDRESS, the last `ray start`)
         try:
@@ -329,7 +335,77 @@ def _connect(ray: Any, cfg: SweepConfig) -> None:
             except ConnectionError as exc:
                 raise ConnectionError(f"address 'auto': {exc}") from exc
             probe_address(cfg.address, target=target)
-    ray.init(address=cfg.address, log_to_driver=False)
+    ray.init(address=cfg.address, log_to_driver=False, logging_level=logging.WARNING)
+
+
+def _say(message: str) -> None:
+    """One line of the sweep's progress, on stdout at once."""
+    print(f"sweep: {message}", flush=True)
+
+
+def _trial_label(config: dict[str, Any]) -> str:
+    return f"{config['algo']} {config['task']} seed {config['seed']} lr {config['learning_rate']:g}"
+
+
+def _progress_callback(tune: Any) -> Any:
+    """A Tune callback that reports each trial in one line a step (started, every report's
+    steps of its total, retried, done, failed) in place of Tune's own tables, which redraw
+    every trial's configuration and status every few seconds."""
+
+    class Progress(tune.Callback):
+        def __init__(self) -> None:
+            self._number: dict[str, int] = {}
+
+        def _name(self, trials: list[Any], trial: Any) -> str:
+            if trial.trial_id not in self._number:
+                self._number[trial.trial_id] = len(self._number) + 1
+            return (
+                f"trial {self._number[trial.trial_id]}/{len(trials)} ({_trial_label(trial.config)})"
+            )
+
+        def on_trial_start(self, iteration, trials, trial, **info) -> None:
+            _say(f"{self._name(trials, trial)} started")
+
+        def on_trial_result(self, iteration, trials, trial, result, **info) -> None:
+            done, total = result.get("timesteps", 0), trial.config["timesteps"]
+            _say(
+                f"{self._name(trials, trial)}: {done:,}/{total:,} steps "
+                f"({result.get('time_total_s', 0.0):.0f} s)"
+            )
+
+        def on_trial_recover(self, iteration, trials, trial, **info) -> None:
+            _say(f"{self._name(trials, trial)} failed; retried from its last checkpoint")
+
+        def on_trial_complete(self, iteration, trials, trial, **info) -> None:
+            _say(f"{self._name(trials, trial)} done")
+
+        def on_trial_error(self, iteration, trials, trial, **info) -> None:
+            _say(f"{self._name(trials, trial)} failed for good (its error is in results.json)")
+
+    return Progress()
+
+
+# Tune's output settings while the sweep's trials run (a user's own setting is kept): the
+# classic reporter, which verbose=0 silences (the new one prints a configuration box and a
+# TensorBoard hint whatever the verbosity), and no warning that checkpoints come often (they
+# come every chunk by design; a report is only a few KB).
+_QUIET_TUNE = {
+    "RAY_AIR_NEW_OUTPUT": "0",
+    "TUNE_WARN_EXCESSIVE_EXPERIMENT_CHECKPOINT_SYNC_THRESHOLD_S": "0",
+}
+
+
+@contextmanager
+def _quiet_tune() -> Iterator[None]:
+    """Tune's progress tables and notices off for the block (see ``_QUIET_TUNE``); the
+    progress callback's lines say what happens."""
+    added = [k for k in _QUIET_TUNE if k not in os.environ]
+    os.environ.update({k: _QUIET_TUNE[k] for k in added})
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
 
 
 @contextmanager
@@ -367,6 +443,9 @@ def run(cfg: SweepConfig) -> list[dict[str, Any]]:
     if cfg.address:
         probe_address(cfg.address)  # a host:port one; at once, as importing Ray takes seconds
     ray, tune = _import_ray()
+    trials = len(cfg.algos) * len(cfg.seeds) * len(cfg.learning_rates) * len(cfg.tasks)
+    where = f"the Ray cluster at {cfg.address}" if cfg.address else "an embedded Ray"
+    _say(f"{trials} trials of {cfg.timesteps:,} steps on {where} (starting it takes seconds)")
     _connect(ray, cfg)
     out = Path(cfg.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -395,10 +474,11 @@ def run(cfg: SweepConfig) -> list[dict[str, Any]]:
                 storage_path=str(out),
                 failure_config=tune.FailureConfig(max_failures=cfg.max_failures),
                 checkpoint_config=tune.CheckpointConfig(num_to_keep=2),
-                verbose=1,
+                verbose=0,  # the progress callback's lines instead of Tune's tables
+                callbacks=[_progress_callback(tune)],
             ),
         )
-    with _keep_sigint():
+    with _keep_sigint(), _quiet_tune():
         results = list(tuner.fit())
     unfinished = unfinished_trials(results)
     if unfinished:
@@ -438,6 +518,12 @@ def _evaluate(ray: Any, results: list[Any], cfg: SweepConfig, out: Path) -> list
                 dict(cfg.env_options),
             )
             pending.append((result, wind, ref))
+    if pending:
+        _say(f"evaluating {len(pending)} (model, wind) pairs of {cfg.eval_episodes} episodes")
+    waiting = [ref for _r, _w, ref in pending]
+    for done in range(1, len(pending) + 1):
+        _ready, waiting = ray.wait(waiting, num_returns=1)
+        _say(f"evaluated {done}/{len(pending)}")
     rows = []
     for result, wind, ref in pending:
         c = result.config

@@ -66,7 +66,7 @@ def _wait(proc: subprocess.Popen, timeout: float, log: Path) -> int:
         pytest.fail(f"still running after {timeout:.0f} s\n{log.read_text()[-4000:]}")
 
 
-def test_tiny_sweep_retries_a_killed_trial_and_loses_nothing(tmp_path, monkeypatch):
+def test_tiny_sweep_retries_a_killed_trial_and_loses_nothing(tmp_path, monkeypatch, capsys):
     import agents.sweep as sweep
     from agents.sweep import SweepConfig, SweepInterrupted, run
 
@@ -117,6 +117,20 @@ def test_tiny_sweep_retries_a_killed_trial_and_loses_nothing(tmp_path, monkeypat
     assert (tmp_path / "sweep" / "results.png").stat().st_size > 0
     winds = {r["wind"] for r in rows}
     assert winds == {"summer_i p75.0", "summer_i p90.0"}
+    _check_quiet(capsys.readouterr().out, trials=2, evaluations=4, retried=True)
+
+
+def _check_quiet(text: str, trials: int, evaluations: int, retried: bool = False) -> None:
+    """The sweep's own progress lines, and none of Tune's tables and notices."""
+    for noise in ("Trial status", "Configuration for experiment", "TensorBoard", "snapshotting"):
+        assert noise not in text, f"{noise!r} printed:\n{text[-4000:]}"
+    ours = [line for line in text.splitlines() if line.startswith("sweep: ")]
+    assert f"sweep: {trials} trials of" in ours[0], ours
+    for n in range(1, trials + 1):
+        assert any(f"trial {n}/{trials} (" in x and x.endswith(" done") for x in ours), ours
+    assert f"sweep: evaluated {evaluations}/{evaluations}" in ours, ours
+    if retried:
+        assert any("retried from its last checkpoint" in x for x in ours), ours
 
 
 def test_ctrl_c_exits_130_writes_nothing_and_resume_finishes_the_sweep(tmp_path):
@@ -148,6 +162,7 @@ def test_ctrl_c_exits_130_writes_nothing_and_resume_finishes_the_sweep(tmp_path)
     rows = json.loads((out / "results.json").read_text())["rows"]
     assert len(rows) == 1 and rows[0]["timesteps"] == 1920, rows
     assert rows[0]["restored_from"] >= 64, rows  # continued from its checkpoint
+    _check_quiet(log.read_text(), trials=1, evaluations=1)
 
 
 def test_an_address_with_no_cluster_fails_within_30_s_naming_it(tmp_path):
