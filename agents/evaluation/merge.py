@@ -73,7 +73,8 @@ def merge(
     reps: int = stats.DEFAULT_REPS,
 ) -> dict[str, Any]:
     """One task document from ``parts`` (task documents of the same task, seeds and setting;
-    an agent in several keeps its first), on ``percentiles`` (default: every part's)."""
+    an agent in several keeps its first), on ``percentiles`` (default: every part's). Its
+    ``merged_from`` lists the commands that evaluated the parts (a merged part's own list)."""
     parts = list(parts)
     if not parts:
         raise ValueError("merge: no documents")
@@ -90,7 +91,8 @@ def merge(
     out = {k: v for k, v in parts[0].items() if k not in ("agents", "comparisons", "scores")}
     out["percentiles"] = [float(p) for p in pcts]
     out["agents"] = agents
-    out["merged_from"] = [d.get("command", "") for d in parts]
+    # A part that is itself a merge (a rung added to a ladder) contributes its own parts.
+    out["merged_from"] = [c for d in parts for c in d.get("merged_from") or [d.get("command", "")]]
     out["comparisons"] = compare(out, None, reps=reps)
     out["scores"] = normalized_scores(out, reps=reps)
     return out

@@ -56,3 +56,15 @@ def test_parts_of_other_episodes_are_refused(tmp_path):
     )
     with pytest.raises(SystemExit):
         main([str(part), "--task", "retrieve", "--json", str(out)])
+
+
+def test_a_rung_added_to_a_merged_ladder_keeps_every_part_command():
+    """Merging a merged ladder with one more part lists the commands of all the parts it was
+    made from, not the earlier merge's own command."""
+    a, b, c = (_eval([name], pcts=(90,)) for name in (*AGENTS, "constant-10mps"))
+    a["command"], b["command"], c["command"] = "eval a", "eval b", "eval c"
+    ladder = merge([a, b], reps=200)
+    ladder["command"] = "merge a b"
+    more = merge([ladder, c], reps=200)
+    assert more["merged_from"] == ["eval a", "eval b", "eval c"]
+    assert list(more["agents"]) == [*AGENTS, "constant-10mps"]
