@@ -203,6 +203,28 @@ def _benchmark_reference(doc: dict[str, Any]) -> str:
     return "\n".join(lines) + f"\n\n{_provenance(doc)}"
 
 
+def _record(doc: dict[str, Any]) -> str:
+    """A record of summaries kept from an earlier environment version whose episodes were not
+    kept (``docs/results/five-seeds-v1.json``): its rows as reported, and its commands."""
+    lines = [
+        f"{doc['what']} ({doc['environment']}, {doc['date']}; P(> controller) against "
+        f"`{doc['controller']}`):",
+        "",
+        "| task, wind | agent (config) | episodes | success | breaks | return IQM "
+        "| time to goal (s) | P(> controller) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in doc["rows"]:
+        ttg = "-" if r["time_to_goal_s"] is None else f"{r['time_to_goal_s']:.0f}"
+        lines.append(
+            f"| {r['task'].capitalize()} p{r['wind']} | {r['agent']} (`{r['config']}`) "
+            f"| {r['episodes']} | {r['success']} | {r['breaks']} | {r['return_iqm']} | {ttg} "
+            f"| {r['p_over_controller']} |"
+        )
+    commands = "\n".join(f"    {c}" for c in doc["commands"])
+    return "\n".join(lines) + f"\n\nMade then with (`R` the training folders):\n\n{commands}"
+
+
 TABLES: dict[str, tuple[str, Callable[[dict[str, Any]], str]]] = {
     "benchmark": ("benchmark", _benchmark),
     "benchmark-reference": ("benchmark", _benchmark_reference),
@@ -212,6 +234,9 @@ TABLES: dict[str, tuple[str, Callable[[dict[str, Any]], str]]] = {
     "baselines-station": ("station", _evaluation("station")),
     "outcome-convergence": ("outcome_convergence", _convergence),
     "ladder-deploy": ("ladder-deploy", _ladder("deploy")),
+    "five-seeds-deploy": ("five-seeds-deploy", _evaluation("deploy")),
+    "five-seeds-retrieve": ("five-seeds-retrieve", _evaluation("retrieve")),
+    "five-seeds-v1": ("five-seeds-v1", _record),
 }
 """Block name -> (result file, its formatter)."""
 

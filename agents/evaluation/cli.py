@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -227,7 +228,8 @@ def main(argv: list[str] | None = None) -> int:
     _check_args(ap, args)
     env_kwargs, extra = _env_kwargs(ap, args)
     setting = _setting(args.n_links, extra)
-    command = "python scripts/evaluate.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    # Quoted as a shell would need it (a glob of runs stays one argument when pasted).
+    command = "python scripts/evaluate.py " + shlex.join(sys.argv[1:] if argv is None else argv)
     log = None if args.quiet else (lambda s: print(s, file=sys.stderr, flush=True))
     plan = _plan(ap, args)
     which = _episodes_text(args)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from pathlib import Path
 
@@ -79,7 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--progress", action="store_true", help="show SB3's progress bar")
     ap.add_argument("--verbose", type=int, default=1)
     args = ap.parse_args(argv)
-    command = "python scripts/train.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    # Quoted as a shell would need it (a glob of runs stays one argument when pasted).
+    command = "python scripts/train.py " + shlex.join(sys.argv[1:] if argv is None else argv)
     if args.timesteps is not None and not args.timesteps >= 1:
         ap.error(f"--timesteps must be >= 1, got {args.timesteps:g}")
     if args.resume is not None and not args.resume.exists():
