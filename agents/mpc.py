@@ -47,7 +47,7 @@ import numpy as np
 from gymnasium.utils import seeding
 
 from agents.base import ENV_IDS, Agent
-from agents.rule_based import TensionLimited
+from agents.rule_based import TensionLimited, TunedTensionLimited
 from tether_gym.tasks.runtime import RowSnapshot, TetherTask
 
 GUST_MODES = ("known", "mean")
@@ -144,6 +144,12 @@ class MPCPlanner(Agent):
             cable minutes after the pay-out that put it there), which the task's own tension
             penalty (weight 10 over a whole episode) is too small to buy.
         replan_every: plan every this many steps, flying the plan in between.
+        prior: the controller of the first step, of the rows' prior and of the tail:
+            ``"tension-limited"`` or ``"tension-limited-tuned"``; default the tuned one for
+            retrieval (with the untuned one, reeling in at up to 2 m/s, the retrieval planner
+            stalled: 18.7 km of cable left after 2,400 steps of a p90 test retrieval that it
+            finishes in 663 with the tuned one) and the untuned one for launches (the tuned
+            launch is no better, and the committed Deploy ladder was planned with it).
         env_options: the environment's keyword arguments (``wind_percentile``, ``gusts``,
             ``max_episode_s``...); None identifies them from the observations.
         n_links, observe_wind_percentile: the environment's observation layout.
@@ -170,6 +176,7 @@ class MPCPlanner(Agent):
         safe_ratio: float = 0.8,
         margin_penalty: float = 1.0,
         replan_every: int = 2,
+        prior: str | None = None,
         env_options: dict[str, Any] | None = None,
         n_links: int = 3,
         observe_wind_percentile: bool = False,
@@ -213,7 +220,13 @@ class MPCPlanner(Agent):
         self.safe_ratio, self.margin_penalty = float(safe_ratio), float(margin_penalty)
         self.replan_every, self.tail = int(replan_every), int(tail)
         self.env_options = None if env_options is None else dict(env_options)
-        self._prior = TensionLimited(
+        priors = {"tension-limited": TensionLimited, "tension-limited-tuned": TunedTensionLimited}
+        if prior is None:
+            prior = "tension-limited-tuned" if task == "retrieve" else "tension-limited"
+        if prior not in priors:
+            raise ValueError(f"prior must be one of {tuple(priors)}, got {prior!r}")
+        self.prior = prior
+        self._prior = priors[prior](
             task, n_links=n_links, observe_wind_percentile=observe_wind_percentile
         )
         self._dims = 2 if task == "retrieve" else 1

@@ -135,6 +135,7 @@ def test_a_wrong_model_is_refused():
         ({"tail": -1}, "tail"),
         ({"safe_ratio": 1.0}, "safe_ratio"),
         ({"margin_penalty": -1.0}, "margin_penalty"),
+        ({"prior": "pid"}, "prior"),
     ],
 )
 def test_bad_parameters_are_named(kwargs, name):
@@ -187,3 +188,29 @@ def test_paying_out_the_last_cable_scores_above_holding_near_the_station():
     score = planner._rollout(model, snap, cand, np.zeros(planner.horizon + planner.tail))
     assert np.all(np.isfinite(score))
     assert score[1] > score[0] + 0.5, score[:2]
+
+
+def test_the_prior_is_the_tuned_controller_for_retrieval_only():
+    assert MPCPlanner("retrieve").prior == "tension-limited-tuned"
+    assert MPCPlanner("deploy").prior == "tension-limited"  # as the committed Deploy ladder
+    assert MPCPlanner("retrieve", prior="tension-limited")._prior.name == "tension-limited"
+
+
+@pytest.mark.slow
+def test_the_retrieval_planner_reels_in_a_p90_retrieval():
+    """With the untuned prior (reel-in up to 2 m/s) the planner held 18.7 km of cable after
+    2,400 steps of this retrieval; with the tuned one it finishes it (663 steps measured)."""
+    import gymnasium as gym
+
+    from agents.evaluation.seeds import suite_seeds
+
+    seed = suite_seeds("small", 0)[0]
+    planner = MPCPlanner("retrieve")
+    env = gym.make("tether_gym/Retrieve-v2", wind_percentile=90.0)
+    obs, info = env.reset(seed=seed)
+    planner.reset(seed=seed)
+    for _ in range(1500):
+        obs, _r, term, trunc, info = env.step(planner.act(obs))
+        if term or trunc:
+            break
+    assert term and info["is_success"] and not info["broken"], info
