@@ -39,7 +39,7 @@ class _EnvIds(Mapping):
 
 ENV_IDS: Mapping[str, str] = _EnvIds()
 
-LAYOUT_KEYS = ("n_links", "observe_wind_percentile", "observe_goal")
+LAYOUT_KEYS = ("n_links", "observe_wind_percentile", "observe_goal", "observe_forecast_h")
 """The environment options that set the observation's layout (what an agent reads where)."""
 
 
@@ -90,6 +90,8 @@ class Agent:
         observe_wind_percentile: whether the environment appends the wind percentile.
         observe_goal: whether it appends the goal offset (``observe_goal``, after the
             percentile).
+        observe_forecast_h: the leads (hours) of the forecast percentiles it appends
+            (``observe_forecast_h``, last).
 
     Subclasses set ``name`` and implement :meth:`act`. ``stateless`` agents (the action depends
     on the observation only) may act on a whole batch with :meth:`act_batch`; the evaluator
@@ -105,13 +107,15 @@ class Agent:
         n_links: int = 3,
         observe_wind_percentile: bool = False,
         observe_goal: bool = False,
+        observe_forecast_h: tuple[float, ...] = (),
     ) -> None:
         self.task = check_task(task)
         self.n_links = int(n_links)
         self.observe_wind_percentile = bool(observe_wind_percentile)
         self.observe_goal = bool(observe_goal)
+        self.observe_forecast_h = tuple(float(h) for h in observe_forecast_h)
         self.obs_names = observation_names(
-            self.n_links, self.observe_wind_percentile, self.observe_goal
+            self.n_links, self.observe_wind_percentile, self.observe_goal, self.observe_forecast_h
         )
         self._index = {n: i for i, n in enumerate(self.obs_names)}
 
@@ -189,13 +193,19 @@ def parse_env_kwargs(items: list[str] | None, flag: str = "--env-kwarg") -> dict
 
 
 def make_layout(
-    n_links: int = 3, observe_wind_percentile: bool = False, observe_goal: bool = False
+    n_links: int = 3,
+    observe_wind_percentile: bool = False,
+    observe_goal: bool = False,
+    observe_forecast_h: Sequence[float] | float = (),
 ) -> dict[str, Any]:
-    """An observation layout: the options of :data:`LAYOUT_KEYS` as a dict."""
+    """An observation layout: the options of :data:`LAYOUT_KEYS` as a dict (the forecast's
+    leads a tuple of floats, as a JSON list or a single lead gives them)."""
+    leads = (observe_forecast_h,) if np.isscalar(observe_forecast_h) else observe_forecast_h
     return {
         "n_links": int(n_links),
         "observe_wind_percentile": bool(observe_wind_percentile),
         "observe_goal": bool(observe_goal),
+        "observe_forecast_h": tuple(float(h) for h in leads),
     }
 
 
@@ -210,9 +220,10 @@ def kept_indices(
     n_links: int = 3,
     observe_wind_percentile: bool = False,
     observe_goal: bool = False,
+    observe_forecast_h: tuple[float, ...] = (),
 ) -> np.ndarray:
     """Indices of the observation components that remain after dropping the named ones."""
-    names = observation_names(n_links, observe_wind_percentile, observe_goal)
+    names = observation_names(n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
     unknown = sorted(set(drop) - set(names))
     if unknown:
         raise ValueError(f"drop_observations: unknown component(s) {unknown}; known: {names}")

@@ -49,6 +49,7 @@ def make_controller(
     n_links: int = 3,
     observe_wind_percentile: bool = False,
     observe_goal: bool = False,
+    observe_forecast_h: tuple[float, ...] = (),
     **kwargs: Any,
 ) -> Agent:
     """A rule-based agent for ``task`` by name: ``constant-slow``, ``constant-intermediate``,
@@ -57,7 +58,7 @@ def make_controller(
     ``tension-feedback`` (Station-v2); ``kwargs`` go to its constructor. ValueError for a
     name that is none of them."""
     check_task(task)
-    layout = make_layout(n_links, observe_wind_percentile, observe_goal)
+    layout = make_layout(n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
     if name.startswith("constant-") and name.endswith("mps"):  # constant-15mps: any rate
         text = name.removeprefix("constant-").removesuffix("mps")
         try:

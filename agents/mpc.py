@@ -172,7 +172,8 @@ class MPCPlanner(Agent):
             launch is no better, and the committed Deploy ladder was planned with it).
         env_options: the environment's keyword arguments (``wind_percentile``, ``gusts``,
             ``max_episode_s``...); None identifies them from the observations.
-        n_links, observe_wind_percentile, observe_goal: the environment's observation layout.
+        n_links, observe_wind_percentile, observe_goal, observe_forecast_h: the environment's
+            observation layout.
 
     Launch plans vary the winch only (the valve stays closed); retrieval plans both.
     """
@@ -201,8 +202,9 @@ class MPCPlanner(Agent):
         n_links: int = 3,
         observe_wind_percentile: bool = False,
         observe_goal: bool = False,
+        observe_forecast_h: tuple[float, ...] = (),
     ) -> None:
-        super().__init__(task, n_links, observe_wind_percentile, observe_goal)
+        super().__init__(task, n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
         for name, v, lo in (
             ("horizon", horizon, 1),
             ("block", block, 1),

@@ -65,6 +65,15 @@ def policy_task(name: str) -> str | None:
     return json.loads(meta.read_text()).get("task") if meta.is_file() else None
 
 
+def policy_layout(name_or_path: str | Path) -> dict[str, Any]:
+    """The observation layout a policy (a shipped one by name, or a folder or zip) was trained
+    with, from its agent.json without loading the model (the default layout if it has
+    none)."""
+    meta = policy_files(policy_path(name_or_path)).agent_json
+    kwargs = json.loads(meta.read_text()).get("env_kwargs", {}) if meta else {}
+    return layout_of(kwargs)
+
+
 _STEPS_ZIP = re.compile(r"(.*)_(\d+)_steps\.zip")
 
 
@@ -242,18 +251,24 @@ class PolicyAgent(Agent):
         self.vecnormalize = None if vecnormalize is None else _Normalizer(vecnormalize)
 
     def read_layout(
-        self, n_links: int = 3, observe_wind_percentile: bool = False, observe_goal: bool = False
+        self,
+        n_links: int = 3,
+        observe_wind_percentile: bool = False,
+        observe_goal: bool = False,
+        observe_forecast_h: tuple[float, ...] = (),
     ) -> PolicyAgent:
         """Act on the observations of another layout that holds every component the policy
         reads (an extra it was not trained with is left out: a policy trained without the goal
         offset plays an evaluation run with ``observe_goal``, on the same episodes). ValueError
         where the layout lacks one (another link count, or an extra the policy needs)."""
         trained = self.layout
-        given = make_layout(n_links, observe_wind_percentile, observe_goal)
+        given = make_layout(n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
         if given == trained:
             return self
-        lacking = given["n_links"] != trained["n_links"] or any(
-            trained[k] and not given[k] for k in ("observe_wind_percentile", "observe_goal")
+        lacking = (
+            given["n_links"] != trained["n_links"]
+            or any(trained[k] and not given[k] for k in ("observe_wind_percentile", "observe_goal"))
+            or not set(trained["observe_forecast_h"]) <= set(given["observe_forecast_h"])
         )
         if lacking:
             text = ", ".join(f"{k}={v}" for k, v in given.items())

@@ -79,6 +79,7 @@ def make_agent(
     n_links: int = 3,
     observe_wind_percentile: bool = False,
     observe_goal: bool = False,
+    observe_forecast_h: tuple[float, ...] = (),
     **kwargs: Any,
 ) -> Agent:
     """Build an agent for ``task`` by name.
@@ -92,7 +93,7 @@ def make_agent(
     policy trained by ``scripts/train.py``.
     """
     check_task(task)
-    layout = make_layout(n_links, observe_wind_percentile, observe_goal)
+    layout = make_layout(n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
     key = str(name)
     if is_controller(key) or key.startswith("constant-"):
         return make_controller(key, task, **layout, **kwargs)

@@ -48,7 +48,8 @@ class ConstantRate(Agent):
             valve's largest rate (1 kg/s) from the start (default 0.2, the paper's 20 %); the valve
             closes once ``helium_left`` falls to 1 - valved_fraction, so the overshoot is at most
             one control interval's flow (10 kg, about 0.5 % of the fill, at 10 s steps).
-        n_links, observe_wind_percentile, observe_goal: the environment's observation layout.
+        n_links, observe_wind_percentile, observe_goal, observe_forecast_h: the environment's
+            observation layout.
 
     Launches never vent.
     """
@@ -62,8 +63,9 @@ class ConstantRate(Agent):
         n_links: int = 3,
         observe_wind_percentile: bool = False,
         observe_goal: bool = False,
+        observe_forecast_h: tuple[float, ...] = (),
     ) -> None:
-        super().__init__(task, n_links, observe_wind_percentile, observe_goal)
+        super().__init__(task, n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
         rates = LAUNCH_RATES_MPS if task == "deploy" else RETRIEVAL_RATES_MPS
         if rate_mps is None:
             if speed not in rates:
@@ -129,8 +131,9 @@ class TensionLimited(Agent):
         n_links: int = 3,
         observe_wind_percentile: bool = False,
         observe_goal: bool = False,
+        observe_forecast_h: tuple[float, ...] = (),
     ) -> None:
-        super().__init__(task, n_links, observe_wind_percentile, observe_goal)
+        super().__init__(task, n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
         if not 0.0 < set_fraction < 1.0:
             raise ValueError(f"set_fraction must be in (0, 1), got {set_fraction!r}")
         if not 0.0 < band < set_fraction:
@@ -241,8 +244,9 @@ class RandomAgent(Agent):
         n_links: int = 3,
         observe_wind_percentile: bool = False,
         observe_goal: bool = False,
+        observe_forecast_h: tuple[float, ...] = (),
     ) -> None:
-        super().__init__(task, n_links, observe_wind_percentile, observe_goal)
+        super().__init__(task, n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
         self._rng = np.random.default_rng()
 
     def reset(self, seed: int | None = None) -> None:

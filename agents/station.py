@@ -28,7 +28,7 @@ class TensionFeedback(Agent):
 
     Args:
         task: ``"station"`` (any task's observation works; the rule is for station keeping).
-        n_links, observe_wind_percentile, observe_goal: the observation layout.
+        n_links, observe_wind_percentile, observe_goal, observe_forecast_h: the observation layout.
         set_point: tension/strength above which it pays out, in (0, 1).
         deadband: half-width of the tension deadband around the set point.
         tension_gain_mps: pay-out rate per unit of ratio above set point + deadband, m/s.
@@ -48,6 +48,7 @@ class TensionFeedback(Agent):
         n_links: int = 3,
         observe_wind_percentile: bool = False,
         observe_goal: bool = False,
+        observe_forecast_h: tuple[float, ...] = (),
         set_point: float = 0.62,
         deadband: float = 0.03,
         tension_gain_mps: float = 60.0,
@@ -56,7 +57,7 @@ class TensionFeedback(Agent):
         length_gain_per_s: float = 0.01,
         length_deadband_m: float = 30.0,
     ) -> None:
-        super().__init__(task, n_links, observe_wind_percentile, observe_goal)
+        super().__init__(task, n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
         for name, value, lo, hi in (
             ("set_point", set_point, 0.0, 1.0),
             ("deadband", deadband, 0.0, 0.5),

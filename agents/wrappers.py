@@ -37,14 +37,16 @@ class DropObservations(VecEnvWrapper):
         n_links: int = 3,
         observe_wind_percentile: bool = False,
         observe_goal: bool = False,
+        observe_forecast_h: tuple[float, ...] = (),
     ) -> None:
-        layout = (n_links, observe_wind_percentile, observe_goal)
+        layout = (n_links, observe_wind_percentile, observe_goal, tuple(observe_forecast_h))
         self.keep = kept_indices(drop, *layout)
         expected = len(observation_names(*layout))
         if venv.observation_space.shape[0] != expected:
             raise ValueError(
-                "DropObservations: n_links/observe_wind_percentile/observe_goal do not match "
-                f"the env's observation size {venv.observation_space.shape}"
+                "DropObservations: n_links/observe_wind_percentile/observe_goal/"
+                "observe_forecast_h do not match the env's observation size "
+                f"{venv.observation_space.shape}"
             )
         space = spaces.Box(-np.inf, np.inf, shape=(self.keep.size,), dtype=np.float32)
         super().__init__(venv, observation_space=space)
@@ -98,7 +100,12 @@ def env_layout(env: gym.Env) -> dict[str, Any]:
     task = getattr(env.unwrapped, "task", None)
     config = getattr(task, "config", None)
     if config is not None and hasattr(task, "n_links"):
-        return make_layout(task.n_links, config.observe_wind_percentile, config.observe_goal)
+        return make_layout(
+            task.n_links,
+            config.observe_wind_percentile,
+            config.observe_goal,
+            config.observe_forecast_h,
+        )
     return make_layout(*observation_layout(env.observation_space))
 
 

@@ -254,7 +254,11 @@ def main(argv: list[str] | None = None) -> int:
         except (TypeError, ValueError) as err:  # a bad option, or a policy's layout
             ap.error(str(err))
         played = docs[task]["env_kwargs"]  # with the observation options a policy needed
-        auto = {k: played[k] for k in ("observe_wind_percentile", "observe_goal") if played.get(k)}
+        auto = {
+            k: played[k]
+            for k in ("observe_wind_percentile", "observe_goal", "observe_forecast_h")
+            if played.get(k)
+        }
         setting = _setting(args.n_links, {**extra, **auto})
         docs[task]["command"] = command
         docs[task]["setting"] = setting

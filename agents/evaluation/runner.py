@@ -14,6 +14,7 @@ from agents.evaluation.names import AgentEntry, resolve_agents
 from agents.evaluation.scores import normalized_scores
 from agents.evaluation.seeds import chosen_episodes, default_percentiles, suite_seeds
 from agents.evaluation.summary import INTERVAL_METRICS, METRICS, compare, summarise
+from agents.policy import policy_layout
 from agents.registry import PLANNERS, make_agent
 
 PROGRESS_EVERY_S = 5.0
@@ -41,20 +42,28 @@ class Progress:
 
 
 def _extras_needed(entries: Sequence[AgentEntry], task: str, kwargs: dict[str, Any]) -> dict:
-    """The observation options (``observe_wind_percentile``, ``observe_goal``) a trained policy
-    among the agents needs and ``kwargs`` does not set: the suite is played with them, as they
-    do not change the episodes (the other agents read their own components and leave the
-    extras out), so a policy trained with the goal offset is evaluated by name."""
-    wide = {**layout_of(kwargs), "observe_wind_percentile": True, "observe_goal": True}
-    needed: dict[str, bool] = {}
+    """The observation options (``observe_wind_percentile``, ``observe_goal``, the leads of
+    ``observe_forecast_h``) a trained policy among the agents needs and ``kwargs`` does not
+    set: the suite is played with them, as they do not change the episodes (the other agents
+    read their own components and leave the extras out), so a policy trained with the goal
+    offset or a forecast is evaluated by name. Read from the policies' agent.json."""
+    given = layout_of(kwargs)
+    needed: dict[str, Any] = {}
+    leads = set(given["observe_forecast_h"])
     for entry in entries:
         for spec in entry.specs:
             if is_controller(str(spec)) or str(spec) in PLANNERS:
                 continue
-            trained = getattr(make_agent(spec, task, **wide), "trained_layout", {})
+            try:
+                trained = policy_layout(spec)
+            except FileNotFoundError:  # not a policy: make_agent says what it is not
+                continue
             for key in ("observe_wind_percentile", "observe_goal"):
-                if trained.get(key) and not kwargs.get(key):
+                if trained[key] and not given[key]:
                     needed[key] = True
+            leads |= set(trained["observe_forecast_h"])
+    if leads != set(given["observe_forecast_h"]):
+        needed["observe_forecast_h"] = tuple(sorted(leads))
     return needed
 
 

@@ -25,6 +25,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import agents
+from agents.base import make_layout
 from agents.evaluation import (
     METRICS,
     SPLITS,
@@ -406,7 +407,7 @@ def test_the_goal_offset_reaches_every_agent_of_an_evaluation():
         a, b = (d["agents"][name]["percentiles"]["75"]["episodes"] for d in (with_goal, plain))
         assert [e["return"] for e in a] == [e["return"] for e in b], name
     agent = agents.make_agent("tension-feedback", "station", observe_goal=True)
-    assert agent.layout == {"n_links": 3, "observe_wind_percentile": False, "observe_goal": True}
+    assert agent.layout == make_layout(observe_goal=True)
 
 
 def test_a_policy_reads_its_components_from_a_larger_observation(tmp_path):
@@ -448,3 +449,25 @@ def test_a_policy_trained_with_the_goal_offset_is_evaluated_by_name(tmp_path):
     assert doc["env_kwargs"]["observe_goal"] is True
     eps = [res["percentiles"]["75"]["episodes"] for res in doc["agents"].values()]
     assert [e["return"] for e in eps[1]] == [e["return"] for e in eps[2]]  # same network
+
+
+def test_a_policy_trained_with_a_forecast_is_evaluated_by_name_and_refused_without(tmp_path):
+    """A policy's forecast leads come from its agent.json: the suite is played with them (the
+    episodes are the same: a policy that drops them plays as the one without them), and a
+    layout without them is refused, naming the option."""
+    run = tmp_path / "forecast-policy"
+    shutil.copytree(POLICY_DIR / "ppo-station", run)
+    meta = json.loads((run / "agent.json").read_text())
+    meta["env_kwargs"] = {**meta["env_kwargs"], "observe_forecast_h": [1.0]}
+    meta["drop_observations"] = ["time_left", "forecast_1h"]  # the same network: it reads 22
+    (run / "agent.json").write_text(json.dumps(meta))
+    doc = evaluate(["ppo-station", str(run)], "station", [75.0], suite="tiny",
+                   env_kwargs={"max_episode_s": 200.0}, reps=100)  # fmt: skip
+    assert tuple(doc["env_kwargs"]["observe_forecast_h"]) == (1.0,)
+    eps = [res["percentiles"]["75"]["episodes"] for res in doc["agents"].values()]
+    assert [e["return"] for e in eps[0]] == [e["return"] for e in eps[1]]
+    with pytest.raises(ValueError, match="observe_forecast_h"):
+        agents.make_agent(str(run), "station")
+    assert agents.make_agent(str(run), "station", observe_forecast_h=(1.0, 6.0)).layout == (
+        make_layout(observe_forecast_h=(1.0, 6.0))
+    )

@@ -10,6 +10,7 @@ import yaml
 
 import agents
 import tether_gym  # noqa: F401
+from agents.base import make_layout
 from agents.training import HYPERPARAMS_DIR, OWN_KEYS, block_wrappers, load_hyperparams
 from agents.wrappers import (
     DropObservations,
@@ -162,7 +163,7 @@ def test_the_gymnasium_wrappers_read_the_goal_offset_from_the_environment():
     from agents.wrappers import env_layout
 
     env = gym.make("tether_gym/Station-v2", observe_goal=True, **FAST)
-    assert env_layout(env) == {"n_links": 3, "observe_wind_percentile": False, "observe_goal": True}
+    assert env_layout(env) == make_layout(observe_goal=True)
     dropped = DropObservationsWrapper(env, drop=["time_left"])
     obs, info = dropped.reset(seed=0)
     names = [n for n in observation_names(3, False, True) if n != "time_left"]

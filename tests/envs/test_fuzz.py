@@ -31,6 +31,7 @@ def _case(draw):
         "gusts": draw(st.booleans()),
         "observe_wind_percentile": draw(st.booleans()),
         "observe_goal": draw(st.booleans()),
+        "observe_forecast_h": draw(st.sampled_from([(), (1.0,), (0.5, 3.0)])),
     }
     if draw(st.booleans()):
         options["initial_cable_length_m"] = draw(st.sampled_from([10.0, 40.0, 500.0, 8000.0]))
@@ -61,7 +62,8 @@ def _run(case) -> None:
         if options["observe_goal"]:  # the goal offset is the info's altitude above the goal
             offset = (info["altitude_m"] - info["goal_altitude_m"]) / 30_480.0
             offset = offset if np.isfinite(offset) else 0.0  # no goal: reads 0, as NaN does
-            assert obs[-1] == pytest.approx(offset, rel=1e-5, abs=1e-6), (case, obs[-1])
+            at = -1 - len(options["observe_forecast_h"])  # the forecast's leads come after
+            assert obs[at] == pytest.approx(offset, rel=1e-5, abs=1e-6), (case, obs[at])
         assert not (info["broken"] and info["diverged"]), case
         assert not (info["broken"] and info["ground_contact"]), case
         for key, value in info.items():

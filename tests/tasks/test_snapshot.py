@@ -60,7 +60,9 @@ def test_the_step_state_is_the_tasks_arrays_and_the_tables_follow_the_wind_bank(
     state = task._state
     for name in ("y", "aux", "widx", "carry", "diag", "ep", "info", "obs", "cmd", "vent"):
         assert getattr(state, name) is getattr(task, f"_{name}"), name
-    assert {name[1:] for name in ROW_STATE} - set(state._fields) == {"gust", "drift_p", "drift_p0"}
+    # the Python-side rows: the gusts' and the drift's states, the forecast's path and errors
+    python_side = {"gust", "drift_p", "drift_p0", "fc_path", "fc_err"}
+    assert {name[1:] for name in ROW_STATE} - set(state._fields) == python_side
     before = task.tables()
     assert task.tables() is before  # reused while the bank is unchanged
     rows = before.wtables.shape[0]

@@ -9,7 +9,7 @@ from tether_gym.envs.batched import MAX_NUM_ENVS, DeferredInterrupt
 from tether_gym.envs.tether_env import DeployEnv, RetrieveEnv, TetherEnv
 from tether_gym.envs.vector import DeployVectorEnv, RetrieveVectorEnv, TetherVectorEnv
 from tether_gym.envs.wrappers import SafetyGymnasiumWrapper
-from tether_gym.physics.wind import WindDrift
+from tether_gym.physics.wind import ForecastError, WindDrift
 from tether_gym.tasks.base import INFO_KEYS, RewardWeights, TaskConfig, make_config
 from tether_gym.tasks.observation import observation_dim, observation_names
 from tether_gym.tasks.runtime import TetherTask
@@ -20,6 +20,7 @@ __all__ = [
     "DeferredInterrupt",
     "DeployEnv",
     "DeployVectorEnv",
+    "ForecastError",
     "RetrieveEnv",
     "RetrieveVectorEnv",
     "RewardWeights",

@@ -168,7 +168,7 @@ class BatchedBase:
         self.task_name = self.task.spec.name
         tc = self.task.config
         low, high = observation_bounds(
-            self.task.n_links, tc.observe_wind_percentile, tc.observe_goal
+            self.task.n_links, tc.observe_wind_percentile, tc.observe_goal, tc.observe_forecast_h
         )
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.max_episode_steps = self.task.config.max_episode_steps

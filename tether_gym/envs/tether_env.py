@@ -34,7 +34,8 @@ _DOC_COMMON = """
 
     ## Observation Space
     ``Box(low, high, (obs_dim,), float32)`` with obs_dim = 14 + 3 N (+1 when
-    ``observe_wind_percentile``, +1 when ``observe_goal``). N is the number of links (default 3, obs_dim 23). The bounds
+    ``observe_wind_percentile``, +1 when ``observe_goal``, +1 per lead of
+    ``observe_forecast_h``). N is the number of links (default 3, obs_dim 23). The bounds
     (``tether_gym.tasks.observation.observation_bounds``) are finite: the quantity's own where it is
     bounded (sin and cos [-1, 1], cable length [0, 1], winch rate [-1, 1], helium left and
     time left [0, 1], lift margin <= 1, ratios and dynamic pressure >= 0), else +-1e6, the
@@ -163,6 +164,8 @@ _DOC_COMMON = """
     | ``initial_cable_length_m`` | float or None | None | starting cable length (deploy 200 m; retrieve full length; station 31 km) |
     | ``gamma`` | float | 0.99 | discount of the potential-based progress term (use the trainer's) |
     | ``wind_drift`` | WindDrift, dict or None | None (Station-v2: ``WindDrift(rate_pct_per_h=10)``) | a drifting mean wind: the percentile wanders between bounds (by default the wind's own percentile range; the start percentile must lie within them), quantised (``tether_gym.envs.WindDrift``); needs a percentile wind |
+    | ``observe_forecast_h`` | tuple of float | () | append a forecast of the wind percentile at each lead, hours (each in (0, 24], a whole number of control intervals, at most 8), after the goal offset: the episode's true future percentile (the drifting one of ``wind_drift``, else the episode's own) with a jet-level speed error of ``forecast_error``; an episode is the same with and without it; needs a percentile wind |
+    | ``forecast_error`` | ForecastError or dict | ``ForecastError()`` | the forecast's speed error: sigma 1.8 m/s + 0.085 m/s per hour of lead, correlated over 10 h of valid time (``tether_gym.envs.ForecastError``; its docstring has the sources; ``ForecastError(0, 0)`` a perfect forecast) |
     | task options | | | the task's own, in its "Task options" table above |
     | ``render_mode`` | str or None | None | ``"rgb_array"`` or ``"human"`` |
 
@@ -257,7 +260,7 @@ class TetherEnv(gym.Env):
         self.task_name = self.task.spec.name
         tc = self.task.config
         low, high = observation_bounds(
-            self.task.n_links, tc.observe_wind_percentile, tc.observe_goal
+            self.task.n_links, tc.observe_wind_percentile, tc.observe_goal, tc.observe_forecast_h
         )
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.max_episode_steps = self.task.config.max_episode_steps

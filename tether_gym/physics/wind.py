@@ -569,3 +569,75 @@ class WindDrift:
         q = self.quantum_pct
         lo, hi = self.bounds
         return np.clip(np.round(np.round(np.asarray(p) / q) * q, 6), lo, hi)
+
+
+# --------------------------------------------------------------------------------------
+# A forecast of the drifting mean wind
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ForecastError:
+    """The error of a forecast of the mean wind at jet level, as a function of its lead.
+
+    The speed error at lead L hours has standard deviation
+    sigma(L) = ``sigma_0_mps`` + ``growth_mps_per_h`` x L, and is correlated in valid time as
+    an AR(1) (Ornstein-Uhlenbeck) process with time scale ``correlation_h`` (a forecast's
+    error for 14:00 and for 15:00 are alike; the error of the forecast for one valid time
+    shrinks as that time comes nearer, as a real forecast's does when it is issued again).
+    The task adds it to the jet-level speed of the true future percentile and maps the sum
+    back to a percentile through the wind's own jet-speed-versus-percentile curve
+    (:func:`jet_speeds`); so a 2 m/s error is about 5 percentiles of Summer I near the 75th.
+
+    Sources of the defaults (read in their abstracts; the ECMWF and GFS per-lead verification
+    curves at 250 hPa could not be read, so the growth is an estimate): analysis-like errors
+    of 2.5-3.8 m/s in a wind component against independent balloon and radiosonde winds
+    (Friedrich et al. 2017, ACP 17, Loon minus reanalyses; Cadiou et al. 2026, ACP, ERA5
+    minus Strateole-2 at 18-21 km), about 4 m/s RMS vector error of 6-h RAP forecasts against
+    rawinsondes (Benjamin et al. 2016, MWR, doi:10.1175/MWR-D-15-0242.1), ICAO Annex 3's
+    accuracy requirement of 20 kt in 90 % of cases above FL250 (a ceiling of about 6.8 m/s
+    RMS in the vector), and a forecast-error time scale of about 10 h (the Balloon Learning
+    Environment's error model: 3.6 m/s, 9.6 h). A speed error of 1.8 m/s at lead 0 growing
+    0.085 m/s per hour (2.3 m/s at 6 h, 3.8 m/s at 24 h) is the speed's share of those
+    vector errors. Assumption: the error is Gaussian, unbiased (the slow bias of strong jets,
+    -1.9 m/s at day 4 for winds over 50 m/s in the IFS, Lavers et al. 2023, is left out) and
+    independent between leads.
+
+    Attributes:
+        sigma_0_mps: the speed error at lead 0, m/s, in [0, 20] (0 and growth 0: a perfect
+            forecast).
+        growth_mps_per_h: its growth per hour of lead, m/s/h, in [0, 5].
+        correlation_h: the error's correlation time in valid time, hours, in (0, 1000].
+    """
+
+    sigma_0_mps: float = 1.8
+    growth_mps_per_h: float = 0.085
+    correlation_h: float = 10.0
+
+    def __post_init__(self) -> None:
+        check_range("forecast_error.sigma_0_mps", self.sigma_0_mps, 0.0, 20.0, unit="m/s")
+        check_range(
+            "forecast_error.growth_mps_per_h", self.growth_mps_per_h, 0.0, 5.0, unit="m/s/h"
+        )
+        check_range(
+            "forecast_error.correlation_h",
+            self.correlation_h,
+            0.0,
+            1000.0,
+            low_open=True,
+            unit="h",
+        )
+
+    def sigma(self, lead_h: ArrayLike) -> np.ndarray:
+        """The speed error's standard deviation at each lead (hours), m/s."""
+        return self.sigma_0_mps + self.growth_mps_per_h * np.asarray(lead_h, dtype=float)
+
+    def ar_coefficients(self, dt: float) -> tuple[float, float]:
+        """(a, b) of the unit-variance AR(1) over ``dt`` seconds of valid time:
+        xi' = a xi + b N(0, 1), a = exp(-dt / tau), b = sqrt(1 - a^2)."""
+        r = dt / (self.correlation_h * 3600.0)
+        return math.exp(-r), math.sqrt(-math.expm1(-2.0 * r))
+
+
+def jet_speeds(profiles: Sequence[WindProfile]) -> np.ndarray:
+    """The jet-level (greatest) mean speed of each profile, m/s: the quantity whose forecast
+    error :class:`ForecastError` models."""
+    return np.array([max(p.speeds_mps) for p in profiles], dtype=float)

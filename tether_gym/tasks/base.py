@@ -25,7 +25,7 @@ from tether_gym.physics.validate import (
     check_range,
     did_you_mean,
 )
-from tether_gym.physics.wind import WindDrift, percentile_range
+from tether_gym.physics.wind import ForecastError, WindDrift, percentile_range
 from tether_gym.tasks import kernel
 from tether_gym.tasks.registry import get_task, task_names
 
@@ -152,6 +152,8 @@ class TaskConfig:
     integrator: str = "ros34pw2"
     gamma: float = 0.99
     wind_drift: WindDrift | None = None
+    observe_forecast_h: tuple[float, ...] = ()
+    forecast_error: ForecastError = field(default_factory=ForecastError)
 
     def __post_init__(self) -> None:
         _check_choice("task", self.task, task_names())
@@ -160,6 +162,7 @@ class TaskConfig:
         pcts = _wind_percentiles(self.wind_percentile)
         _check_wind_source(self, pcts, fixed)
         _check_wind_drift(self, pcts, fixed)
+        _check_forecast(self, fixed)
         if not isinstance(self.gusts, (bool, np.bool_, GustModel)):
             raise TypeError(f"gusts must be a bool or a GustModel, got {self.gusts!r}")
         check_int_range("n_links", self.n_links, 1, 50)
@@ -330,6 +333,47 @@ def _check_wind_drift(cfg: TaskConfig, pcts: np.ndarray, fixed: bool) -> None:
                 "or a named site), not a WindProfile as wind_profile"
             )
         cfg._resolve_drift(pcts)
+
+
+def _check_forecast(cfg: TaskConfig, fixed: bool) -> None:
+    """``observe_forecast_h``: a tuple of distinct leads in (0, 24] h, each a whole number of
+    control intervals; ``forecast_error``: a ForecastError (or a dict that becomes one)."""
+    from tether_gym.tasks.forecast import MAX_LEAD_H, MAX_LEADS
+
+    fe = cfg.forecast_error
+    if isinstance(fe, dict):
+        names = [f.name for f in dataclasses.fields(ForecastError)]
+        unknown = [key for key in fe if key not in names]
+        if unknown:
+            raise TypeError(f"forecast_error keys must be among {names}, got {unknown[0]!r}")
+        object.__setattr__(cfg, "forecast_error", ForecastError(**fe))
+    elif not isinstance(fe, ForecastError):
+        raise TypeError(f"forecast_error must be a ForecastError or a dict, got {fe!r}")
+    leads = cfg.observe_forecast_h
+    if isinstance(leads, (int, float, np.floating, np.integer)) and not isinstance(leads, bool):
+        leads = (leads,)
+    if not isinstance(leads, (tuple, list)):
+        raise TypeError(f"observe_forecast_h must be a tuple of leads in hours, got {leads!r}")
+    if len(leads) > MAX_LEADS:
+        raise ValueError(f"observe_forecast_h takes at most {MAX_LEADS} leads, got {len(leads)}")
+    out = []
+    for h in leads:
+        check_range("observe_forecast_h", h, 0.0, MAX_LEAD_H, low_open=True, unit="h")
+        steps = float(h) * 3600.0 / cfg.control_interval_s
+        if abs(steps - round(steps)) > 1e-9 * max(steps, 1.0):
+            raise ValueError(
+                "observe_forecast_h: each lead must be a whole number of control intervals "
+                f"({cfg.control_interval_s:g} s), got {h!r} h"
+            )
+        out.append(float(h))
+    if len(set(out)) != len(out):
+        raise ValueError(f"observe_forecast_h: the leads must be distinct, got {tuple(out)}")
+    object.__setattr__(cfg, "observe_forecast_h", tuple(out))
+    if out and fixed:
+        raise ValueError(
+            "observe_forecast_h forecasts the wind percentile: it needs a percentile wind "
+            "(Summer I or a named site), not a WindProfile as wind_profile"
+        )
 
 
 def _check_episode_length(max_episode_s, control_interval_s) -> None:

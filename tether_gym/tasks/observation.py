@@ -71,9 +71,28 @@ task's goal (Station: the station altitude; Deploy: the target, or the station w
 wind does not allow the target), which otherwise only ``info`` tells."""
 
 
-def _layout(observe_wind_percentile: bool, observe_goal: bool = False) -> Layout:
+def forecast_field(lead_h: float) -> Field:
+    """The component of one lead of ``observe_forecast_h``, ``forecast_<lead>h``."""
+    from tether_gym.tasks.forecast import lead_name
+
+    return _obs(
+        lead_name(lead_h),
+        "forecast wind percentile L hours ahead (only with ``observe_forecast_h``, one "
+        "component per lead, after the goal offset; see ``forecast_error``)",
+        0.0,
+        1.0,
+        scale="(p - 50) / 49",
+    )
+
+
+def _layout(
+    observe_wind_percentile: bool,
+    observe_goal: bool = False,
+    observe_forecast_h: tuple[float, ...] = (),
+) -> Layout:
     extra = (OBS_WIND_PERCENTILE,) if observe_wind_percentile else ()
     extra += (OBS_GOAL,) if observe_goal else ()
+    extra += tuple(forecast_field(h) for h in observe_forecast_h)
     return Layout(OBSERVATION.title, OBSERVATION.prefix, OBSERVATION.fields + extra)
 
 
@@ -83,35 +102,49 @@ def observation_table() -> str:
         "| Num | Observation | Unit | Scale (value = quantity / scale) |",
         "|-----|-------------|------|-------|",
     ]
-    for f, at in _layout(True, True).spans():
+    for f, at in _layout(True, True, (1.0,)).spans():
+        if f.name.startswith("forecast_"):  # one per lead: the generic row
+            at = f"{at} ..."
         lines.append(f"| {at} | {f.doc} | {f.unit or '-'} | {f.scale} |")
     return "\n".join(lines)
 
 
 def observation_names(
-    n_links: int = 3, observe_wind_percentile: bool = False, observe_goal: bool = False
+    n_links: int = 3,
+    observe_wind_percentile: bool = False,
+    observe_goal: bool = False,
+    observe_forecast_h: tuple[float, ...] = (),
 ) -> list[str]:
     """Names of the observation's components, in order (see the environments' table)."""
     names: list[str] = []
-    for f in _layout(observe_wind_percentile, observe_goal).fields:
+    for f in _layout(observe_wind_percentile, observe_goal, observe_forecast_h).fields:
         names += [f"{f.name}_{i + 1}" for i in range(n_links)] if f.width == "N" else [f.name]
     return names
 
 
 def observation_dim(
-    n_links: int = 3, observe_wind_percentile: bool = False, observe_goal: bool = False
+    n_links: int = 3,
+    observe_wind_percentile: bool = False,
+    observe_goal: bool = False,
+    observe_forecast_h: tuple[float, ...] = (),
 ) -> int:
-    """The observation's length: 14 + 3 N, +1 with the percentile, +1 with the goal."""
-    return len(observation_names(n_links, observe_wind_percentile, observe_goal))
+    """The observation's length: 14 + 3 N, +1 with the percentile, +1 with the goal, +1 per
+    forecast lead."""
+    return len(
+        observation_names(n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
+    )
 
 
 def observation_bounds(
-    n_links: int = 3, observe_wind_percentile: bool = False, observe_goal: bool = False
+    n_links: int = 3,
+    observe_wind_percentile: bool = False,
+    observe_goal: bool = False,
+    observe_forecast_h: tuple[float, ...] = (),
 ) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) float32 bounds of the observation (see the environments' table): the
     quantity's own bounds where it has them, else the clip +-OBS_CLIP."""
     bounds: list[tuple[float, float]] = []
-    for f in _layout(observe_wind_percentile, observe_goal).fields:
+    for f in _layout(observe_wind_percentile, observe_goal, observe_forecast_h).fields:
         bounds += [(f.low, f.high)] * f.size(n_links)
     lo, hi = np.array(bounds, dtype=np.float32).T
     return lo.copy(), hi.copy()

@@ -28,8 +28,10 @@ from tether_gym.physics import (
     kernels,
 )
 from tether_gym.physics.validate import check_range, did_you_mean
+from tether_gym.physics.wind import percentile_range
 from tether_gym.tasks import kernel as _kernel
 from tether_gym.tasks.base import RESET_OPTIONS, TaskConfig, make_config
+from tether_gym.tasks.forecast import Forecaster
 from tether_gym.tasks.observation import observation_dim
 from tether_gym.tasks.registry import TaskSpec, get_task
 
@@ -51,11 +53,14 @@ ROW_STATE = (
     "_vent",
     "_drift_p",
     "_drift_p0",
+    "_fc_path",
+    "_fc_err",
 )
 """The per-row arrays a step reads and writes: the packed physics (state y, aux row, gust,
 diagnostic row, the integrator's carry), the episode's bookkeeping (``ep``: percentile, start,
 goals, peak, dwell), the last step's outputs (info, observation, the clipped command and vent)
-and the drifting mean wind's percentile and its mean. A row's wind-bank index is not in it: a
+the drifting mean wind's percentile and its mean, and the forecast's true path and errors
+(empty without ``observe_forecast_h``). A row's wind-bank index is not in it: a
 row restored from a snapshot keeps its own wind (reset it in the snapshot's percentile)."""
 
 
@@ -141,7 +146,9 @@ class TetherTask:
         self._start_cache: dict[tuple[float, int, float], tuple] = {}
         self._station_cache: dict[tuple[int, float], float] = {}
         self.n_links = cfg.n_links
-        self.obs_dim = observation_dim(cfg.n_links, tc.observe_wind_percentile, tc.observe_goal)
+        self.obs_dim = observation_dim(
+            cfg.n_links, tc.observe_wind_percentile, tc.observe_goal, tc.observe_forecast_h
+        )
         self.obs_altitude_scale = cfg.float_altitude_m
         target = getattr(tc, "target_altitude_m", None)
         self.target_altitude = cfg.float_altitude_m if target is None else target
@@ -181,6 +188,11 @@ class TetherTask:
             (key, j) for key, j in self._bool_columns if key in _kernel.INFO_RESET
         )
         self._obs = np.zeros((b, self.obs_dim), dtype=np.float32)
+        self._forecast = self._make_forecaster()
+        f = self._forecast
+        self._fc_path = np.zeros((b, 0)) if f is None else f.path  # the same arrays
+        self._fc_err = np.zeros((b, 0, 0)) if f is None else f.err
+        self._fc_start = self.obs_dim - len(tc.observe_forecast_h)
         self._cmd = np.zeros(b)
         self._vent = np.zeros(b)
         self._reward = np.zeros(b)
@@ -205,6 +217,31 @@ class TetherTask:
             terminated=self._terminated,
             truncated=self._truncated,
         )
+
+    def _make_forecaster(self) -> Forecaster | None:
+        """The forecast of ``observe_forecast_h`` (None without it)."""
+        tc = self.config
+        if not tc.observe_forecast_h:
+            return None
+        if tc.wind_drift is not None:
+            bounds = tc.wind_drift.bounds
+        else:
+            bounds = percentile_range(tc.wind_profile)  # a site name or None (Summer I)
+        return Forecaster(
+            tc.observe_forecast_h,
+            tc.forecast_error,
+            tc.wind_drift,
+            bounds,
+            self._profile_for,
+            tc.control_interval_s,
+            tc.max_steps,
+            self.batch_size,
+        )
+
+    @property
+    def forecaster(self) -> Forecaster | None:
+        """The forecast the observation carries (``observe_forecast_h``), else None."""
+        return self._forecast
 
     def __getstate__(self) -> dict:
         # The task by name (its spec holds compiled functions and lambdas): an unpickling
@@ -499,6 +536,10 @@ class TetherTask:
         if self.spec.on_reset is not None:
             self.spec.on_reset(self, index)
         self._k.reset_rows(self.tables(), self._state, index)
+        if self._forecast is not None:  # from copies of the generators: theirs untouched
+            p0 = pcts if tc.wind_drift is None else self._drift_p0[index]
+            self._forecast.reset_rows(index, rngs, p0, self.sys_config.gusts is not None)
+            self._forecast.write(self._obs, self._fc_start, np.zeros(index.size), index)
 
     def station_altitude(
         self, wind_index: int, helium: float, length_m: float | None = None
@@ -612,6 +653,8 @@ class TetherTask:
             with compile_notice(f"{self.spec.env_id}'s step", COMPILE_TIME):
                 self._run_step(args)
             self._stepped = True
+        if self._forecast is not None:
+            self._forecast.write(self._obs, self._fc_start, self._ep[:, _kernel.E_STEPS])
         return self._outputs(copy)
 
     def tables(self) -> _kernel.StepTables:

@@ -127,7 +127,8 @@ DOC = """Keep a tethered balloon on station at float for hours, riding the gusts
     the cable breaks, the balloon comes down or the integration fails.
     ``info["station_time_s"]`` is the time on station so far, ``info["on_station"]`` this
     step's flag, ``info["goal_altitude_m"]`` the station altitude (observed with
-    ``observe_goal``: the altitude above it).
+    ``observe_goal``: the altitude above it). With ``observe_forecast_h`` the observation
+    also carries a forecast of the drifting percentile hours ahead (see the options).
 
     ## Starting State
     Static equilibrium on the station cable, the winch at rest, helium ``initial_helium`` x
