@@ -18,6 +18,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from agents.evaluation import run_episodes
 from agents.policy import PolicyAgent
+from tether_gym.envs.batched import defer_sigint
 
 
 class EpisodeInfoCallback(BaseCallback):
@@ -121,19 +122,23 @@ class ValidationCallback(BaseCallback):
             )
         if result["mean_return"] > self.best_mean_reward:
             self.best_mean_reward = result["mean_return"]
-            self.best_dir.mkdir(parents=True, exist_ok=True)
-            self.model.save(self.best_dir / "model.zip")
-            if vn is not None:
-                vn.save(str(self.best_dir / "vecnormalize.pkl"))
-            validation = {
-                **result,
-                "percentiles": self.percentiles,
-                "seeds": self.seeds,
-                "split": "validation",
-            }
-            doc = {**self.meta, "timesteps": int(self.num_timesteps), "validation": validation}
-            (self.best_dir / "agent.json").write_text(json.dumps(doc, indent=1) + "\n")
+            self._save_best(vn, result)
         return result
+
+    @defer_sigint  # a Ctrl-C during the save lands after it: best/ is whole or the old one
+    def _save_best(self, vn: VecNormalize | None, result: dict[str, float]) -> None:
+        self.best_dir.mkdir(parents=True, exist_ok=True)
+        self.model.save(self.best_dir / "model.zip")
+        if vn is not None:
+            vn.save(str(self.best_dir / "vecnormalize.pkl"))
+        validation = {
+            **result,
+            "percentiles": self.percentiles,
+            "seeds": self.seeds,
+            "split": "validation",
+        }
+        doc = {**self.meta, "timesteps": int(self.num_timesteps), "validation": validation}
+        (self.best_dir / "agent.json").write_text(json.dumps(doc, indent=1) + "\n")
 
 
 class CheckpointWithState(CheckpointCallback):
@@ -144,6 +149,7 @@ class CheckpointWithState(CheckpointCallback):
         super().__init__(*args, **kwargs)
         self.clock = clock
 
+    @defer_sigint  # a Ctrl-C during a save lands after it (a zip cut mid-write is no model)
     def _on_step(self) -> bool:
         cont = super()._on_step()
         if self.n_calls % self.save_freq == 0:
