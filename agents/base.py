@@ -9,6 +9,7 @@ winch -1 reels in at 5 m/s and +1 pays out at 15 m/s, and vent 1 opens the valve
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
@@ -91,7 +92,7 @@ class Agent:
         observe_goal: whether it appends the goal offset (``observe_goal``, after the
             percentile).
         observe_forecast_h: the leads (hours) of the forecast percentiles it appends
-            (``observe_forecast_h``, last).
+            (``observe_forecast_h``, last); None: the task's default.
 
     Subclasses set ``name`` and implement :meth:`act`. ``stateless`` agents (the action depends
     on the observation only) may act on a whole batch with :meth:`act_batch`; the evaluator
@@ -107,9 +108,11 @@ class Agent:
         n_links: int = 3,
         observe_wind_percentile: bool = False,
         observe_goal: bool = False,
-        observe_forecast_h: tuple[float, ...] = (),
+        observe_forecast_h: tuple[float, ...] | None = None,
     ) -> None:
         self.task = check_task(task)
+        if observe_forecast_h is None:  # the task's default (Mission-v2 observes a forecast)
+            observe_forecast_h = task_layout(self.task)["observe_forecast_h"]
         self.n_links = int(n_links)
         self.observe_wind_percentile = bool(observe_wind_percentile)
         self.observe_goal = bool(observe_goal)
@@ -209,10 +212,18 @@ def make_layout(
     }
 
 
-def layout_of(env_kwargs: dict[str, Any] | None) -> dict[str, Any]:
-    """The observation layout (:data:`LAYOUT_KEYS`) that environment options give."""
+def task_layout(task: str = "deploy") -> dict[str, Any]:
+    """A task's default observation layout (its config's defaults: Mission-v2 observes its
+    forecast, the others none of the options)."""
+    fields = {f.name: f for f in dataclasses.fields(get_task(task).config)}
+    return make_layout(**{k: fields[k].default for k in LAYOUT_KEYS})
+
+
+def layout_of(env_kwargs: dict[str, Any] | None, task: str = "deploy") -> dict[str, Any]:
+    """The observation layout (:data:`LAYOUT_KEYS`) that environment options give for
+    ``task`` (what they leave unset, the task's default)."""
     kw = env_kwargs or {}
-    return make_layout(**{k: kw[k] for k in LAYOUT_KEYS if k in kw})
+    return make_layout(**{**task_layout(task), **{k: kw[k] for k in LAYOUT_KEYS if k in kw}})
 
 
 def kept_indices(

@@ -69,9 +69,9 @@ def policy_layout(name_or_path: str | Path) -> dict[str, Any]:
     """The observation layout a policy (a shipped one by name, or a folder or zip) was trained
     with, from its agent.json without loading the model (the default layout if it has
     none)."""
-    meta = policy_files(policy_path(name_or_path)).agent_json
-    kwargs = json.loads(meta.read_text()).get("env_kwargs", {}) if meta else {}
-    return layout_of(kwargs)
+    path = policy_files(policy_path(name_or_path)).agent_json
+    meta = json.loads(path.read_text()) if path else {}
+    return layout_of(meta.get("env_kwargs", {}), meta.get("task", "deploy"))
 
 
 _STEPS_ZIP = re.compile(r"(.*)_(\d+)_steps\.zip")
@@ -237,7 +237,7 @@ class PolicyAgent(Agent):
     def _setup(self, model, meta: dict[str, Any], vecnormalize, deterministic: bool) -> None:
         self.meta: dict[str, Any] = meta
         env_kwargs = meta.get("env_kwargs", {})
-        Agent.__init__(self, meta["task"], **layout_of(env_kwargs))
+        Agent.__init__(self, meta["task"], **layout_of(env_kwargs, meta["task"]))
         self.trained_layout = dict(self.layout)  # what it was trained on (read_layout widens)
         self.name = meta.get("name", self.path.name if self.path else "policy")
         self.algo = meta["algo"]

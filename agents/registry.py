@@ -6,11 +6,12 @@ import difflib
 from pathlib import Path
 from typing import Any
 
-from agents.base import Agent, check_task, make_layout
+from agents.base import Agent, check_task, layout_of, make_layout
 from agents.controllers import (
     CONSTANT_RATE,
     RULE_BASED,
     STATION_AGENTS,
+    TASK_AGENTS,
     is_controller,
     make_controller,
 )
@@ -65,12 +66,12 @@ def unknown_agent(name: str, task: str | None = None) -> ValueError:
 def list_agents(task: str | None = None) -> list[str]:
     """The rule-based agents' names and the shipped policies (those for ``task``, if given)."""
     policies = shipped_policies()
-    station = STATION_AGENTS
+    own = [name for names in TASK_AGENTS.values() for name in names]
     if task is not None:
         check_task(task)
         policies = [p for p in policies if policy_task(p) == task]
-        station = STATION_AGENTS if task == "station" else ()
-    return [*RULE_BASED, *station, *policies]
+        own = list(TASK_AGENTS.get(task, ()))
+    return [*RULE_BASED, *own, *policies]
 
 
 def make_agent(
@@ -79,7 +80,7 @@ def make_agent(
     n_links: int = 3,
     observe_wind_percentile: bool = False,
     observe_goal: bool = False,
-    observe_forecast_h: tuple[float, ...] = (),
+    observe_forecast_h: tuple[float, ...] | None = None,
     **kwargs: Any,
 ) -> Agent:
     """Build an agent for ``task`` by name.
@@ -93,6 +94,8 @@ def make_agent(
     policy trained by ``scripts/train.py``.
     """
     check_task(task)
+    if observe_forecast_h is None:  # the task's default
+        observe_forecast_h = layout_of({}, task)["observe_forecast_h"]
     layout = make_layout(n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
     key = str(name)
     if is_controller(key) or key.startswith("constant-"):

@@ -20,7 +20,7 @@ def _pages():
 def test_every_task_page_is_generated_from_its_spec():
     mod = _pages()
     pages = mod.pages()
-    assert {p.name for p in pages} == {"deploy.md", "retrieve.md", "station.md"}
+    assert {p.name for p in pages} == {"deploy.md", "retrieve.md", "station.md", "mission.md"}
     for path, text in pages.items():
         assert path.read_text(encoding="utf-8") == text, f"{path.name}: run docs_pages.py --write"
         assert "| Num | Observation | Unit |" in text and "### Info keys" in text

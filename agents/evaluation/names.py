@@ -13,10 +13,8 @@ from typing import Any
 from agents.base import check_task
 from agents.policy import policy_files, policy_path, shipped_policies
 from agents.registry import (
-    CONSTANT_RATE,
     PLANNERS,
-    RULE_BASED,
-    STATION_AGENTS,
+    is_controller,
     unknown_agent,
 )
 
@@ -110,12 +108,7 @@ def _policies(paths: list[str], spec: str) -> list[_Policy]:
 
 
 def _is_rule_based(spec: str) -> bool:
-    return (
-        spec in RULE_BASED
-        or spec in PLANNERS
-        or spec in STATION_AGENTS
-        or CONSTANT_RATE.fullmatch(spec) is not None
-    )
+    return is_controller(spec) or spec in PLANNERS
 
 
 def _classify(spec: str, task: str) -> tuple[str, Any]:

@@ -47,6 +47,10 @@ _ON_STATION: Column = (
     "time on station (h)",
     lambda s: _ci(s["intervals"].get("station_time_s"), "{:.2f}", scale=1 / 3600),
 )
+_SCIENCE: Column = (
+    "science time (h)",
+    lambda s: _ci(s["intervals"].get("station_time_s"), "{:.2f}", scale=1 / 3600),
+)
 _COMMON_HEAD: tuple[Column, ...] = (
     ("breaks", lambda s: _pct(s["breaks"])),
     ("return mean", lambda s: _ci(s["intervals"]["return"], "{:.1f}")),
@@ -65,6 +69,8 @@ def columns(task: str | None) -> tuple[Column, ...]:
     """The columns of ``task``'s table after agent, wind percentile and episode count."""
     if task == "station":
         return (_ON_STATION, *_COMMON_HEAD, *_COMMON_TAIL)
+    if task == "mission":
+        return (_SUCCESS, _SCIENCE, *_COMMON_HEAD, *_COMMON_TAIL)
     return (_SUCCESS, *_COMMON_HEAD, _TIME_TO_GOAL, *_COMMON_TAIL)
 
 

@@ -47,7 +47,7 @@ def _extras_needed(entries: Sequence[AgentEntry], task: str, kwargs: dict[str, A
     set: the suite is played with them, as they do not change the episodes (the other agents
     read their own components and leave the extras out), so a policy trained with the goal
     offset or a forecast is evaluated by name. Read from the policies' agent.json."""
-    given = layout_of(kwargs)
+    given = layout_of(kwargs, task)
     needed: dict[str, Any] = {}
     leads = set(given["observe_forecast_h"])
     for entry in entries:
@@ -108,7 +108,7 @@ def evaluate(
     kwargs = {"gusts": True, **(env_kwargs or {})}
     kwargs.setdefault("n_links", n_links)
     kwargs.update(_extras_needed(entries, task, kwargs))
-    layout = layout_of(kwargs)  # the observation every agent reads
+    layout = layout_of(kwargs, task)  # the observation every agent reads
     results: dict[str, Any] = {}
     for entry in entries:
         for spec in entry.specs:  # fail before the long runs: layout or task mismatches

@@ -32,6 +32,7 @@ REFERENCES: dict[str, tuple[str, str]] = {
     "deploy": ("tension-limited-tuned", "mpc"),
     "retrieve": ("tension-limited-tuned", "mpc"),
     "station": ("tension-feedback", "mpc"),
+    "mission": ("mission-rule", "mpc"),
 }
 """Each task's (best rule, clairvoyant planner): the 0 and the 100 of its normalized score."""
 

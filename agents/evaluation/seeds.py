@@ -17,6 +17,7 @@ DEFAULT_PERCENTILES = {
     "deploy": (75.0, 90.0, 95.0),
     "retrieve": (75.0, 90.0),
     "station": (75.0, 90.0),
+    "mission": (75.0, 90.0),
 }
 FALLBACK_PERCENTILES = (75.0, 90.0, 95.0)  # a task not listed above (e.g. a new one)
 VALIDATION_EPISODES = 8  # per percentile, the training callback's default

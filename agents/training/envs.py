@@ -38,7 +38,7 @@ def make_env(
     if residual is not None:
         venv = ResidualActions(venv, residual_base(residual, task, env_kwargs))
     if drop:
-        venv = DropObservations(venv, drop, **layout_of(env_kwargs))
+        venv = DropObservations(venv, drop, **layout_of(env_kwargs, task))
     if lagrangian is not None and training:
         venv = LagrangianReward(venv, lagrangian)
     if norm_kwargs is not None:

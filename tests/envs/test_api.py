@@ -55,7 +55,12 @@ EXTRA_STEP_KEYS = (
 
 
 def test_the_builtin_ids_are_registered():
-    assert tether_gym.ENV_IDS == (DEPLOY, RETRIEVE, "tether_gym/Station-v2")
+    assert tether_gym.ENV_IDS == (
+        DEPLOY,
+        RETRIEVE,
+        "tether_gym/Station-v2",
+        "tether_gym/Mission-v2",
+    )
     for env_id in tether_gym.ENV_IDS:
         spec = gym.spec(env_id)
         assert spec.vector_entry_point is not None, f"{env_id} has no vector_entry_point"

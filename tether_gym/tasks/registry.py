@@ -193,6 +193,7 @@ _BUILTIN = {
         "tether_gym.envs:RetrieveVectorEnv",
     ),
     "station": ("tether_gym/Station-v2", "tether_gym.tasks.station", None, None),
+    "mission": ("tether_gym/Mission-v2", "tether_gym.tasks.mission", None, None),
 }
 
 _SPECS: dict[str, TaskSpec] = {}
