@@ -233,6 +233,8 @@ TABLES: dict[str, tuple[str, Callable[[dict[str, Any]], str]]] = {
     "baselines-retrieve": ("baselines", _evaluation("retrieve")),
     "baselines-station": ("station", _evaluation("station")),
     "station-goal": ("station-goal", _evaluation("station")),
+    "station-forecast": ("station-forecast", _evaluation("station")),
+    "mission": ("mission", _evaluation("mission")),
     "outcome-convergence": ("outcome_convergence", _convergence),
     "ladder-deploy": ("ladder-deploy", _ladder("deploy")),
     "ladder-retrieve": ("ladder-retrieve", _ladder("retrieve")),
