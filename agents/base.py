@@ -195,6 +195,14 @@ def parse_env_kwargs(items: list[str] | None, flag: str = "--env-kwarg") -> dict
     return out
 
 
+def checked(name: str, value: Any, lo: float, hi: float) -> float:
+    """``value`` as a float if it is a number in [lo, hi], else a ValueError naming ``name``
+    and the range (a rule's parameters)."""
+    if not (isinstance(value, (int, float)) and lo <= value <= hi):
+        raise ValueError(f"{name} must be in [{lo:g}, {hi:g}], got {value!r}")
+    return float(value)
+
+
 def make_layout(
     n_links: int = 3,
     observe_wind_percentile: bool = False,

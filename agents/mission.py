@@ -11,19 +11,19 @@ starts), and retrieves with the tuned tension-limited retrieval rule once the wi
 
 The defaults (wait at a forecast of 93, retreat at 99, retrieve with 3 h left) are the best of
 a 12-setting grid on 12 train-split seeds per percentile (75, 90): mean return 112 against 66
-for retreating at 95 without a launch gate and 99 for the clock alone. The grid is noisy (a
-neighbouring setting breaks 6 of 12 cables at the 90th where this one breaks none), so this
-is a hand-tuned rule, not yet the CMA-ES tuned one of the other tasks. What it shows: a
-retreat on a moderate forecast (93-95) breaks more cables than it saves, because it starts
-the way down through the jet as the wind rises; holding the launch for a calm forecast is
-what pays.
+for retreating at 95 without a launch gate and 99 for the clock alone. That grid was noise: on
+24 other train seeds per percentile the same defaults return -0.3 and six settings around
+them 37-60 (the best a launch gate at 80), every one breaking 4 to 14 of 24 cables at the
+90th. So this is a hand-tuned rule,
+not the CMA-ES tuned one of the other tasks, and at the 90th it is the rule's form (fly, hold
+on 31 km, come down), not its thresholds, that fails.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from agents.base import Agent
+from agents.base import Agent, checked
 from agents.rule_based import TunedTensionLimited
 from agents.station import DRUM_CAPACITY_M, TensionFeedback
 
@@ -67,22 +67,14 @@ class MissionRule(Agent):
         window_s: float = 12 * 3600.0,
     ) -> None:
         super().__init__(task, n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
-        for name, value, lo, hi in (
-            ("hold_cable_length_m", hold_cable_length_m, 1000.0, DRUM_CAPACITY_M),
-            ("retrieve_time_s", retrieve_time_s, 0.0, 1e6),
-            ("retreat_percentile", retreat_percentile, 50.0, 100.0),
-            ("launch_percentile", launch_percentile, 50.0, 100.0),
-            ("launch_time_s", launch_time_s, 0.0, 1e6),
-            ("window_s", window_s, 1.0, 1e6),
-        ):
-            if not (isinstance(value, (int, float)) and lo <= value <= hi):
-                raise ValueError(f"{name} must be in [{lo:g}, {hi:g}], got {value!r}")
-        self.hold_cable_length_m = float(hold_cable_length_m)
-        self.retrieve_time_s = float(retrieve_time_s)
-        self.retreat_percentile = float(retreat_percentile)
-        self.launch_percentile = float(launch_percentile)
-        self.launch_time_s = float(launch_time_s)
-        self.window_s = float(window_s)
+        self.hold_cable_length_m = checked(
+            "hold_cable_length_m", hold_cable_length_m, 1000.0, DRUM_CAPACITY_M
+        )
+        self.retrieve_time_s = checked("retrieve_time_s", retrieve_time_s, 0.0, 1e6)
+        self.retreat_percentile = checked("retreat_percentile", retreat_percentile, 50.0, 100.0)
+        self.launch_percentile = checked("launch_percentile", launch_percentile, 50.0, 100.0)
+        self.launch_time_s = checked("launch_time_s", launch_time_s, 0.0, 1e6)
+        self.window_s = checked("window_s", window_s, 1.0, 1e6)
         layout = self.layout
         self.launch = TunedTensionLimited("deploy", **layout)
         self.hold = TensionFeedback(

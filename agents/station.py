@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.base import MAX_PAYOUT_MPS, MAX_REEL_IN_MPS, Agent, winch_action
+from agents.base import MAX_PAYOUT_MPS, MAX_REEL_IN_MPS, Agent, checked, winch_action
 
 DRUM_CAPACITY_M = 32_655.5728
 """The paper's drum capacity, m (the observation's cable-length scale)."""
@@ -58,24 +58,15 @@ class TensionFeedback(Agent):
         length_deadband_m: float = 30.0,
     ) -> None:
         super().__init__(task, n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
-        for name, value, lo, hi in (
-            ("set_point", set_point, 0.0, 1.0),
-            ("deadband", deadband, 0.0, 0.5),
-            ("tension_gain_mps", tension_gain_mps, 0.0, 1e4),
-            ("station_cable_length_m", station_cable_length_m, 1000.0, DRUM_CAPACITY_M),
-            ("altitude_gain", altitude_gain, 0.0, 100.0),
-            ("length_gain_per_s", length_gain_per_s, 0.0, 10.0),
-            ("length_deadband_m", length_deadband_m, 0.0, 1e4),
-        ):
-            if not (isinstance(value, (int, float)) and lo <= value <= hi):
-                raise ValueError(f"{name} must be in [{lo:g}, {hi:g}], got {value!r}")
-        self.set_point = float(set_point)
-        self.deadband = float(deadband)
-        self.tension_gain_mps = float(tension_gain_mps)
-        self.station_cable_length_m = float(station_cable_length_m)
-        self.altitude_gain = float(altitude_gain)
-        self.length_gain_per_s = float(length_gain_per_s)
-        self.length_deadband_m = float(length_deadband_m)
+        self.set_point = checked("set_point", set_point, 0.0, 1.0)
+        self.deadband = checked("deadband", deadband, 0.0, 0.5)
+        self.tension_gain_mps = checked("tension_gain_mps", tension_gain_mps, 0.0, 1e4)
+        self.station_cable_length_m = checked(
+            "station_cable_length_m", station_cable_length_m, 1000.0, DRUM_CAPACITY_M
+        )
+        self.altitude_gain = checked("altitude_gain", altitude_gain, 0.0, 100.0)
+        self.length_gain_per_s = checked("length_gain_per_s", length_gain_per_s, 0.0, 10.0)
+        self.length_deadband_m = checked("length_deadband_m", length_deadband_m, 0.0, 1e4)
         self._z0: float | None = None
 
     def reset(self, seed: int | None = None) -> None:
