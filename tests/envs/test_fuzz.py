@@ -23,7 +23,7 @@ MAX_STEPS = 12
 
 @st.composite
 def _case(draw):
-    task = draw(st.sampled_from(["Deploy", "Retrieve"]))
+    task = draw(st.sampled_from(["Deploy", "Retrieve", "Mission"]))  # Mission: drift, forecast
     options = {
         "n_links": draw(st.sampled_from([1, 2, 3, 5, 10, 20])),
         "control_interval_s": draw(st.sampled_from([0.1, 1.0, 10.0, 60.0, 300.0, 600.0])),
@@ -87,7 +87,12 @@ def test_fuzz_options_and_actions_long(case):
     _run(case)
 
 
-IDS = ("tether_gym/Deploy-v2", "tether_gym/Retrieve-v2", "tether_gym/Station-v2")
+IDS = (
+    "tether_gym/Deploy-v2",
+    "tether_gym/Retrieve-v2",
+    "tether_gym/Station-v2",
+    "tether_gym/Mission-v2",
+)
 DRUM_M = 32_655.57  # the paper tether's length (just above: a start at the drum's end)
 
 
