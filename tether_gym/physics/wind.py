@@ -585,7 +585,8 @@ class ForecastError:
     shrinks as that time comes nearer, as a real forecast's does when it is issued again).
     The task adds it to the jet-level speed of the true future percentile and maps the sum
     back to a percentile through the wind's own jet-speed-versus-percentile curve
-    (:func:`jet_speeds`); so a 2 m/s error is about 5 percentiles of Summer I near the 75th.
+    (:func:`jet_speeds`); so a 2 m/s error is about 8 percentiles of Summer I near the 75th
+    (0.25 m/s a percentile there).
 
     Sources of the defaults (read in their abstracts; the ECMWF and GFS per-lead verification
     curves at 250 hPa could not be read, so the growth is an estimate): analysis-like errors

@@ -132,10 +132,11 @@ DOC = """Fly a science mission in a weather window: launch, hold at altitude, br
     The system of ``Deploy-v2`` in Station-v2's drifting, gusty wind, for a window of
     ``max_episode_s`` (default 12 h). The balloon starts on a short cable at the winch, as a
     launch does. Science counts while the balloon is at or above ``science_altitude_m``
-    (default 25,000 m: reached on about 20 km of cable or more, depending on the wind); the
+    (default 25,000 m: in static equilibrium about 26 km of cable at the 75th percentile and
+    27.5 km at the 90th; at the 99th even 31 km holds the balloon near 21.6 km, below it); the
     mission succeeds when the balloon is back at the winch (the deployed cable shorter than
     ``success_cable_length_m``, 250 m) after some science time. A retrieval from float takes
-    hours (1.5 to 2.5 h for the tuned retrieval rule at the 90th percentile), the mean wind
+    hours (9,170 s on average for the tuned retrieval rule at the 90th percentile), the mean wind
     drifts between percentiles over hours, and a strong wind both strains the cable at float
     and makes the way down through the jet dangerous. So the decisions that matter are when to
     stop the science and come down: late enough for science, early enough to be down before
