@@ -464,6 +464,15 @@ class WindProfile:
 # --------------------------------------------------------------------------------------
 # Gusts
 # --------------------------------------------------------------------------------------
+def ou_coefficients(dt: float, tau: float) -> tuple[float, float]:
+    """(a, b) of the exact step of a unit-variance Ornstein-Uhlenbeck process over ``dt`` with
+    time scale ``tau`` (same units): x' = a x + b N(0, 1), a = exp(-dt / tau),
+    b = sqrt(1 - a^2) (by expm1, accurate for small dt). The gusts, the drift and the forecast
+    error all step this way."""
+    r = dt / tau
+    return math.exp(-r), math.sqrt(-math.expm1(-2.0 * r))
+
+
 @dataclass(frozen=True)
 class GustModel:
     """Multiplicative gusts driven by a unit-variance Ornstein-Uhlenbeck process.
@@ -487,9 +496,7 @@ class GustModel:
         if not dt >= 0.0:
             raise ValueError(f"dt must be >= 0, got {dt!r}")
         x = np.asarray(xi, dtype=float)
-        r = dt / self.time_scale_s
-        a = math.exp(-r)
-        b = math.sqrt(-math.expm1(-2.0 * r))  # sqrt(1 - exp(-2 dt/tau)), accurate for small dt
+        a, b = ou_coefficients(dt, self.time_scale_s)
         return a * x + b * rng.standard_normal(x.shape)
 
     def apply(self, mean_speed: ArrayLike, xi: ArrayLike) -> np.ndarray:
@@ -555,12 +562,15 @@ class WindDrift:
             99.0 if self.high is None else float(self.high),
         )
 
+    def coefficients(self, dt: float) -> tuple[float, float]:
+        """(a, b) of one step of ``dt`` seconds: p' = p0 + (p - p0) a + b N(0, 1), clipped."""
+        a, c = ou_coefficients(dt, self.reversion_h * 3600.0)
+        spread = self.rate_pct_per_h * math.sqrt(self.reversion_h / 2.0)
+        return a, spread * c
+
     def step(self, p: np.ndarray, p0: np.ndarray, dt: float, z: np.ndarray) -> np.ndarray:
         """The continuous percentiles after ``dt`` seconds, from standard normals ``z``."""
-        tau = self.reversion_h * 3600.0
-        a = math.exp(-dt / tau)
-        spread = self.rate_pct_per_h * math.sqrt(self.reversion_h / 2.0)
-        b = spread * math.sqrt(-math.expm1(-2.0 * dt / tau))
+        a, b = self.coefficients(dt)
         lo, hi = self.bounds
         return np.clip(p0 + (p - p0) * a + b * z, lo, hi)
 
@@ -634,8 +644,7 @@ class ForecastError:
     def ar_coefficients(self, dt: float) -> tuple[float, float]:
         """(a, b) of the unit-variance AR(1) over ``dt`` seconds of valid time:
         xi' = a xi + b N(0, 1), a = exp(-dt / tau), b = sqrt(1 - a^2)."""
-        r = dt / (self.correlation_h * 3600.0)
-        return math.exp(-r), math.sqrt(-math.expm1(-2.0 * r))
+        return ou_coefficients(dt, self.correlation_h * 3600.0)
 
 
 def jet_speeds(profiles: Sequence[WindProfile]) -> np.ndarray:

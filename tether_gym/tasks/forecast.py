@@ -17,7 +17,6 @@ same seed gives the same forecast, and the forecast's randomness is not the next
 from __future__ import annotations
 
 import copy
-import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -125,10 +124,7 @@ class Forecaster:
                 path[1:] = start
             else:
                 z = np.ascontiguousarray(g.standard_normal((n, per_step))[:, per_step - 1])
-                tau = self.drift.reversion_h * 3600.0
-                a = math.exp(-self.dt / tau)
-                spread = self.drift.rate_pct_per_h * math.sqrt(self.drift.reversion_h / 2.0)
-                s = spread * math.sqrt(-math.expm1(-2.0 * self.dt / tau))
+                a, s = self.drift.coefficients(self.dt)
                 lo, hi = self.drift.bounds
                 _drift_path(path, z, start, a, s, lo, hi)
             raw = [int(v) for v in g.bit_generator.random_raw(4)]
@@ -137,22 +133,24 @@ class Forecaster:
             _ar1(self.err[b], zs, *self.error.ar_coefficients(self.dt))
             self.err[b] *= self.sigma[:, None]
 
+    def _valid(self, steps: np.ndarray, rows: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """(rows as a column, the valid step of each lead after ``steps`` steps)."""
+        rows = np.arange(self.path.shape[0]) if rows is None else np.asarray(rows)
+        k = np.clip(np.asarray(steps, dtype=np.intp), 0, self.n_steps)
+        return rows[:, None], k[:, None] + self.lead_steps[None, :]
+
     def percentiles(self, steps: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """The forecast percentiles (len(rows), leads) issued after ``steps`` steps of each
         system (``rows``: all by default)."""
-        rows = np.arange(self.path.shape[0]) if rows is None else np.asarray(rows)
-        k = np.clip(np.asarray(steps, dtype=np.intp), 0, self.n_steps)
-        valid = k[:, None] + self.lead_steps[None, :]
-        true = self.path[rows[:, None], valid]
-        err = self.err[rows[:, None], np.arange(len(self.leads_h))[None, :], valid]
-        speed = np.interp(true, self.p_grid, self.u_grid) + err
+        r, valid = self._valid(steps, rows)
+        err = self.err[r, np.arange(len(self.leads_h))[None, :], valid]
+        speed = np.interp(self.path[r, valid], self.p_grid, self.u_grid) + err
         return np.interp(speed, self.u_grid, self.p_grid)
 
     def true_percentiles(self, steps: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """The percentiles the forecast is of: each system's at each lead after ``steps``."""
-        rows = np.arange(self.path.shape[0]) if rows is None else np.asarray(rows)
-        k = np.clip(np.asarray(steps, dtype=np.intp), 0, self.n_steps)
-        return self.path[rows[:, None], k[:, None] + self.lead_steps[None, :]]
+        r, valid = self._valid(steps, rows)
+        return self.path[r, valid]
 
     def write(self, obs: np.ndarray, start: int, steps: np.ndarray, rows=None) -> None:
         """Write the forecasts into ``obs[rows, start:start + leads]``, scaled as the
