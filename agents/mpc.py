@@ -51,10 +51,14 @@ from gymnasium.utils import seeding
 
 from agents.base import ENV_IDS, Agent
 from agents.controllers import make_controller
+from tether_gym.tasks import kernel as task_kernel
+from tether_gym.tasks.forecast import lead_name
 from tether_gym.tasks.runtime import RowSnapshot, TetherTask
 
 GUST_MODES = ("known", "mean")
-PRIORS = ("tension-limited", "tension-limited-tuned")  # the controllers ``prior`` may name
+DRIFT_MODES = ("known", "mean", "forecast")
+PRIORS = ("tension-limited", "tension-limited-tuned", "tension-feedback")  # ``prior``'s names
+TASKS = ("deploy", "retrieve", "station")  # the tasks the planner's credit phi is written for
 HOLD_ACTION = np.array([0.0, -1.0])  # winch stopped, valve closed ("do nothing")
 
 
@@ -63,6 +67,11 @@ class _TaskAdapter:
 
     The state of a row is the task's own snapshot (:meth:`TetherTask.snapshot`).
     """
+
+    @staticmethod
+    def goal(task: TetherTask, row: int) -> float:
+        """Row ``row``'s goal altitude this episode, m (Station: the station altitude)."""
+        return float(task._ep[row, task_kernel.E_GOAL])
 
     @staticmethod
     def options(task: TetherTask) -> dict[str, Any]:
@@ -88,13 +97,61 @@ class _TaskAdapter:
         model.sim.advance_gusts = lambda gust, dt, rngs: gusts.step(gust, dt, draw)
 
     @staticmethod
-    def gust_normals(task: TetherTask, rng: np.random.Generator | None, n: int) -> np.ndarray:
-        """The next ``n`` normals the environment's generator will draw for its gusts (from a
-        copy; the generator itself is untouched), as ``GustModel.step`` draws them."""
-        if task.sim.cfg.gusts is None or rng is None:
-            return np.zeros(n)
+    def script_drift(model: TetherTask) -> None:
+        """Make ``model``'s steps set the drifting percentile of every row to
+        ``model.scripted_drift`` (one path shared by all rows: the drift does not depend on
+        the actions) instead of drawing it."""
+        if model.config.wind_drift is None:
+            return
+        model.scripted_drift = 0.0
+        model._drift = lambda dt, rngs: model.set_drift(
+            np.full(model.batch_size, model.scripted_drift)
+        )
+
+    @staticmethod
+    def future_normals(
+        task: TetherTask, rng: np.random.Generator | None, n: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The next ``n`` normals the environment's generator will draw for its gusts and for
+        its drifting wind (from a copy; the generator itself is untouched), in the order a step
+        draws them (``GustModel.step``'s, then the drift's); zeros for what the task lacks."""
+        gusts, drift = task.sim.cfg.gusts is not None, task.config.wind_drift is not None
+        g, d = np.zeros(n), np.zeros(n)
+        if rng is None or not (gusts or drift):
+            return g, d
         clone = copy.deepcopy(rng)
-        return np.array([clone.standard_normal((1,))[0] for _ in range(n)])
+        for t in range(n):
+            if gusts:
+                g[t] = clone.standard_normal((1,))[0]
+            if drift:
+                d[t] = clone.standard_normal()
+        return g, d
+
+    @staticmethod
+    def drift_path(
+        task: TetherTask, row: int, n: int, mode: str, normals: np.ndarray, forecast=None
+    ) -> np.ndarray:
+        """The drifting percentile (continuous) after each of the next ``n`` steps from row
+        ``row``'s present one: ``"known"`` the drift's own update with the generator's
+        ``normals`` (the path the episode flies, bit for bit), ``"mean"`` its expectation
+        (normals 0: the percentile relaxing toward its mean), ``"forecast"`` the straight
+        lines through the present percentile and ``forecast`` = ((lead steps...), (forecast
+        percentiles...)), flat beyond the last lead. Empty without a drifting wind."""
+        drift = task.config.wind_drift
+        if drift is None:
+            return np.zeros(0)
+        p, p0 = task._drift_p[row : row + 1].copy(), task._drift_p0[row : row + 1]
+        if mode == "forecast":
+            steps, values = forecast
+            lo, hi = drift.bounds
+            path = np.interp(np.arange(1, n + 1), [0.0, *steps], [float(p[0]), *values])
+            return np.clip(path, lo, hi)
+        dt, path = task.config.control_interval_s, np.empty(n)
+        z = normals if mode == "known" else np.zeros(n)
+        for t in range(n):
+            p = drift.step(p, p0, dt, z[t : t + 1])
+            path[t] = p[0]
+        return path
 
     @staticmethod
     def outcome(model: TetherTask) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -102,10 +159,16 @@ class _TaskAdapter:
         of every row after the last step: the fraction phi is what the task's success needs
         (deploy: 1 - |altitude - goal| / goal, and where the goal is the station the mean of
         that and the fraction of the cable paid out; retrieve: 1 - cable length / drum
-        capacity), clipped to [0, 1]."""
+        capacity; station: 1 within the band, falling to 0 a band's width outside it),
+        clipped to [0, 1]."""
         info = model.info_arrays()
         failed = info["broken"] | info["ground_contact"]
-        if model.config.task == "deploy":
+        if model.config.task == "station":
+            # In the band 1, falling linearly to 0 a band's width outside it.
+            band = model.config.station_band_m
+            off = np.abs(info["altitude_m"] - info["goal_altitude_m"]) - band
+            phi = 1.0 - np.maximum(off, 0.0) / band
+        elif model.config.task == "deploy":
             goal = info["goal_altitude_m"]
             phi = 1.0 - np.abs(info["altitude_m"] - goal) / goal
             # Where the goal is the station, success also needs the whole cable out: phi is
@@ -125,7 +188,7 @@ class MPCPlanner(Agent):
     """Cross-entropy-method MPC over the batched simulator (see the module docstring).
 
     Args:
-        task: ``"deploy"`` or ``"retrieve"``.
+        task: ``"deploy"``, ``"retrieve"`` or ``"station"``.
         horizon: H, control steps planned ahead (10 s each by default).
         block: steps per piecewise-constant block of the sampling noise.
         population: P, candidate sequences per round (the model's batch size).
@@ -133,6 +196,11 @@ class MPCPlanner(Agent):
         elites: candidates the sampling distribution is refitted to.
         init_std: the sampling spread of each action component at a decision's start.
         gusts: ``"known"`` (the environment's gust sequence) or ``"mean"`` (unknown gusts).
+        drift: in a drifting mean wind (Station-v2), the path the model's percentile takes:
+            ``"known"`` (the episode's own, from its generator), ``"mean"`` (the drift's
+            expectation from the present percentile) or ``"forecast"`` (straight lines through
+            the observed ``forecast_<lead>h``: needs ``observe_forecast_h``). None: ``gusts``'s
+            mode (``"known"`` for the clairvoyant planner, ``"mean"`` for the honest one).
         break_penalty: added penalty (reward units) for a break or ground contact in a rollout.
         terminal_weight: value of the whole task beyond the horizon (reward units): a rollout
             still flying after its tail scores ``terminal_weight x phi``, phi the fraction of
@@ -191,6 +259,7 @@ class MPCPlanner(Agent):
         elites: int = 6,
         init_std: float = 0.3,
         gusts: str = "known",
+        drift: str | None = None,
         break_penalty: float = 1000.0,
         terminal_weight: float | None = None,
         tail: int = 80,
@@ -205,6 +274,8 @@ class MPCPlanner(Agent):
         observe_forecast_h: tuple[float, ...] = (),
     ) -> None:
         super().__init__(task, n_links, observe_wind_percentile, observe_goal, observe_forecast_h)
+        if task not in TASKS:
+            raise ValueError(f"task must be one of {TASKS} for the planner, got {task!r}")
         for name, v, lo in (
             ("horizon", horizon, 1),
             ("block", block, 1),
@@ -226,6 +297,17 @@ class MPCPlanner(Agent):
             raise ValueError(f"gusts must be one of {GUST_MODES}, got {gusts!r}")
         if gusts == "mean":
             self.name = "mpc-mean"  # the registry's name of the non-clairvoyant planner
+        drift = gusts if drift is None else drift
+        if drift not in DRIFT_MODES:
+            raise ValueError(f"drift must be one of {DRIFT_MODES} or None, got {drift!r}")
+        if drift == "forecast":
+            if not self.observe_forecast_h:
+                raise ValueError(
+                    "drift='forecast' plans on the observed forecast: pass observe_forecast_h "
+                    "(the environment's leads, e.g. (1, 3, 6))"
+                )
+            if gusts == "mean":
+                self.name = "mpc-forecast"
         clairvoyant_retrieval = task == "retrieve" and gusts == "known"
         if terminal_weight is None:
             terminal_weight = 100.0 if clairvoyant_retrieval else 50.0
@@ -243,18 +325,22 @@ class MPCPlanner(Agent):
             raise TypeError(f"env_options must be a dict or None, got {env_options!r}")
         self.horizon, self.block, self.population = int(horizon), int(block), int(population)
         self.iterations, self.elites, self.init_std = int(iterations), int(elites), float(init_std)
-        self.gusts, self.break_penalty = gusts, float(break_penalty)
+        self.gusts, self.drift, self.break_penalty = gusts, drift, float(break_penalty)
         self.terminal_weight = float(terminal_weight)
         self.safe_ratio, self.margin_penalty = float(safe_ratio), float(margin_penalty)
         self.replan_every, self.tail = int(replan_every), int(tail)
         self.env_options = None if env_options is None else dict(env_options)
         if prior is None:
-            prior = "tension-limited-tuned" if task == "retrieve" else "tension-limited"
+            prior = {"retrieve": "tension-limited-tuned", "station": "tension-feedback"}.get(
+                task, "tension-limited"
+            )
         if not isinstance(prior, str) or prior not in PRIORS:
             raise ValueError(f"prior must be one of {PRIORS}, got {prior!r}")
         self.prior = prior
         self._prior = make_controller(prior, task, **self.layout)
-        self._dims = 2 if task == "retrieve" else 1
+        # The observation's components that depend on the options only (not the forecast's).
+        self._common = [i for i, n in enumerate(self.obs_names) if not n.startswith("forecast_")]
+        self._dims = 2 if task == "retrieve" else 1  # launches and station keeping: winch only
         self._models: dict[tuple, TetherTask] = {}
         self.reset(None)
 
@@ -301,8 +387,13 @@ class MPCPlanner(Agent):
                     lo = mid
                 else:
                     hi = mid
+            # The forecast's components depend on the episode's generator (and its length),
+            # not only on the percentile: the replica checks them once identified.
+            common = self._common
             guess = [
-                i / 10.0 for i in (lo, hi, lo - 1, hi + 1) if np.array_equal(reset_obs(i), obs)
+                i / 10.0
+                for i in (lo, hi, lo - 1, hi + 1)
+                if np.array_equal(reset_obs(i)[common], obs[common])
             ]
         if not guess:
             raise ValueError(
@@ -326,7 +417,10 @@ class MPCPlanner(Agent):
             self._identify_pending = False
             if not np.array_equal(self._replica.observe()[0], obs):
                 self._identify_transition(obs)
-        if not np.array_equal(self._replica.observe()[0], obs):
+        # Before the time limit is identified (first transition) the forecast's errors, drawn
+        # after the path over the episode's length, cannot be checked yet.
+        check = self._common if self._identify_pending else slice(None)
+        if not np.array_equal(self._replica.observe()[0][check], obs[check]):
             raise ValueError(
                 "mpc: the observation differs from the planner's replica of the episode (seed "
                 f"{self._seed}, options {self._options}); pass env_options matching the "
@@ -374,7 +468,10 @@ class MPCPlanner(Agent):
     def _model(self, source: TetherTask, percentile: float) -> TetherTask:
         """The planner's P-row task with ``source``'s options, reset in the same wind."""
         opts = _TaskAdapter.options(source)
-        key = (repr(sorted(opts.items())), percentile)
+        # In a drifting wind restore() moves the rows to the percentile of the snapshot: one
+        # model serves the whole episode (reset in the first percentile, within the bounds).
+        drifting = source.config.wind_drift is not None
+        key = (repr(sorted(opts.items())), "drift" if drifting else percentile)
         if key not in self._models:
             opts.pop("task")
             model = TetherTask(self.population, task=self.task, **opts)
@@ -382,6 +479,7 @@ class MPCPlanner(Agent):
             reset_opts = None if math.isnan(percentile) else {"wind_percentile": percentile}
             model.reset(np.arange(self.population), rngs, reset_opts)
             _TaskAdapter.script_gusts(model)
+            _TaskAdapter.script_drift(model)
             self._models = {key: model}  # one wind at a time
         return self._models[key]
 
@@ -392,9 +490,11 @@ class MPCPlanner(Agent):
         actions: np.ndarray,
         normals: np.ndarray,
         prior_row: int | None = None,
+        drift: np.ndarray | None = None,
     ) -> np.ndarray:
         """Scores (P,) of action sequences (P, H, 2) from the snapshot; with ``prior_row``
-        that row flies the tension-limited controller instead (its actions written back)."""
+        that row flies the tension-limited controller instead (its actions written back);
+        ``drift`` is the drifting percentile's path over the rollout (a drifting wind)."""
         model.restore(snap)
         p, h = actions.shape[:2]
         score = np.zeros(p)
@@ -409,6 +509,8 @@ class MPCPlanner(Agent):
             else:  # the tail: every row continues under the tension-limited controller
                 step_actions = self._prior.act_batch(model.observe()).astype(np.float64)
             model.scripted_normal = normals[t]
+            if drift is not None and drift.size:
+                model.scripted_drift = drift[t]
             reward, term, trunc = model.step(step_actions, [None] * p, copy=False)
             score[alive] += reward[alive]
             failed, phi, ratio = _TaskAdapter.outcome(model)
@@ -442,11 +544,24 @@ class MPCPlanner(Agent):
             return action
         snap = source.snapshot(row)
         model = self._model(source, snap.percentile)
-        normals = (
-            _TaskAdapter.gust_normals(source, rng, h + self.tail)
-            if self.gusts == "known"
-            else np.zeros(h + self.tail)
-        )
+        n = h + self.tail
+        known = "known" in (self.gusts, self.drift)  # else the future draws are not needed
+        gust_z, drift_z = _TaskAdapter.future_normals(source, rng if known else None, n)
+        normals = gust_z if self.gusts == "known" else np.zeros(n)
+        forecast = None
+        if self.drift == "forecast":
+            obs = source.observe()[row]
+            dt = source.config.control_interval_s
+            forecast = (
+                [lead * 3600.0 / dt for lead in self.observe_forecast_h],
+                [
+                    50.0 + 49.0 * float(obs[self.idx(lead_name(lead))])
+                    for lead in self.observe_forecast_h
+                ],
+            )
+        drift = _TaskAdapter.drift_path(source, row, n, self.drift, drift_z, forecast)
+        if self.task == "station":  # the station rule's reference: the station altitude
+            self._prior._z0 = _TaskAdapter.goal(source, row)
         if self._plan is None:
             mean = np.tile(HOLD_ACTION, (h, 1))
             shifted = None
@@ -473,7 +588,9 @@ class MPCPlanner(Agent):
                 cand[0] = best_seq
             np.clip(cand, -1.0, 1.0, out=cand)
             cand = cand.astype(np.float32).astype(np.float64)  # the actions the env will get
-            score = self._rollout(model, snap, cand, normals, prior_row=0 if it == 0 else None)
+            score = self._rollout(
+                model, snap, cand, normals, prior_row=0 if it == 0 else None, drift=drift
+            )
             score = np.where(np.isnan(score), -np.inf, score)
             order = np.argsort(-score, kind="stable")
             if score[order[0]] > best_score:

@@ -28,11 +28,14 @@ __all__ = [
     "unknown_agent",
 ]
 
-PLANNERS = ("mpc", "mpc-mean")
+PLANNERS = ("mpc", "mpc-mean", "mpc-forecast")
 """Planners ``make_agent`` builds but ``list_agents`` leaves out: at tenths of a second per
 decision they are too slow for the every-agent sweeps (``scripts/evaluate.py --agent mpc``).
-``mpc`` knows the episode's future gusts (a clairvoyant upper reference), ``mpc-mean`` predicts
-their mean path from what it observes (``gusts="mean"``)."""
+``mpc`` knows the episode's future gusts and drift (a clairvoyant upper reference),
+``mpc-mean`` predicts their mean path from what it observes (``gusts="mean"``), and
+``mpc-forecast`` flies the drifting wind along the observed forecast (``drift="forecast"``:
+the environment needs ``observe_forecast_h``, and so does the agent, e.g. ``--env-kwarg
+observe_forecast_h=[1,3,6]``)."""
 
 
 AGENT_GRAMMAR = (
@@ -105,6 +108,8 @@ def make_agent(
 
         if key == "mpc-mean":
             kwargs = {"gusts": "mean", **kwargs}
+        elif key == "mpc-forecast":
+            kwargs = {"gusts": "mean", "drift": "forecast", **kwargs}
         return MPCPlanner(task, **layout, **kwargs)
     if key in ("ppo", "sac", "tqc"):
         key = f"{key}-{task}"

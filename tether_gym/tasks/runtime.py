@@ -61,7 +61,8 @@ diagnostic row, the integrator's carry), the episode's bookkeeping (``ep``: perc
 goals, peak, dwell), the last step's outputs (info, observation, the clipped command and vent)
 the drifting mean wind's percentile and its mean, and the forecast's true path and errors
 (empty without ``observe_forecast_h``). A row's wind-bank index is not in it: a
-row restored from a snapshot keeps its own wind (reset it in the snapshot's percentile)."""
+row restored from a snapshot keeps its own wind (reset it in the snapshot's percentile), and
+in a drifting wind is moved to this task's bank row of the percentile it had drifted to."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -371,6 +372,10 @@ class TetherTask:
                 )
         for name in ROW_STATE:
             getattr(self, name)[:] = snap.arrays[name[1:]]
+        if self.config.wind_drift is not None:
+            # The snapshot's wind has drifted from the percentile the rows were reset in, and
+            # its bank index is another task's: every row flies the percentile it drifted to.
+            self._widx[:] = self._wind_index(float(snap.arrays["ep"][_kernel.E_PCT]), set())
 
     @property
     def state(self) -> SimState | None:
@@ -683,7 +688,14 @@ class TetherTask:
         """
         drift = self.config.wind_drift
         z = np.array([r.standard_normal() for r in rngs])
-        self._drift_p = drift.step(self._drift_p, self._drift_p0, dt, z)
+        self.set_drift(drift.step(self._drift_p, self._drift_p0, dt, z))
+
+    def set_drift(self, p: np.ndarray) -> None:
+        """Set each system's drifting percentile (continuous, within the drift's bounds) and
+        move the systems whose quantised percentile changed to its wind-bank row (what a step
+        of the drift does after its draw; a planner scripting the drift calls it)."""
+        drift = self.config.wind_drift
+        self._drift_p = np.asarray(p, dtype=float)
         q = drift.quantise(self._drift_p)
         moved = np.flatnonzero(q != self._ep[:, _kernel.E_PCT])
         if moved.size == 0:
