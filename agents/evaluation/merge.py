@@ -5,8 +5,11 @@
 
 The planners cost minutes an episode and the rules a fraction of a second, so a ladder's rungs
 are evaluated by separate commands (in parallel, or on other days) and merged here. Every part
-must have played the same test seeds in the same environment setting; the merged document
-keeps the percentiles asked for (default: those every part has), recomputes the summaries
+must have played the same test seeds in the same environment setting (the observation
+options aside: what an agent observes does not change the episode, so an agent observing a
+forecast is merged with those that do not, its options recorded with its results; an agent
+in several parts must have the same returns in each); the merged document keeps the
+percentiles asked for (default: those every part has), recomputes the summaries
 over them, the comparison with the first agent and the normalized scores, and records every
 part's command.
 """
@@ -51,20 +54,45 @@ def _restricted(res: dict[str, Any], pcts: list[str], reps: int) -> dict[str, An
     return out
 
 
+OBSERVATION_OPTIONS = ("observe_wind_percentile", "observe_goal", "observe_forecast_h")
+"""Environment options that change what the agent observes, not the episode (the forecast's
+draws come from a copy of the episode's generator: tests/tasks/test_forecast.py)."""
+
+
+def _split(env_kwargs: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(the episode's setting, the observation options) of a part's ``env_kwargs``."""
+    seen = {k: v for k, v in env_kwargs.items() if k in OBSERVATION_OPTIONS}
+    return {k: v for k, v in env_kwargs.items() if k not in OBSERVATION_OPTIONS}, seen
+
+
+def _returns(res: dict[str, Any], pcts: list[str]) -> list[list[float]]:
+    return [[e["return"] for e in res["percentiles"][p]["episodes"]] for p in pcts]
+
+
 def _check_same(parts: list[dict[str, Any]], pcts: list[str]) -> None:
     first = parts[0]
     for other in parts[1:]:
         for key in ("task", "env_kwargs", "seeds"):
-            if other[key] != first[key]:
+            a, b = first[key], other[key]
+            if key == "env_kwargs":
+                a, b = _split(a or {})[0], _split(b or {})[0]
+            if a != b:
                 raise ValueError(
-                    f"the parts differ in {key!r} ({first[key]!r} vs {other[key]!r}): a ladder "
-                    "compares the same episodes"
+                    f"the parts differ in {key!r} ({a!r} vs {b!r}): a ladder compares the "
+                    "same episodes"
                 )
+    seen: dict[str, list[list[float]]] = {}
     for doc in parts:
         for name, res in doc["agents"].items():
             missing = [p for p in pcts if p not in res["percentiles"]]
             if missing:
                 raise ValueError(f"agent {name!r} has no episodes at percentile(s) {missing}")
+            returns = _returns(res, pcts)
+            if seen.setdefault(name, returns) != returns:
+                raise ValueError(
+                    f"agent {name!r} returns differently in two parts: they did not play the "
+                    "same episodes (another version or setting)"
+                )
 
 
 def merge(
@@ -86,9 +114,14 @@ def merge(
     _check_same(parts, pcts)
     agents: dict[str, Any] = {}
     for doc in parts:
+        observed = _split(doc.get("env_kwargs") or {})[1]
         for name, res in doc["agents"].items():
-            agents.setdefault(name, _restricted(res, pcts, reps))
+            if name not in agents:
+                agents[name] = _restricted(res, pcts, reps)
+                if observed:
+                    agents[name]["observation"] = observed
     out = {k: v for k, v in parts[0].items() if k not in ("agents", "comparisons", "scores")}
+    out["env_kwargs"] = _split(parts[0].get("env_kwargs") or {})[0]
     out["percentiles"] = [float(p) for p in pcts]
     out["agents"] = agents
     # A part that is itself a merge (a rung added to a ladder) contributes its own parts.

@@ -68,3 +68,23 @@ def test_a_rung_added_to_a_merged_ladder_keeps_every_part_command():
     more = merge([ladder, c], reps=200)
     assert more["merged_from"] == ["eval a", "eval b", "eval c"]
     assert list(more["agents"]) == [*AGENTS, "constant-10mps"]
+
+
+def test_an_agent_observing_more_is_merged_with_its_options_and_other_episodes_are_not():
+    """Observation options do not change the episode: a part evaluated with the goal observed
+    merges with one without, the agent's options recorded with its results and the rule's
+    returns, played in both, checked equal; a part of another time limit is refused, and so
+    is an agent whose returns differ between parts."""
+    plain = _eval(AGENTS[:1], pcts=(90,))
+    seen = evaluate(AGENTS, "deploy", [90], "tiny", 0, {**KW, "observe_goal": True}, reps=200)
+    merged = merge([plain, seen], reps=200)
+    assert merged["env_kwargs"] == plain["env_kwargs"] and "observe_goal" not in plain["env_kwargs"]
+    assert "observation" not in merged["agents"][AGENTS[0]]  # kept from the first part
+    assert merged["agents"][AGENTS[1]]["observation"] == {"observe_goal": True}
+    longer = evaluate(AGENTS[:1], "deploy", [90], "tiny", 0, {"max_episode_s": 1600.0}, reps=200)
+    with pytest.raises(ValueError, match="env_kwargs"):
+        merge([plain, longer], reps=200)
+    forged = json.loads(json.dumps(seen))
+    forged["agents"][AGENTS[0]]["percentiles"]["90"]["episodes"][0]["return"] += 1.0
+    with pytest.raises(ValueError, match="returns differently"):
+        merge([plain, forged], reps=200)
