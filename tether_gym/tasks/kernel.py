@@ -249,6 +249,14 @@ def commands(tp, actions, aux, ep, cmd, vent):
 
 
 @njit(cache=True, inline="always")
+def balloon_lost(d):
+    """Whether the balloon is lost this step (diagnostic row ``d``): the cable broken, slack or
+    the balloon at the winch's level. The step ends such an episode; a task's judge forfeits
+    what the episode earned with it (Station's time on station, Mission's science)."""
+    return d[pc.D_BROKEN] > 0.5 or d[pc.D_SLACK] > 0.5 or d[pc.D_Z] <= 0.0
+
+
+@njit(cache=True, inline="always")
 def scaled_potential(tp, phi):
     """Phi(s) = scale x phi, phi in [0, 1] the fraction of the task done (the task's
     ``potential``), clipped (a NaN reads 0). Phi(terminal) = 0 is the caller's."""

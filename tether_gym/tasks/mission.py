@@ -107,7 +107,7 @@ def judge(tp, d, y, k, e, row):
     if up:
         e[K.E_DWELL] += tp[K.T_DT]
     back = y[2 * k] <= tp[P_SUCCESS_L]
-    lost = d[pc.D_BROKEN] > 0.5 or d[pc.D_SLACK] > 0.5 or d[pc.D_Z] <= 0.0
+    lost = K.balloon_lost(d)
     closing = e[K.E_ELAPSED] >= tp[K.T_EPISODE_S] - 1e-9
     late = closing and not back and not lost
     r = tp[P_W_SCIENCE] * tp[K.T_INV_N] if up else 0.0

@@ -95,7 +95,7 @@ def judge(tp, d, y, k, e, row):
     here = abs(d[pc.D_Z] - e[K.E_GOAL]) <= tp[P_BAND]
     if here:
         e[K.E_DWELL] += tp[K.T_DT]
-    lost = d[pc.D_BROKEN] > 0.5 or d[pc.D_SLACK] > 0.5 or d[pc.D_Z] <= 0.0
+    lost = K.balloon_lost(d)
     r = -tp[P_W_STATION] if lost else (tp[P_W_STATION] * tp[K.T_INV_N] if here else 0.0)
     row[J_REWARD] = r
     row[J_ON] = 1.0 if here else 0.0
