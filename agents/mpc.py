@@ -25,6 +25,12 @@ speed, decaying as the Ornstein-Uhlenbeck process's expectation). The clairvoyan
 plans without the margin cost and credits the task at the success bonus (``margin_penalty``,
 ``terminal_weight``): with the real gusts in its rollouts the way down through the jet cost
 more within the window than the other planners' credit paid for it, and it put it off.
+A drifting mean wind (``drift``, Station-v2) is scripted alike, one path for every row (the
+drift does not depend on the actions): ``"known"`` replays the episode's drift (its draws
+interleave with the gusts' in the episode's generator, both replayed in a step's order),
+``"mean"`` flies its expectation from the present percentile and ``"forecast"`` the straight
+lines through the observed forecast (``observe_forecast_h``). Like the gusts' present state,
+the present percentile is the replica's own: the honest planners do not know the future only.
 
 As an :class:`~agents.base.Agent` (``make_agent("mpc", task)``, ``scripts/evaluate.py --agent
 mpc``) it sees only observations, so it keeps a replica of the episode: a one-system task with

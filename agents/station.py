@@ -75,20 +75,33 @@ class TensionFeedback(Agent):
     def winch_rate_mps(self, observation: np.ndarray) -> float:
         """The commanded winch rate, m/s (> 0 pays out)."""
         obs = self._check_obs(observation)
-        z = float(obs[self.idx("altitude")]) * FLOAT_ALTITUDE_M
-        length = float(obs[self.idx("cable_length")]) * DRUM_CAPACITY_M
-        ratio = float(obs[self.idx("tension_ratio_worst")])
         if self._z0 is None:
-            self._z0 = z
+            self._z0 = float(obs[self.idx("altitude")]) * FLOAT_ALTITUDE_M
+        return float(self._rates(obs[None, :])[0])
+
+    def _rates(self, obs: np.ndarray) -> np.ndarray:
+        """The winch rates (m/s) of observations (B, obs_dim), the station altitude known."""
+        z = obs[:, self.idx("altitude")] * FLOAT_ALTITUDE_M
+        length = obs[:, self.idx("cable_length")] * DRUM_CAPACITY_M
+        ratio = obs[:, self.idx("tension_ratio_worst")]
         target = self.station_cable_length_m + self.altitude_gain * (self._z0 - z)
-        target = min(max(target, 1000.0), DRUM_CAPACITY_M)
-        error = target - length
-        rate = 0.0 if abs(error) < self.length_deadband_m else self.length_gain_per_s * error
+        error = np.clip(target, 1000.0, DRUM_CAPACITY_M) - length
+        rate = np.where(np.abs(error) < self.length_deadband_m, 0.0, self.length_gain_per_s * error)
         over = ratio - (self.set_point + self.deadband)
-        if over > 0.0:  # a gust: give way, whatever the length says
-            rate = max(rate, self.tension_gain_mps * over)
-        return float(np.clip(rate, -MAX_REEL_IN_MPS, MAX_PAYOUT_MPS))
+        # A gust: give way, whatever the length says.
+        rate = np.where(over > 0.0, np.maximum(rate, self.tension_gain_mps * over), rate)
+        return np.clip(rate, -MAX_REEL_IN_MPS, MAX_PAYOUT_MPS)
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         w = float(winch_action(self.winch_rate_mps(observation)))
         return np.array([w, -1.0], dtype=np.float32)
+
+    def act_batch(self, observations: np.ndarray) -> np.ndarray:
+        """Actions (B, 2) for observations of systems whose station altitude is the one
+        remembered (the first row's altitude if none is yet); the planner's tail."""
+        obs = np.asarray(observations, dtype=np.float64)
+        if self._z0 is None:
+            return super().act_batch(obs)
+        out = np.full((obs.shape[0], 2), -1.0, dtype=np.float32)
+        out[:, 0] = winch_action(self._rates(obs))
+        return out

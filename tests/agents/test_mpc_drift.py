@@ -125,3 +125,18 @@ def test_station_credit_is_one_in_the_band_and_falls_to_zero_a_band_outside():
 
     _, phi, _ = _TaskAdapter.outcome(_Model)
     assert phi == pytest.approx([expected for _, expected in cases])
+
+
+def test_the_station_rules_batch_is_its_rule_row_by_row():
+    """The planner's tail flies the station rule over its rows at once (``act_batch``): the
+    same actions, bit for bit, as ``act`` on each row with the same station altitude."""
+    from agents.station import TensionFeedback
+
+    rule = TensionFeedback()
+    rng = np.random.default_rng(3)
+    obs = rng.uniform(0.0, 1.0, (64, len(rule.obs_names))).astype(np.float32)
+    obs[:, rule.idx("tension_ratio_worst")] = rng.uniform(0.4, 1.0, 64)
+    rule.act(obs[0])  # remembers the first row's altitude as the station
+    one = np.stack([rule.act(o) for o in obs])
+    assert np.array_equal(rule.act_batch(obs), one)
+    assert len({float(a) for a in one[:, 0]}) > 10  # not one branch only: many rates
