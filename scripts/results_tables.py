@@ -239,6 +239,7 @@ TABLES: dict[str, tuple[str, Callable[[dict[str, Any]], str]]] = {
     "ladder-deploy": ("ladder-deploy", _ladder("deploy")),
     "ladder-retrieve": ("ladder-retrieve", _ladder("retrieve")),
     "ladder-retrieve-full": ("ladder-retrieve-full", _ladder("retrieve")),
+    "ladder-station": ("ladder-station", _ladder("station")),
     "five-seeds-deploy": ("five-seeds-deploy", _evaluation("deploy")),
     "five-seeds-retrieve": ("five-seeds-retrieve", _evaluation("retrieve")),
     "five-seeds-v1": ("five-seeds-v1", _record),

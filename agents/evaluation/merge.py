@@ -8,8 +8,9 @@ are evaluated by separate commands (in parallel, or on other days) and merged he
 must have played the same test seeds in the same environment setting (the observation
 options aside: what an agent observes does not change the episode, so an agent observing a
 forecast is merged with those that do not, its options recorded with its results; an agent
-in several parts must have the same returns in each); the merged document keeps the
-percentiles asked for (default: those every part has), recomputes the summaries
+in several parts pools its percentiles, one evaluated here and one there, and where two
+parts share one its returns must be the same); the merged document keeps the percentiles
+asked for (default: those every agent has), recomputes the summaries
 over them, the comparison with the first agent and the normalized scores, and records every
 part's command.
 """
@@ -69,7 +70,7 @@ def _returns(res: dict[str, Any], pcts: list[str]) -> list[list[float]]:
     return [[e["return"] for e in res["percentiles"][p]["episodes"]] for p in pcts]
 
 
-def _check_same(parts: list[dict[str, Any]], pcts: list[str]) -> None:
+def _check_same(parts: list[dict[str, Any]]) -> None:
     first = parts[0]
     for other in parts[1:]:
         for key in ("task", "env_kwargs", "seeds"):
@@ -81,18 +82,33 @@ def _check_same(parts: list[dict[str, Any]], pcts: list[str]) -> None:
                     f"the parts differ in {key!r} ({a!r} vs {b!r}): a ladder compares the "
                     "same episodes"
                 )
-    seen: dict[str, list[list[float]]] = {}
+
+
+def _pool(parts: list[dict[str, Any]]) -> dict[str, tuple[dict[str, Any], dict[str, Any]]]:
+    """Every agent's results over the parts: (its percentiles' cells pooled, the observation
+    options of the part it first appears in). An agent in several parts adds the percentiles
+    it lacked; where two parts share one, their returns must be equal."""
+    pooled: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {}
     for doc in parts:
+        observed = _split(doc.get("env_kwargs") or {})[1]
         for name, res in doc["agents"].items():
-            missing = [p for p in pcts if p not in res["percentiles"]]
-            if missing:
-                raise ValueError(f"agent {name!r} has no episodes at percentile(s) {missing}")
-            returns = _returns(res, pcts)
-            if seen.setdefault(name, returns) != returns:
-                raise ValueError(
-                    f"agent {name!r} returns differently in two parts: they did not play the "
-                    "same episodes (another version or setting)"
-                )
+            if name not in pooled:
+                pooled[name] = (copy.deepcopy(res), observed)
+                continue
+            mine = pooled[name][0]
+            for p, cell in res["percentiles"].items():
+                if p not in mine["percentiles"]:
+                    mine["percentiles"][p] = copy.deepcopy(cell)
+                    for label, run in (res.get("per_run") or {}).items():
+                        own = (mine.get("per_run") or {}).get(label)
+                        if own is not None:
+                            own["percentiles"][p] = copy.deepcopy(run["percentiles"][p])
+                elif _returns(mine, [p]) != _returns(res, [p]):
+                    raise ValueError(
+                        f"agent {name!r} returns differently in two parts at p{p}: they did "
+                        "not play the same episodes (another version or setting)"
+                    )
+    return pooled
 
 
 def merge(
@@ -101,25 +117,26 @@ def merge(
     reps: int = stats.DEFAULT_REPS,
 ) -> dict[str, Any]:
     """One task document from ``parts`` (task documents of the same task, seeds and setting;
-    an agent in several keeps its first), on ``percentiles`` (default: every part's). Its
-    ``merged_from`` lists the commands that evaluated the parts (a merged part's own list)."""
+    an agent in several pools its percentiles, see :func:`_pool`), on ``percentiles``
+    (default: those every agent has). Its ``merged_from`` lists the commands that evaluated
+    the parts (a merged part's own list)."""
     parts = list(parts)
     if not parts:
         raise ValueError("merge: no documents")
-    common = [p for p in parts[0]["agents"][next(iter(parts[0]["agents"]))]["percentiles"]]
-    for doc in parts:
-        for res in doc["agents"].values():
-            common = [p for p in common if p in res["percentiles"]]
+    _check_same(parts)
+    pooled = _pool(parts)
+    common = sorted(
+        set.intersection(*(set(res["percentiles"]) for res, _ in pooled.values())), key=float
+    )
     pcts = [_pcts_key(p) for p in percentiles] if percentiles else common
-    _check_same(parts, pcts)
     agents: dict[str, Any] = {}
-    for doc in parts:
-        observed = _split(doc.get("env_kwargs") or {})[1]
-        for name, res in doc["agents"].items():
-            if name not in agents:
-                agents[name] = _restricted(res, pcts, reps)
-                if observed:
-                    agents[name]["observation"] = observed
+    for name, (res, observed) in pooled.items():
+        missing = [p for p in pcts if p not in res["percentiles"]]
+        if missing:
+            raise ValueError(f"agent {name!r} has no episodes at percentile(s) {missing}")
+        agents[name] = _restricted(res, pcts, reps)
+        if observed:
+            agents[name]["observation"] = observed
     out = {k: v for k, v in parts[0].items() if k not in ("agents", "comparisons", "scores")}
     out["env_kwargs"] = _split(parts[0].get("env_kwargs") or {})[0]
     out["percentiles"] = [float(p) for p in pcts]

@@ -88,3 +88,19 @@ def test_an_agent_observing_more_is_merged_with_its_options_and_other_episodes_a
     forged["agents"][AGENTS[0]]["percentiles"]["90"]["episodes"][0]["return"] += 1.0
     with pytest.raises(ValueError, match="returns differently"):
         merge([plain, forged], reps=200)
+
+
+def test_an_agent_evaluated_at_two_percentiles_apart_is_pooled():
+    """The p75 and p90 runs of the same agents, merged, equal their joint evaluation."""
+    joint = _eval(AGENTS)
+    merged = merge([_eval(AGENTS, pcts=(90,)), _eval(AGENTS, pcts=(75,))], reps=200)
+    assert merged["percentiles"] == [75.0, 90.0]
+    for name in AGENTS:
+        for p in ("75", "90"):
+            a, b = merged["agents"][name]["percentiles"][p], joint["agents"][name]["percentiles"][p]
+            assert json.dumps(a["episodes"]) == json.dumps(b["episodes"])
+        assert json.dumps(merged["agents"][name]["all"]["summary"]) == json.dumps(
+            joint["agents"][name]["all"]["summary"]
+        )
+    with pytest.raises(ValueError, match="no episodes at percentile"):
+        merge([_eval(AGENTS, pcts=(90,)), _eval(AGENTS[:1], pcts=(75,))], [75, 90], reps=200)
