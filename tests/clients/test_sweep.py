@@ -88,6 +88,10 @@ def test_tiny_sweep_retries_a_killed_trial_and_loses_nothing(tmp_path, monkeypat
         fail_once_dir=str(marks),
     )
     evaluate = sweep._evaluate
+    # Python's own Ctrl-C handler, whatever an earlier test's Ray left installed (on
+    # 2026-12-22, after test_rllib, the handler in place ignored the signal: the evaluation ran
+    # to its end and this test failed; run() puts back the handler it found).
+    found = signal.signal(signal.SIGINT, signal.default_int_handler)
 
     def ctrl_c_then_evaluate(*args, **kwargs):
         os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C as the evaluation starts
@@ -105,6 +109,7 @@ def test_tiny_sweep_retries_a_killed_trial_and_loses_nothing(tmp_path, monkeypat
         rows = run(dataclasses.replace(cfg, resume=True))
     finally:
         ray.shutdown()
+        signal.signal(signal.SIGINT, found)
     # Both trials were killed once (after their first 64-step checkpoint) and finished.
     assert sorted(p.name for p in marks.iterdir()) == ["ppo-deploy-0", "ppo-deploy-1"]
     assert len(rows) == 2 * 2, rows
